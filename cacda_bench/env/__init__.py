@@ -1,0 +1,1 @@
+"""Environment APIs over the simulator."""

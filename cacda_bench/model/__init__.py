@@ -1,0 +1,1 @@
+"""Scene files and vehicle assets -> MjSpec -> MjModel, by name."""

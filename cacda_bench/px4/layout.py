@@ -1,0 +1,73 @@
+"""Named layouts of the compiled cascade's arrays: per-vehicle state `X` and configuration `C`.
+
+Each vehicle's row of `X` holds its autopilot state and its "uORB topics" (the last published
+setpoints), so logs and tests read them by name: `X[i, X_RATE_SP:X_RATE_SP + 3]`.
+`Layout.fields` lists every block for tools that want names (recorders, docs).
+"""
+
+from __future__ import annotations
+
+# ---- per-vehicle state X (n, X_SIZE) -------------------------------------------------------
+X_MODE = 0  # MODE_* below
+X_SP = 1  # trajectory_setpoint (11): pos, vel, acc (NED), yaw, yawspeed; NaN = not controlled
+X_VEL_INT = 12  # velocity integrator (3), m/s^2
+X_RATE_INT = 15  # rate integrator (3), normalized torque
+X_VEL_PREV = 18  # previous velocity sample (3), m/s NED
+X_ACC = 21  # 5 Hz-filtered acceleration (3), m/s^2 NED (D-term input)
+X_GYRO_DELAY = 24  # 2-pole LPF delay elements (2 x 3)
+X_DGYRO_DELAY = 30  # 2-pole LPF delay elements of the derivative (2 x 3)
+X_GYRO_RAW_PREV = 36  # previous raw gyro (3), rad/s FRD
+X_GYRO = 39  # filtered gyro (3), rad/s FRD
+X_DGYRO = 42  # filtered angular acceleration (3), rad/s^2 FRD
+X_HTE = 45  # hover thrust estimator (6), see hover_thrust.H_*
+X_SAT_POS = 51  # allocator saturation flags (3), 1.0 = saturated
+X_SAT_NEG = 54
+X_POS_OUT = 57  # position-control output (16), see position_control.O_*
+X_RATE_SP = 73  # vehicle_rates_setpoint (3), rad/s FRD
+X_TORQUE = 76  # vehicle_torque_setpoint (3), normalized
+X_U = 79  # actuator_motors (4), [0, 1]
+X_OMEGA = 83  # rotor speeds (4), rad/s (plant)
+X_THRUST = 87  # rotor thrusts (4), N (plant)
+X_POS_VALID = 91  # 1.0 when the last position-control update was valid
+X_NED_POS = 92  # vehicle_local_position (3), m NED
+X_NED_VEL = 95  # (3), m/s NED
+X_Q = 98  # vehicle_attitude (4), FRD -> NED
+X_HOLD_POS = 102  # failsafe hold position (3), m NED
+X_HOLD_YAW = 105  # failsafe hold heading, rad
+X_SIZE = 106
+
+MODE_DISARMED = 0.0
+MODE_OFFBOARD = 1.0
+MODE_HOLD = 2.0  # offboard loss failsafe (COM_OBL_RC_ACT = 0 -> hold without RC)
+
+# ---- configuration C (C_SIZE,) ------------------------------------------------------------
+C_POS = 0  # position control (20), see position_control.C_*
+C_ATT = 20  # attitude gains (4)
+C_RATE_LIM = 24  # rate limits (3), rad/s
+C_RATE_G = 27  # rate gains (4 x 3)
+C_INT_LIM = 39  # rate integrator limits (3)
+C_MIX = 42  # normalized mix (4 x 6)
+C_ALLOC = 66  # allocated-control matrix (6 x 4)
+C_GYRO_LPF = 90  # biquad b0, b1, b2, a1, a2
+C_DGYRO_LPF = 95
+C_VELD_LP = 100  # Hz
+C_HTE_NOISE = 101
+C_HTE_GATE = 102
+C_HTE_VXY = 103
+C_HTE_VZ = 104
+C_USE_HTE = 105
+C_KF = 106  # N/(rad/s)^2
+C_TAU_UP = 107  # s
+C_TAU_DN = 108  # s
+C_W_MAX = 109  # rad/s
+C_CMD_SCALE = 110  # rad/s per unit u
+C_CMD_OFFSET = 111  # rad/s when armed at u = 0
+C_DRAG = 112  # rotor drag coefficient, N/(rad/s)/(m/s)
+C_ROLL_MOM = 113  # rolling moment coefficient, N m/(rad/s)/(m/s)
+C_ROTOR_POS = 114  # rotor positions (4 x 3), m FLU, relative to the base body's CoM
+C_ROTOR_DIR = 126  # +1 CCW, -1 CW (4)
+C_AXIAL_VMAX = 130  # m/s at which thrust vanishes (Gazebo: 25)
+C_SIZE = 131
+
+# ---- per-vehicle MuJoCo addresses I (n, I_SIZE) -------------------------------------------
+I_QPOS, I_QVEL, I_BODY, I_CTRL, I_SIZE = 0, 1, 2, 3, 4

@@ -1,0 +1,1 @@
+"""The multi-rate world loop: physics, autopilot, offboard link, events."""

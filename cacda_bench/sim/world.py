@@ -1,0 +1,398 @@
+"""`Sim`: N vehicles of one asset in a scene, each flown by the emulated PX4 cascade.
+
+The loop, per physics step of `timing.physics_dt`: the compiled cascade (`px4.cascade.step`:
+estimates, position loop every `position_div` steps, attitude/rate/allocation every `inner_div`
+steps, rotor plant) and then `mujoco.mj_step`. Offboard setpoints arrive through `send` as
+MAVLink messages, between steps, as PX4's receiver would take them; COM_OF_LOSS_T is enforced to
+the physics step. Instability (a MuJoCo warning or a non-finite state) raises
+`SimulationUnstable` naming the UAV and the time.
+
+Reset state: every UAV airborne at the scene's altitude above its start, level, facing its
+scene yaw, at rest, rotors at the hover speed, armed in OFFBOARD with a position setpoint at its
+start (as if a takeoff had just finished), and the hover-thrust estimate converged to the plant's
+hover command. The offboard heartbeat starts at the reset time, so a client must stream setpoints
+within COM_OF_LOSS_T or the vehicle holds (an `offboard_loss` event).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from cacda_bench.errors import SimulationUnstable, UserInputError
+from cacda_bench.frames import vec_enu_to_ned, yaw_enu_to_ned
+from cacda_bench.model.builder import GRAVITY, build_spec, uav_prefix
+from cacda_bench.model.scene import SceneSpec, load_scene
+from cacda_bench.model.vehicle import VehicleAsset, load_vehicle
+from cacda_bench.px4 import attitude_control, hover_thrust, layout, rate_control
+from cacda_bench.px4 import position_control as pc
+from cacda_bench.px4.allocation import allocation_from_params
+from cacda_bench.px4.cascade import biquad_coefficients, step
+from cacda_bench.px4.layout import (
+    MODE_DISARMED,
+    MODE_HOLD,
+    MODE_OFFBOARD,
+    X_HOLD_POS,
+    X_HOLD_YAW,
+    X_HTE,
+    X_MODE,
+    X_NED_POS,
+    X_OMEGA,
+    X_POS_OUT,
+    X_Q,
+    X_SP,
+    X_U,
+)
+from cacda_bench.px4.mathlib import quat_yaw
+from cacda_bench.px4.offboard import OffboardReceiver
+from cacda_bench.px4.params import Px4Params
+from cacda_bench.sim.timing import Timing
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened to a UAV: `offboard_loss`, `mode`, `arm`, `disarm`, ..."""
+
+    time: float  # s, sim time
+    uav: int
+    kind: str
+    detail: str = ""
+
+
+def build_config(params: Px4Params, vehicle: VehicleAsset, timing: Timing) -> np.ndarray:
+    """The compiled cascade's configuration vector `C` (layout in px4.layout)."""
+    p = params
+    C = np.zeros(layout.C_SIZE)
+    C[layout.C_POS:layout.C_POS + pc.C_SIZE] = pc.make_config(
+        kp_pos=(p["MPC_XY_P"], p["MPC_XY_P"], p["MPC_Z_P"]),
+        kp_vel=(p["MPC_XY_VEL_P_ACC"], p["MPC_XY_VEL_P_ACC"], p["MPC_Z_VEL_P_ACC"]),
+        ki_vel=(p["MPC_XY_VEL_I_ACC"], p["MPC_XY_VEL_I_ACC"], p["MPC_Z_VEL_I_ACC"]),
+        kd_vel=(p["MPC_XY_VEL_D_ACC"], p["MPC_XY_VEL_D_ACC"], p["MPC_Z_VEL_D_ACC"]),
+        vel_horizontal=p["MPC_XY_VEL_MAX"],
+        vel_up=p["MPC_Z_VEL_MAX_UP"],  # offboard forces the Z limits (MulticopterPositionControl)
+        vel_down=p["MPC_Z_VEL_MAX_DN"],
+        thr_min=p["MPC_THR_MIN"],
+        thr_max=p["MPC_THR_MAX"],
+        thr_xy_margin=p["MPC_THR_XY_MARG"],
+        tilt_max=math.radians(p["MPC_TILTMAX_AIR"]),
+        hover_thrust=p["MPC_THR_HOVER"],
+    )
+    C[layout.C_ATT:layout.C_ATT + 4] = attitude_control.make_gains(
+        p["MC_ROLL_P"], p["MC_PITCH_P"], p["MC_YAW_P"], p["MC_YAW_WEIGHT"])
+    C[layout.C_RATE_LIM:layout.C_RATE_LIM + 3] = np.radians(
+        [p["MC_ROLLRATE_MAX"], p["MC_PITCHRATE_MAX"], p["MC_YAWRATE_MAX"]])
+    axes = ("ROLL", "PITCH", "YAW")
+    gains = rate_control.make_gains(
+        p=tuple(p[f"MC_{a}RATE_P"] for a in axes),  # type: ignore[arg-type]
+        i=tuple(p[f"MC_{a}RATE_I"] for a in axes),  # type: ignore[arg-type]
+        d=tuple(p[f"MC_{a}RATE_D"] for a in axes),  # type: ignore[arg-type]
+        ff=tuple(p[f"MC_{a}RATE_FF"] for a in axes),  # type: ignore[arg-type]
+        k=tuple(p[f"MC_{a}RATE_K"] for a in axes),  # type: ignore[arg-type]
+    )
+    C[layout.C_RATE_G:layout.C_RATE_G + 12] = gains.ravel()
+    C[layout.C_INT_LIM:layout.C_INT_LIM + 3] = [p["MC_RR_INT_LIM"], p["MC_PR_INT_LIM"],
+                                                p["MC_YR_INT_LIM"]]
+    alloc = allocation_from_params(p)
+    C[layout.C_MIX:layout.C_MIX + 24] = alloc.mix.ravel()
+    C[layout.C_ALLOC:layout.C_ALLOC + 24] = alloc.allocated_matrix.ravel()
+    rate_hz = 1.0 / (timing.physics_dt * timing.inner_div)
+    C[layout.C_GYRO_LPF:layout.C_GYRO_LPF + 5] = biquad_coefficients(rate_hz, p["IMU_GYRO_CUTOFF"])
+    C[layout.C_DGYRO_LPF:layout.C_DGYRO_LPF + 5] = biquad_coefficients(rate_hz, p["IMU_DGYRO_CUTOFF"])
+    C[layout.C_VELD_LP] = p["MPC_VELD_LP"]
+    C[layout.C_HTE_NOISE] = p["HTE_HT_NOISE"]
+    C[layout.C_HTE_GATE] = p["HTE_ACC_GATE"]
+    C[layout.C_HTE_VXY] = p["HTE_VXY_THR"]
+    C[layout.C_HTE_VZ] = p["HTE_VZ_THR"]
+    C[layout.C_USE_HTE] = p["MPC_USE_HTE"]
+    pl = vehicle.plant
+    C[layout.C_KF] = pl.motor_constant
+    C[layout.C_TAU_UP] = pl.time_constant_up
+    C[layout.C_TAU_DN] = pl.time_constant_down
+    C[layout.C_W_MAX] = pl.max_rot_velocity
+    C[layout.C_CMD_SCALE] = pl.input_scaling
+    C[layout.C_CMD_OFFSET] = pl.zero_position_armed
+    C[layout.C_DRAG] = pl.rotor_drag_coefficient
+    C[layout.C_ROLL_MOM] = pl.rolling_moment_coefficient
+    C[layout.C_ROTOR_POS:layout.C_ROTOR_POS + 12] = pl.rotor_positions.ravel()
+    C[layout.C_ROTOR_DIR:layout.C_ROTOR_DIR + 4] = pl.rotor_direction
+    C[layout.C_AXIAL_VMAX] = pl.axial_velocity_zero_thrust
+    return C
+
+
+class Sim:
+    """Vehicles of one asset in a scene under the emulated PX4 cascade. See the module docstring.
+
+    Args:
+        scene: a scene name (`scenes/<name>.yaml`), a path, or a loaded `SceneSpec`.
+        vehicle: asset name; default: the scene's.
+        params: PX4 parameter overrides on top of the defaults and the airframe file.
+        params_file: a QGroundControl `.params` file applied last.
+        timing: loop rates (checked here).
+    """
+
+    def __init__(self, scene: str | Path | SceneSpec = "hover", *, vehicle: str | None = None,
+                 params: dict[str, float] | None = None, params_file: str | Path | None = None,
+                 timing: Timing | None = None):
+        self.scene = scene if isinstance(scene, SceneSpec) else load_scene(scene)
+        self.vehicle = load_vehicle(vehicle or self.scene.vehicle)
+        self.timing = timing or Timing()
+        self.timing.validate()
+        px4 = Px4Params().merged_with_file(self.vehicle.airframe_params)
+        if params:
+            px4 = px4.replace(**params)
+        if params_file is not None:
+            px4 = px4.merged_with_file(params_file)
+        self.params = px4
+        self.spec = build_spec(self.scene, self.vehicle, self.timing.physics_dt)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.n = self.scene.n_uavs
+        self._index_model()
+        self.C = build_config(px4, self.vehicle, self.timing)
+        self.X = np.zeros((self.n, layout.X_SIZE))
+        self.receivers = [OffboardReceiver(system_id=i + 1) for i in range(self.n)]
+        self.events: list[Event] = []
+        self._k = 0
+        self.reset()
+
+    # ------------------------------------------------------------------ construction helpers
+    def _index_model(self) -> None:
+        m = self.model
+        self.I = np.zeros((self.n, layout.I_SIZE), dtype=np.int64)
+        self.body_ids = np.zeros(self.n, dtype=np.int64)
+        for i in range(self.n):
+            pre = uav_prefix(i)
+            jnt = m.joint(pre + "root")
+            body = m.body(pre + "base_link")
+            ctrl0 = m.actuator(pre + "motor0").id
+            for r in range(4):
+                if m.actuator(f"{pre}motor{r}").id != ctrl0 + r:
+                    raise RuntimeError(f"{pre}: motor actuators are not consecutive")
+            self.I[i] = (m.jnt_qposadr[jnt.id], m.jnt_dofadr[jnt.id], body.id, ctrl0)
+            self.body_ids[i] = body.id
+        # which UAV owns each geom (-1 for the world), for collision flags
+        root = m.body_rootid[m.geom_bodyid]
+        self.geom_uav = np.full(m.ngeom, -1, dtype=np.int64)
+        for i, b in enumerate(self.body_ids):
+            self.geom_uav[root == b] = i
+        self._qpos, self._qvel = self.data.qpos, self.data.qvel
+        self._ctrl, self._xfrc = self.data.ctrl, self.data.xfrc_applied
+
+    # ------------------------------------------------------------------------------- reset
+    def reset(self) -> None:
+        """Back to the reset state (module docstring). Deterministic: no randomness here."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        self._k = 0
+        self.events.clear()
+        u_hover = self.vehicle.hover_command(GRAVITY)
+        w_hover = self.vehicle.plant.omega_ref(u_hover)
+        self.X[:] = 0.0
+        for i, uav in enumerate(self.scene.uavs):
+            qa = self.I[i, layout.I_QPOS]
+            d.qpos[qa:qa + 3] = (uav.start[0], uav.start[1], self.scene.altitude)
+            d.qpos[qa + 3:qa + 7] = (math.cos(uav.yaw / 2), 0.0, 0.0, math.sin(uav.yaw / 2))
+            x = self.X[i]
+            x[X_MODE] = MODE_OFFBOARD
+            ned = np.empty(3)
+            vec_enu_to_ned(d.qpos[qa:qa + 3], ned)
+            x[X_SP:X_SP + 11] = np.nan
+            x[X_SP:X_SP + 3] = ned
+            x[X_SP + 9] = yaw_enu_to_ned(uav.yaw)
+            x[X_HTE:X_HTE + hover_thrust.H_SIZE] = hover_thrust.initial_state(u_hover, 0.0)
+            x[X_HTE + hover_thrust.H_VAR] = 1e-6
+            x[X_HTE + hover_thrust.H_VALID] = 1.0
+            x[X_U:X_U + 4] = u_hover
+            x[X_OMEGA:X_OMEGA + 4] = w_hover
+            out = x[X_POS_OUT:X_POS_OUT + pc.O_SIZE]
+            out[pc.O_QD:pc.O_QD + 4] = (1.0, 0.0, 0.0, 0.0)
+            out[pc.O_THRUST_BODY_Z] = -u_hover
+            rec = self.receivers[i]
+            rec.setpoint = x[X_SP:X_SP + 11].copy()
+            rec.last_time = 0.0
+            rec.rejected.clear()
+            rec.accepted = 0
+        mujoco.mj_forward(m, d)
+        # filters and attitude setpoint start from the reset state, not from zero
+        from cacda_bench.px4.cascade import biquad_reset, read_estimates
+
+        gyro = np.zeros(3)
+        for i in range(self.n):
+            x = self.X[i]
+            read_estimates(x, d.qpos, d.qvel, self.I[i, 0], self.I[i, 1], gyro)
+            x[X_POS_OUT + pc.O_QD:X_POS_OUT + pc.O_QD + 4] = x[X_Q:X_Q + 4]
+            x[layout.X_VEL_PREV:layout.X_VEL_PREV + 3] = x[layout.X_NED_VEL:layout.X_NED_VEL + 3]
+            biquad_reset(x[layout.X_GYRO_DELAY:layout.X_GYRO_DELAY + 6], gyro,
+                         self.C[layout.C_GYRO_LPF:layout.C_GYRO_LPF + 5])
+            biquad_reset(x[layout.X_DGYRO_DELAY:layout.X_DGYRO_DELAY + 6], np.zeros(3),
+                         self.C[layout.C_DGYRO_LPF:layout.C_DGYRO_LPF + 5])
+        self._warnings = self._warning_counts()
+
+    # ------------------------------------------------------------------------ commanding
+    @property
+    def time(self) -> float:
+        """Sim time, s."""
+        return float(self.data.time)
+
+    def send(self, uav: int, msg: Any) -> bool:
+        """Deliver a MAVLink SET_POSITION_TARGET_LOCAL_NED to UAV `uav`'s receiver."""
+        rec = self.receivers[uav]
+        ok = rec.handle(msg, self.time, self.X[uav, X_Q:X_Q + 4])
+        if ok and self.X[uav, X_MODE] == MODE_OFFBOARD:
+            self.X[uav, X_SP:X_SP + 11] = rec.setpoint  # trajectory_setpoint only in OFFBOARD
+        return ok
+
+    def arm(self, uav: int) -> None:
+        if self.X[uav, X_MODE] == MODE_DISARMED:
+            self._hold_here(uav)
+            self.X[uav, X_MODE] = MODE_HOLD
+            self.events.append(Event(self.time, uav, "arm"))
+
+    def disarm(self, uav: int) -> None:
+        """Disarm at once (motors to zero), as PX4's kill/force-disarm does."""
+        self.X[uav, X_MODE] = MODE_DISARMED
+        self.events.append(Event(self.time, uav, "disarm"))
+
+    def set_offboard(self, uav: int) -> bool:
+        """Switch to OFFBOARD; refused (False) without a setpoint younger than COM_OF_LOSS_T."""
+        rec = self.receivers[uav]
+        if self.X[uav, X_MODE] == MODE_DISARMED or \
+                self.time - rec.last_time > self.params["COM_OF_LOSS_T"]:
+            return False
+        self.X[uav, X_MODE] = MODE_OFFBOARD
+        self.X[uav, X_SP:X_SP + 11] = rec.setpoint
+        self.events.append(Event(self.time, uav, "mode", "OFFBOARD"))
+        return True
+
+    def mode(self, uav: int) -> str:
+        return {MODE_DISARMED: "DISARMED", MODE_OFFBOARD: "OFFBOARD", MODE_HOLD: "HOLD"}[
+            float(self.X[uav, X_MODE])]
+
+    def _hold_here(self, uav: int) -> None:
+        x = self.X[uav]
+        x[X_HOLD_POS:X_HOLD_POS + 3] = x[X_NED_POS:X_NED_POS + 3]
+        x[X_HOLD_YAW] = quat_yaw(x[X_Q:X_Q + 4])
+
+    # --------------------------------------------------------------------------- stepping
+    def advance(self, n_steps: int) -> None:
+        """Run n physics steps, enforcing COM_OF_LOSS_T at step resolution."""
+        loss_t = self.params["COM_OF_LOSS_T"]
+        dt = self.timing.physics_dt
+        while n_steps > 0:
+            chunk = n_steps
+            for i in range(self.n):
+                if self.X[i, X_MODE] == MODE_OFFBOARD:
+                    deadline = self.receivers[i].last_time + loss_t
+                    steps_left = math.floor((deadline - self.time) / dt + 1e-9) + 1
+                    chunk = max(1, min(chunk, steps_left))
+            self._run(chunk)
+            n_steps -= chunk
+            for i in range(self.n):
+                if (self.X[i, X_MODE] == MODE_OFFBOARD
+                        and self.time - self.receivers[i].last_time > loss_t):
+                    self._hold_here(i)
+                    self.X[i, X_MODE] = MODE_HOLD
+                    self.events.append(Event(self.time, i, "offboard_loss",
+                                             f"no setpoint for {loss_t:g} s: hold"))
+                    log.info("uav%d: offboard loss at t=%.3f s, holding", i, self.time)
+        self._check_stable()
+
+    def _run(self, n: int) -> None:
+        m, d = self.model, self.data
+        X, C, I = self.X, self.C, self.I
+        qpos, qvel, ctrl, xfrc = self._qpos, self._qvel, self._ctrl, self._xfrc
+        pos_div, inner_div, dt = self.timing.position_div, self.timing.inner_div, self.timing.physics_dt
+        k = self._k
+        for _ in range(n):
+            step(k, pos_div, inner_div, dt, X, C, I, qpos, qvel, ctrl, xfrc)
+            mujoco.mj_step(m, d)
+            k += 1
+        self._k = k
+
+    def _warning_counts(self) -> np.ndarray:
+        return np.array([w.number for w in self.data.warning])
+
+    def _check_stable(self) -> None:
+        """Raise on a new MuJoCo warning or a non-finite state, naming the UAV and the time.
+
+        MuJoCo resets the data after a bad qpos/qvel/qacc and restarts its clock, so the time of
+        the failure is recovered from our own step count."""
+        counts = self._warning_counts()
+        new = np.flatnonzero(counts > self._warnings)
+        bad_uav = -1
+        for i in range(self.n):
+            qa, va = self.I[i, 0], self.I[i, 1]
+            if not (np.all(np.isfinite(self.data.qpos[qa:qa + 7]))
+                    and np.all(np.isfinite(self.data.qvel[va:va + 6]))
+                    and np.all(np.isfinite(self.X[i, X_U:X_U + 8]))):  # commands, rotor speeds
+                bad_uav = i
+                break
+        if bad_uav < 0 and new.size == 0:
+            return
+        t = self._k * self.timing.physics_dt
+        names = [mujoco.mjtWarning(j).name for j in new]
+        for j in new:
+            w = mujoco.mjtWarning(j)
+            info = int(self.data.warning[j].lastinfo)
+            if w == mujoco.mjtWarning.mjWARN_BADQPOS:
+                owners = np.flatnonzero((self.I[:, 0] <= info) & (info < self.I[:, 0] + 7))
+            elif w in (mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC):
+                owners = np.flatnonzero((self.I[:, 1] <= info) & (info < self.I[:, 1] + 6))
+            else:
+                owners = np.array([], dtype=int)
+            if owners.size and bad_uav < 0:
+                bad_uav = int(owners[0])
+            if w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                     mujoco.mjtWarning.mjWARN_BADQACC):
+                t -= float(self.data.time)  # MuJoCo restarted its clock at the reset
+        who = f"uav{bad_uav}" if bad_uav >= 0 else "the world"
+        self._warnings = counts
+        raise SimulationUnstable(
+            f"unstable physics at t={t:.3f} s in {who}: {', '.join(names) or 'non-finite state'}")
+
+    # ------------------------------------------------------------------------- read-outs
+    def positions(self) -> np.ndarray:
+        """(n, 3) float64, m, world ENU."""
+        qa = self.I[:, layout.I_QPOS]
+        return np.stack([self.data.qpos[a:a + 3] for a in qa])
+
+    def velocities(self) -> np.ndarray:
+        """(n, 3) float64, m/s, world ENU."""
+        va = self.I[:, layout.I_QVEL]
+        return np.stack([self.data.qvel[a:a + 3] for a in va])
+
+    def body_rates(self) -> np.ndarray:
+        """(n, 3) float64, rad/s, body FLU."""
+        va = self.I[:, layout.I_QVEL]
+        return np.stack([self.data.qvel[a + 3:a + 6] for a in va])
+
+    def yaws(self) -> np.ndarray:
+        """(n,) float64, rad, ENU heading (from east, counter-clockwise)."""
+        qa = self.I[:, layout.I_QPOS]
+        out = np.empty(self.n)
+        for i, a in enumerate(qa):
+            w, x, y, z = self.data.qpos[a + 3:a + 7]
+            out[i] = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return out
+
+    def contacts(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per UAV: (touching another UAV, touching the world), (n,) bool each."""
+        uav_uav = np.zeros(self.n, dtype=bool)
+        uav_world = np.zeros(self.n, dtype=bool)
+        for c in self.data.contact[: self.data.ncon]:
+            a, b = self.geom_uav[c.geom1], self.geom_uav[c.geom2]
+            if a >= 0 and b >= 0 and a != b:
+                uav_uav[a] = uav_uav[b] = True
+            elif a >= 0 and b < 0:
+                uav_world[a] = True
+            elif b >= 0 and a < 0:
+                uav_world[b] = True
+        return uav_uav, uav_world

@@ -1,0 +1,68 @@
+"""The PettingZoo Parallel env: API conformance, layout, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+from cacda_bench import parallel_env
+from cacda_bench.errors import UserInputError
+from cacda_bench.task.reward import RewardConfig, collision_term, reward_terms
+
+
+@pytest.mark.parametrize("scene", ["hover", "hover6"])
+def test_pettingzoo_parallel_api(scene: str) -> None:
+    parallel_api_test(parallel_env(scene, max_steps=20), num_cycles=30)
+
+
+def test_observation_layout_and_infos() -> None:
+    env = parallel_env("hover6")
+    obs, infos = env.reset(seed=1)
+    o = obs["uav0"]
+    assert o["lidar"].shape == (3, 512) and np.all(o["lidar"] == 5.0)
+    assert o["goal"].shape == o["neighbor"].shape == o["velocity"].shape == (2,)
+    assert o["goal"] == pytest.approx([12.0, 0.0], abs=1e-4)  # 12 m straight ahead
+    assert np.linalg.norm(o["neighbor"]) == pytest.approx(6.0, abs=1e-3)
+    i = infos["uav0"]
+    assert i["position"].shape == (3,) and i["velocity"].shape == (3,)
+    assert i["position"][2] == pytest.approx(2.0)
+    assert {"yaw", "collided", "uav_uav", "uav_obstacle"} <= set(i)
+
+
+def test_flies_forward_under_actions() -> None:
+    env = parallel_env("hover", height_noise_std=0.0)
+    env.reset(seed=0)
+    for _ in range(30):
+        obs, rew, term, trunc, info = env.step({"uav0": np.array([1.0, 0.0])})
+    assert info["uav0"]["position"][0] > 1.5
+    assert obs["uav0"]["velocity"][0] > 0.8
+
+
+@pytest.mark.parametrize("bad", [np.array([np.nan, 0.0]), np.array([1.0]), np.array([0.5, np.inf])])
+def test_bad_actions_are_refused_with_the_agent_named(bad: np.ndarray) -> None:
+    env = parallel_env("hover")
+    env.reset(seed=0)
+    with pytest.raises(UserInputError, match="uav0"):
+        env.step({"uav0": bad})
+
+
+def test_unknown_scene_lists_known_ones() -> None:
+    with pytest.raises(UserInputError, match="unknown scene 'nowhere'.*hover"):
+        parallel_env("nowhere")
+
+
+def test_reward_is_the_sum_of_its_named_terms() -> None:
+    cfg = RewardConfig()
+    terms = reward_terms(10.0, 9.9, 3.0, 2.9, np.inf, 0.8, cfg)
+    assert set(terms) == {"goal", "collision", "angular"}
+    assert terms["goal"] == pytest.approx(2.5 * 0.1)
+    assert terms["angular"] == pytest.approx(-0.1 * 0.2)
+    assert sum(terms.values()) == terms["goal"] + terms["collision"] + terms["angular"]
+
+
+def test_closing_in_on_a_neighbour_is_penalised() -> None:
+    cfg = RewardConfig()
+    assert collision_term(3.0, 2.8, np.inf, cfg) < 0.0  # approaching
+    assert collision_term(2.8, 3.0, np.inf, cfg) > 0.0  # separating
+    assert collision_term(1.2, 0.9, np.inf, cfg) == cfg.R_c
