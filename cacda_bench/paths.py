@@ -19,7 +19,8 @@ def _data_root(name: str) -> Path:
     checkout = _PKG.parent / name
     if checkout.is_dir():
         return checkout
-    raise FileNotFoundError(f"cacda_bench data folder {name!r} not found (looked in {installed} and {checkout})")
+    raise FileNotFoundError(
+        f"cacda_bench data folder {name!r} not found (looked in {installed} and {checkout})")
 
 
 def assets_dir() -> Path:

@@ -48,7 +48,7 @@ def test_bad_actions_are_refused_with_the_agent_named(bad: np.ndarray) -> None:
 
 
 def test_unknown_scene_lists_known_ones() -> None:
-    with pytest.raises(UserInputError, match="unknown scene 'nowhere'.*hover"):
+    with pytest.raises(UserInputError, match=r"unknown scene 'nowhere'.*hover"):
         parallel_env("nowhere")
 
 

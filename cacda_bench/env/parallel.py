@@ -41,7 +41,7 @@ def parallel_env(scene: str = "hover", **kwargs: Any) -> CacdaParallelEnv:
     return CacdaParallelEnv(scene=scene, **kwargs)
 
 
-class CacdaParallelEnv(ParallelEnv):  # type: ignore[misc]
+class CacdaParallelEnv(ParallelEnv):
     """Args:
         scene: scene name or path. vehicle: asset override.
         policy_dt: policy period, s (0.1, the paper's).

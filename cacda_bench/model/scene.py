@@ -108,7 +108,7 @@ class _Validator:
             value = float(value)
         if not isinstance(value, kind) or isinstance(value, bool):
             raise self.fail(node, field, f"expected a {kind.__name__}, got {node.value!r}")
-        if kind is float and not math.isfinite(value):
+        if isinstance(value, float) and not math.isfinite(value):
             raise self.fail(node, field, f"{value} is not finite")
         return value
 

@@ -25,7 +25,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from cacda_bench.errors import SimulationUnstable, UserInputError
+from cacda_bench.errors import SimulationUnstable
 from cacda_bench.frames import vec_enu_to_ned, yaw_enu_to_ned
 from cacda_bench.model.builder import GRAVITY, build_spec, uav_prefix
 from cacda_bench.model.scene import SceneSpec, load_scene
