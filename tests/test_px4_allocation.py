@@ -62,3 +62,39 @@ def test_yaw_is_given_up_first_at_full_thrust(iris_alloc) -> None:
     assert np.all(u <= 1.0)
     assert un[2] > 0.0  # yaw could not be delivered: flagged for the rate loop's anti-windup
     assert un[0] == pytest.approx(0.0, abs=1e-9) and un[1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_effectiveness_quadrotor_x_matches_px4_test() -> None:
+    """ActuatorEffectivenessRotorsTest.QuadrotorX."""
+    from cacda_bench.px4.allocation import rotor_effectiveness
+
+    pos = np.array([[1, 1, 0], [-1, -1, 0], [1, -1, 0], [-1, 1, 0]], dtype=float)
+    E = rotor_effectiveness(pos, np.ones(4), np.array([0.05, 0.05, -0.05, -0.05]))
+    expected = np.array([
+        [-1.0, 1.0, 1.0, -1.0],
+        [1.0, -1.0, 1.0, -1.0],
+        [0.05, 0.05, -0.05, -0.05],
+        [0, 0, 0, 0],
+        [0, 0, 0, 0],
+        [-1.0, -1.0, -1.0, -1.0],
+    ])
+    assert E == pytest.approx(expected, abs=1e-12)
+
+
+def test_effectiveness_hexarotor_x_matches_px4_test() -> None:
+    """ActuatorEffectivenessRotorsTest.HexarotorX."""
+    from cacda_bench.px4.allocation import rotor_effectiveness
+
+    pos = np.array([[0, .5, 0], [0, -.5, 0], [.43, -.25, 0], [-.43, .25, 0], [.43, .25, 0],
+                    [-.43, -.25, 0]])
+    km = np.array([-0.05, 0.05, -0.05, 0.05, 0.05, -0.05])
+    E = rotor_effectiveness(pos, np.ones(6), km)
+    expected = np.array([
+        [-0.5, 0.5, 0.25, -0.25, -0.25, 0.25],
+        [0.0, 0.0, 0.43, -0.43, 0.43, -0.43],
+        [-0.05, 0.05, -0.05, 0.05, 0.05, -0.05],
+        [0] * 6,
+        [0] * 6,
+        [-1.0] * 6,
+    ])
+    assert E == pytest.approx(expected, abs=1e-12)
