@@ -20,10 +20,11 @@ def test_observation_layout_and_infos() -> None:
     env = parallel_env("hover6")
     obs, infos = env.reset(seed=1)
     o = obs["uav0"]
-    assert o["lidar"].shape == (3, 512) and np.all(o["lidar"] == 5.0)
+    assert o["lidar"].shape == (3, 512) and o["lidar"].dtype == np.float32
+    assert np.all((o["lidar"] > 0.0) & (o["lidar"] <= 5.0))
     assert o["goal"].shape == o["neighbor"].shape == o["velocity"].shape == (2,)
-    assert o["goal"] == pytest.approx([12.0, 0.0], abs=1e-4)  # 12 m straight ahead
-    assert np.linalg.norm(o["neighbor"]) == pytest.approx(6.0, abs=1e-3)
+    assert o["goal"] == pytest.approx([12.0, 0.0], abs=5e-3)  # 12 m ahead; mocap noise is 1 mm
+    assert np.linalg.norm(o["neighbor"]) == pytest.approx(6.0, abs=0.01)  # 1 mm mocap noise each
     i = infos["uav0"]
     assert i["position"].shape == (3,) and i["velocity"].shape == (3,)
     assert i["position"][2] == pytest.approx(2.0)
@@ -31,7 +32,9 @@ def test_observation_layout_and_infos() -> None:
 
 
 def test_flies_forward_under_actions() -> None:
-    env = parallel_env("hover", height_noise_std=0.0)
+    from cacda_bench.sim.bench import BenchConfig
+
+    env = parallel_env("hover", config=BenchConfig(height_noise_std=0.0))
     env.reset(seed=0)
     for _ in range(30):
         obs, rew, term, trunc, info = env.step({"uav0": np.array([1.0, 0.0])})
@@ -48,7 +51,7 @@ def test_bad_actions_are_refused_with_the_agent_named(bad: np.ndarray) -> None:
 
 
 def test_unknown_scene_lists_known_ones() -> None:
-    with pytest.raises(UserInputError, match=r"unknown scene 'nowhere'.*hover"):
+    with pytest.raises(UserInputError, match=r"unknown scene 'nowhere'.*scene2"):
         parallel_env("nowhere")
 
 

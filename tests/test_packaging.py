@@ -22,5 +22,6 @@ def test_wheel_ships_assets_and_scenes(tmp_path: Path) -> None:
     for asset in ("iris", "f450"):
         for f in (f"{asset}.xml", "airframe.params", "README.md"):
             assert f"cacda_bench/_data/assets/{asset}/{f}" in names
-    assert "cacda_bench/_data/scenes/hover.yaml" in names
+    assert "cacda_bench/_data/scenes/hover_v1.yaml" in names
+    assert "cacda_bench/_data/assets/ust05lx/ust05lx.xml" in names
     assert "cacda_bench/py.typed" in names

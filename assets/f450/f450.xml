@@ -4,6 +4,8 @@
   Datasheet values where they exist, stated estimates where not: README.md says which is which.
 -->
 <mujoco model="f450">
+  <!-- one body per vehicle: rotors and payload weld into base_link, so sensors exclude it -->
+  <compiler fusestatic="true"/>
   <custom>
     <numeric name="motor_constant" data="8.25e-06"/>
     <numeric name="moment_constant" data="0.016"/>
@@ -43,7 +45,8 @@
       <geom name="arm_front_left" class="visual" type="capsule" fromto="0 0 0 0.159 0.159 0" size="0.015" rgba="0.9 0.1 0.1 1"/>
       <geom name="arm_rear_right" class="visual" type="capsule" fromto="0 0 0 -0.159 -0.159 0" size="0.015" rgba="0.9 0.9 0.9 1"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
-      <body name="lidar_mount" pos="0 0 0.07">
+      <site name="lidar_mount" pos="0 0 0.07" size="0.01"/>
+      <body name="lidar_mass" pos="0 0 0.07">
         <!-- Hokuyo UST-05LX: 130 g, 50 x 50 x 70 mm (datasheet) -->
         <inertial pos="0 0 0" mass="0.13" diaginertia="8.0e-05 8.0e-05 5.4e-05"/>
         <geom class="visual" type="box" size="0.025 0.025 0.035" rgba="0.1 0.1 0.1 1"/>

@@ -5,6 +5,8 @@
   rotor drag, the command mapping) is plant code (cacda_bench/plant) reading the numerics below.
 -->
 <mujoco model="iris">
+  <!-- one body per vehicle: rotors and payload weld into base_link, so sensors exclude it -->
+  <compiler fusestatic="true"/>
   <custom>
     <numeric name="motor_constant" data="5.84e-06"/>
     <numeric name="moment_constant" data="0.06"/>
@@ -41,6 +43,7 @@
       <geom name="arm_front_left" class="visual" type="capsule" fromto="0 0 0 0.13 0.22 0.015" size="0.012" rgba="0.25 0.25 0.25 1"/>
       <geom name="arm_rear_right" class="visual" type="capsule" fromto="0 0 0 -0.13 -0.2 0.015" size="0.012" rgba="0.25 0.25 0.25 1"/>
       <site name="imu" pos="0 0 0" size="0.01"/>
+      <site name="lidar_mount" pos="0 0 0.03" size="0.01"/>
       <body name="imu_link">
         <inertial pos="0 0 0" mass="0.015" diaginertia="1e-05 1e-05 1e-05"/>
       </body>

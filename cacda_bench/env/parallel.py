@@ -1,13 +1,14 @@
-"""A PettingZoo Parallel env over `Sim`: the paper's task, flown through the offboard path.
+"""A PettingZoo Parallel env over `Bench`: the paper's task, flown through the offboard path.
 
-Each policy step (0.1 s by default): for every offboard tick in it, each agent's action
-[vx, wz] plus the height PID's vz (from the altitude read with §4.1's N(0, σ_h) noise) goes out as
-MAVROS's body-frame SET_POSITION_TARGET_LOCAL_NED; then the physics and the PX4 cascade run.
+Each step holds every active agent's action [vx, wz] (eq. 6) for one policy period (0.1 s): the
+bench streams it with the height PID's vz as MAVROS's body-frame setpoint into the emulated PX4
+cascade, casts the LiDAR, runs the neighbour communication and counts collision events.
 
-Agents: `uav0` ... `uav{n-1}`. An agent that arrives (‖p − g‖ < d_g) or collides (a MuJoCo
-contact with another UAV or with the world) terminates and leaves `agents`; its vehicle keeps
-receiving zero-velocity setpoints and hovers in place (Long et al.'s robots stop likewise).
-Truncation at `max_steps`. Reset: `Sim`'s reset state (airborne at the scene altitude, hovering).
+Agents: `uav0` ... `uav{n-1}`. An agent terminates when it arrives (‖p − g‖ < d_g) and is then
+removed from `agents`; its vehicle hovers at the goal and keeps broadcasting. Collisions (eq. 9
+events) are penalised with R_c and flagged in `infos` but do not terminate: UAVs fly on after a
+collision, as in the paper's evaluation (ANC > 1). All agents truncate at `max_steps` or at the
+scene's time limit. Reset: `Sim`'s reset state (airborne at the scene altitude, hovering).
 """
 
 from __future__ import annotations
@@ -20,19 +21,9 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.offboard.height_pid import HeightPid, HeightPidGains
-from cacda_bench.offboard.mavros import body_velocity_setpoint
-from cacda_bench.sim.timing import Timing
+from cacda_bench.sim.bench import Bench, BenchConfig
 from cacda_bench.sim.world import Sim
-from cacda_bench.task.observation import (
-    ACTION_HIGH,
-    ACTION_LOW,
-    LIDAR_BEAMS,
-    LIDAR_FRAMES,
-    LIDAR_RANGE,
-    OBSERVATION_LAYOUT,
-    to_body,
-)
+from cacda_bench.task.observation import ACTION_HIGH, ACTION_LOW, OBSERVATION_LAYOUT
 from cacda_bench.task.reward import RewardConfig, reward_terms
 
 
@@ -43,44 +34,39 @@ def parallel_env(scene: str = "hover", **kwargs: Any) -> CacdaParallelEnv:
 
 class CacdaParallelEnv(ParallelEnv):
     """Args:
-        scene: scene name or path. vehicle: asset override.
-        policy_dt: policy period, s (0.1, the paper's).
-        max_steps: policy steps before truncation.
-        height_noise_std: σ_h of the altitude the height PID reads, m (§4.1: 0.1).
-        height_gains: the height PID's gains.
+        scene: scene name, id or path. vehicle: asset override.
+        config: the bench's configuration (timing, LiDAR, communication, positioning, height
+            noise σ_h = 0.1 m as §4.1, height PID gains).
+        max_steps: policy steps before truncation (default: the scene's time limit).
         params, params_file: PX4 parameter overrides / a QGroundControl `.params` file.
+        reward: Table 1's values.
     """
 
     metadata = {"name": "cacda_v1", "render_modes": []}
 
-    def __init__(self, scene: str = "hover", *, vehicle: str | None = None, policy_dt: float = 0.1,
-                 max_steps: int = 1000, height_noise_std: float = 0.1,
-                 height_gains: HeightPidGains | None = None, params: dict[str, float] | None = None,
-                 params_file: str | None = None, reward: RewardConfig | None = None):
-        if max_steps < 1:
+    def __init__(self, scene: str = "hover", *, vehicle: str | None = None,
+                 config: BenchConfig | None = None, max_steps: int | None = None,
+                 params: dict[str, float] | None = None, params_file: str | None = None,
+                 reward: RewardConfig | None = None):
+        self.bench = Bench(scene, config, vehicle=vehicle, params=params, params_file=params_file)
+        cfg = self.bench.config
+        limit = round(self.bench.scene.time_limit / cfg.timing.policy_dt)
+        self.max_steps = limit if max_steps is None else max_steps
+        if self.max_steps < 1:
             raise UserInputError(f"max_steps must be >= 1, got {max_steps}")
-        if not height_noise_std >= 0.0:
-            raise UserInputError(f"height_noise_std must be >= 0 m, got {height_noise_std}")
-        self.sim = Sim(scene, vehicle=vehicle, params=params, params_file=params_file,
-                       timing=Timing(policy_dt=policy_dt))
-        self.max_steps = max_steps
-        self.height_noise_std = height_noise_std
         self.reward_cfg = reward or RewardConfig()
-        self._height_gains = height_gains or HeightPidGains()
-        n = self.sim.n
-        self.possible_agents = [f"uav{i}" for i in range(n)]
+        self.possible_agents = [f"uav{i}" for i in range(self.bench.n)]
         self.agents: list[str] = []
         self._obs_space = gymnasium.spaces.Dict({
             f.name: gymnasium.spaces.Box(f.low, f.high, f.shape, dtype=np.float32)
             for f in OBSERVATION_LAYOUT
         })
         self._act_space = gymnasium.spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
-        self._goals = np.array([u.goal for u in self.sim.scene.uavs])
-        self._rng = np.random.default_rng()
-        self._pids = [HeightPid(self._height_gains) for _ in range(n)]
-        self._actions = np.zeros((n, 2))
-        self._lidar = np.full((n, LIDAR_FRAMES, LIDAR_BEAMS), LIDAR_RANGE, dtype=np.float32)
         self._t = 0
+
+    @property
+    def sim(self) -> Sim:
+        return self.bench.sim
 
     def observation_space(self, agent: str) -> gymnasium.spaces.Dict:
         return self._obs_space
@@ -91,64 +77,54 @@ class CacdaParallelEnv(ParallelEnv):
     # ----------------------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: dict | None = None
               ) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, dict[str, Any]]]:
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
-        self.sim.reset()
-        for p in self._pids:
-            p.reset()
-        self._actions[:] = 0.0
+        self.bench.reset(0 if seed is None else seed)
         self._t = 0
         self.agents = list(self.possible_agents)
-        self._done = np.zeros(self.sim.n, dtype=bool)
         self._dist = self._goal_dist()
         self._dn = self._neighbor_dist()
-        obs = {a: self._observe(i) for i, a in enumerate(self.possible_agents)}
-        return obs, {a: self._info(i, False, False) for i, a in enumerate(self.possible_agents)}
+        self._seen_events = 0
+        obs = {a: self.bench.observation(i) for i, a in enumerate(self.possible_agents)}
+        return obs, {a: self._info(i, set()) for i, a in enumerate(self.possible_agents)}
 
     def step(self, actions: dict[str, np.ndarray]) -> tuple[dict, dict, dict, dict, dict]:
-        for agent, act in actions.items():
+        b = self.bench
+        act = b.actions.copy()
+        for agent, a_in in actions.items():
             if agent not in self.agents:
                 raise UserInputError(f"action for {agent!r}, which is not an active agent")
-            a = np.asarray(act, dtype=np.float64).reshape(-1)
+            a = np.asarray(a_in, dtype=np.float64).reshape(-1)
             if a.shape != (2,) or not np.all(np.isfinite(a)):
-                raise UserInputError(f"action for {agent}: expected 2 finite numbers [vx, wz], got {act!r}")
-            i = self.possible_agents.index(agent)
-            self._actions[i] = np.clip(a, ACTION_LOW, ACTION_HIGH)
-        timing = self.sim.timing
-        ticks = timing.policy_steps // timing.offboard_steps
-        uu = np.zeros(self.sim.n, dtype=bool)
-        uw = np.zeros(self.sim.n, dtype=bool)
-        for _ in range(ticks):
-            self._send_setpoints(1.0 / timing.offboard_hz)
-            self.sim.advance(timing.offboard_steps)
-            c_uu, c_uw = self.sim.contacts()
-            uu |= c_uu
-            uw |= c_uw
+                raise UserInputError(f"action for {agent}: expected 2 finite numbers [vx, wz], got {a_in!r}")
+            act[self.possible_agents.index(agent)] = np.clip(a, ACTION_LOW, ACTION_HIGH)
+        b.step(act)
         self._t += 1
+        new_events = b.monitor.events[self._seen_events:]
+        self._seen_events = len(b.monitor.events)
+        hit: set[int] = set()
+        for e in new_events:
+            if e.kind in ("uav_uav", "uav_obstacle"):
+                hit.add(e.uav)
+                if e.kind == "uav_uav":
+                    hit.add(e.other)
         dist, dn = self._goal_dist(), self._neighbor_dist()
         obs, rew, term, trunc, info = {}, {}, {}, {}, {}
+        out_of_time = self._t >= self.max_steps or b.time >= b.scene.time_limit - 1e-9
         for agent in self.agents:
             i = self.possible_agents.index(agent)
-            terms = reward_terms(self._dist[i], dist[i], self._dn[i], dn[i], math.inf,
-                                 self._actions[i, 1], self.reward_cfg)
-            if uu[i] or uw[i]:
+            od = b.monitor.obstacle_distances(b.sim.positions()[:, :2], b.sim.dynamic_positions())[i] \
+                if b.monitor.n_obs else np.array([math.inf])
+            terms = reward_terms(self._dist[i], dist[i], self._dn[i], dn[i], float(od.min()),
+                                 act[i, 1], self.reward_cfg)
+            if i in hit:
                 terms["collision"] = self.reward_cfg.R_c
-            arrived = dist[i] < self.reward_cfg.d_g
-            collided = bool(uu[i] or uw[i])
-            obs[agent] = self._observe(i)
+            obs[agent] = b.observation(i)
             rew[agent] = float(sum(terms.values()))
-            term[agent] = bool(arrived or collided)
-            trunc[agent] = self._t >= self.max_steps
-            info[agent] = self._info(i, bool(uu[i]), bool(uw[i]))
+            term[agent] = bool(b.arrived[i])
+            trunc[agent] = bool(out_of_time and not b.arrived[i])
+            info[agent] = self._info(i, hit)
             info[agent]["reward_terms"] = terms
-            info[agent]["arrived"] = bool(arrived)
         self._dist, self._dn = dist, dn
-        for agent in list(self.agents):
-            if term[agent] or trunc[agent]:
-                i = self.possible_agents.index(agent)
-                self._done[i] = True
-                self._actions[i] = 0.0
-                self.agents.remove(agent)
+        self.agents = [a for a in self.agents if not (term[a] or trunc[a])]
         return obs, rew, term, trunc, info
 
     def render(self) -> None:
@@ -158,56 +134,29 @@ class CacdaParallelEnv(ParallelEnv):
         return None
 
     # ----------------------------------------------------------------------------- internals
-    def _send_setpoints(self, dt: float) -> None:
-        pos = self.sim.positions()
-        alt_sp = self.sim.scene.altitude
-        noise = self._rng.normal(0.0, self.height_noise_std, self.sim.n) if self.height_noise_std else \
-            np.zeros(self.sim.n)
-        for i in range(self.sim.n):
-            vz = self._pids[i].update(alt_sp, pos[i, 2] + noise[i], dt)
-            vx, wz = self._actions[i]
-            msg = body_velocity_setpoint(vx, 0.0, vz, wz, target_system=i + 1,
-                                         time_boot_ms=int(self.sim.time * 1000))
-            self.sim.send(i, msg)
-
     def _goal_dist(self) -> np.ndarray:
-        return np.linalg.norm(self.sim.positions()[:, :2] - self._goals, axis=1)
+        return np.linalg.norm(self.bench.sim.positions()[:, :2] - self.bench.goals, axis=1)
 
     def _neighbor_dist(self) -> np.ndarray:
-        p = self.sim.positions()[:, :2]
+        p = self.bench.sim.positions()[:, :2]
         d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=2)
         np.fill_diagonal(d, np.inf)
-        return d.min(axis=1) if self.sim.n > 1 else np.full(1, np.inf)
+        return d.min(axis=1) if self.bench.n > 1 else np.full(1, np.inf)
 
-    def _observe(self, i: int) -> dict[str, np.ndarray]:
-        pos = self.sim.positions()
-        yaw = self.sim.yaws()[i]
-        goal = to_body(self._goals[i] - pos[i, :2], yaw)
-        if self.sim.n > 1:
-            rel = pos[:, :2] - pos[i, :2]
-            d = np.linalg.norm(rel, axis=1)
-            d[i] = np.inf
-            j = int(np.argmin(d))
-            neighbor = to_body(rel[j], yaw)
-        else:
-            neighbor = np.zeros(2)
-        v = self.sim.velocities()[i]
-        forward = math.cos(yaw) * v[0] + math.sin(yaw) * v[1]
-        wz = float(self.sim.body_rates()[i, 2])
+    def _info(self, i: int, hit: set[int]) -> dict[str, Any]:
+        sim = self.bench.sim
+        uu, uw = sim.contacts()
         return {
-            "lidar": self._lidar[i].copy(),
-            "goal": goal.astype(np.float32),
-            "neighbor": neighbor.astype(np.float32),
-            "velocity": np.array([forward, wz], dtype=np.float32),
-        }
-
-    def _info(self, i: int, uav_uav: bool, uav_world: bool) -> dict[str, Any]:
-        return {
-            "position": self.sim.positions()[i].copy(),
-            "velocity": self.sim.velocities()[i].copy(),
-            "yaw": float(self.sim.yaws()[i]),
-            "collided": uav_uav or uav_world,
-            "uav_uav": uav_uav,
-            "uav_obstacle": uav_world,
-            "mode": self.sim.mode(i),
+            "position": sim.positions()[i].copy(),
+            "velocity": sim.velocities()[i].copy(),
+            "yaw": float(sim.yaws()[i]),
+            "collided": i in hit,
+            "uav_uav": any(e.kind == "uav_uav" and i in (e.uav, e.other)
+                           for e in self.bench.monitor.events[-20:]) and i in hit,
+            "uav_obstacle": any(e.kind == "uav_obstacle" and e.uav == i
+                                for e in self.bench.monitor.events[-20:]) and i in hit,
+            "contact_uav": bool(uu[i]),
+            "contact_world": bool(uw[i]),
+            "arrived": bool(self.bench.arrived[i]),
+            "mode": sim.mode(i),
         }

@@ -1,32 +1,52 @@
-"""Scene files (`scenes/<name>.yaml`): validated against a schema whose errors name the file, the
-line and the field.
+"""Scene files (`scenes/<name>_v<version>.yaml`), validated against a schema whose errors name the
+file, the line and the field.
 
-Schema (version 1), all positions in world metres, ENU (x east, y north, z up):
+Names carry a version: `scene2` resolves to the newest `scene2_v*.yaml`, `scene2_v1` to that file.
+A change of behaviour is a new file with a new version; old versions stay loadable.
 
-    name: str               # must equal the file name
-    version: int            # bumped whenever behaviour changes
+Schema, all positions in world metres, ENU (x east, y north, z up):
+
+    name: str                 # the file is <name>_v<version>.yaml
+    version: int
     description: str
-    provenance: str         # what comes from the paper, what is reconstructed, and why
-    vehicle: str            # an asset in assets/
-    altitude: float > 0     # flight altitude, m (the height PID's setpoint)
-    uavs:                   # one entry per UAV, index = agent id
+    provenance: str           # what comes from the paper, what is reconstructed, and why
+    vehicle: str              # an asset in assets/
+    altitude: float > 0       # flight altitude, m (the height PID's setpoint)
+    time_limit: float > 0     # s; UAVs not arrived by then are reported as not arrived
+    uavs:                     # index = agent id
       - start: [x, y]
         goal: [x, y]
-        yaw: float          # optional, deg ENU (from east, counter-clockwise); default: towards goal
-    obstacles: []           # footprints extruded to a height (the sensing issue fills these in)
+        yaw: float            # optional, deg ENU; default: towards the goal
+    obstacles:                # static footprints extruded from the ground to `height`
+      - {circle: {center: [x, y], radius: r}, height: h}
+      - {polygon: [[x, y], ...], height: h}          # convex, counter-clockwise
+    dynamic_obstacles:        # move from `start` towards `end` at `speed` from t = 0, then stop
+      - {circle: {radius: r}, start: [x, y], end: [x, y], speed: v, height: h}
+
+Checks beyond types: starts at least 2 R_s = 1 m apart (the paper's collision distance), and no
+start or goal within R_s = 0.5 m of a static obstacle.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from cacda_bench.errors import UserInputError
+from cacda_bench.model.geometry import Circle, Footprint, Polygon, is_convex_ccw
 from cacda_bench.paths import scenes_dir
+
+MIN_START_SEPARATION = 1.0  # m, 2 R_s (paper eq. 9)
+MIN_OBSTACLE_CLEARANCE = 0.5  # m, R_s
+
+__all__ = ["Circle", "DynamicObstacle", "Footprint", "Obstacle", "Polygon", "SceneSpec", "UavSpec",
+           "available_scenes", "load_scene"]
 
 
 @dataclass(frozen=True)
@@ -37,6 +57,38 @@ class UavSpec:
 
 
 @dataclass(frozen=True)
+class Obstacle:
+    shape: Footprint
+    height: float  # m
+
+
+@dataclass(frozen=True)
+class DynamicObstacle:
+    """Moves from start towards end at `speed` from t = 0 and stops at end."""
+
+    shape: Footprint  # footprint relative to its own centre
+    start: tuple[float, float]
+    end: tuple[float, float]
+    speed: float  # m/s
+    height: float
+
+    def position(self, t: float) -> np.ndarray:
+        """Centre at time t (s), (2,) m ENU."""
+        s, e = np.asarray(self.start), np.asarray(self.end)
+        length = float(np.linalg.norm(e - s))
+        if length == 0.0:
+            return s.copy()
+        return s + (e - s) * min(1.0, max(0.0, t) * self.speed / length)
+
+    def velocity(self, t: float) -> np.ndarray:
+        s, e = np.asarray(self.start), np.asarray(self.end)
+        length = float(np.linalg.norm(e - s))
+        if length == 0.0 or t * self.speed >= length:
+            return np.zeros(2)
+        return (e - s) / length * self.speed
+
+
+@dataclass(frozen=True)
 class SceneSpec:
     name: str
     version: int
@@ -44,28 +96,54 @@ class SceneSpec:
     provenance: str
     vehicle: str
     altitude: float
+    time_limit: float
     uavs: tuple[UavSpec, ...]
-    path: Path
+    obstacles: tuple[Obstacle, ...] = ()
+    dynamic_obstacles: tuple[DynamicObstacle, ...] = ()
+    path: Path = field(default=Path("."))
 
     @property
     def n_uavs(self) -> int:
         return len(self.uavs)
 
+    @property
+    def id(self) -> str:
+        return f"{self.name}_v{self.version}"
+
+
+_FILE = re.compile(r"^(?P<name>[a-z0-9]+)_v(?P<version>\d+)$")
+
+
+def _versions() -> dict[str, dict[int, Path]]:
+    out: dict[str, dict[int, Path]] = {}
+    for p in scenes_dir().glob("*.yaml"):
+        m = _FILE.match(p.stem)
+        if m:
+            out.setdefault(m["name"], {})[int(m["version"])] = p
+    return out
+
 
 def available_scenes() -> list[str]:
-    return sorted(p.stem for p in scenes_dir().glob("*.yaml"))
+    """Every versioned scene id, e.g. ['hover_v1', 'scene2_v1', ...]."""
+    return sorted(f"{n}_v{v}" for n, vs in _versions().items() for v in vs)
 
 
 def load_scene(name_or_path: str | Path) -> SceneSpec:
-    """Load a scene by name (from `scenes/`) or by path."""
+    """Load a scene by name (`scene2` = newest version), by id (`scene2_v1`) or by path."""
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml"):
         path = p
     else:
-        path = scenes_dir() / f"{name_or_path}.yaml"
-        if not path.is_file():
-            raise UserInputError(
-                f"unknown scene {str(name_or_path)!r}; available: {', '.join(available_scenes())}")
+        versions = _versions()
+        key = str(name_or_path)
+        m = _FILE.match(key)
+        if m and m["name"] in versions and int(m["version"]) in versions[m["name"]]:
+            path = versions[m["name"]][int(m["version"])]
+        elif key in versions:
+            path = versions[key][max(versions[key])]
+        else:
+            known = ", ".join(sorted(versions)) + " (versions: " + ", ".join(available_scenes()) + ")"
+            raise UserInputError(f"unknown scene {key!r}; available: {known}")
     try:
         text = path.read_text()
     except OSError as exc:
@@ -82,8 +160,8 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
 class _Validator:
     """Walks the YAML node tree so every error can name its line."""
 
-    _TOP = {"name", "version", "description", "provenance", "vehicle", "altitude", "uavs",
-            "obstacles"}
+    _TOP = {"name", "version", "description", "provenance", "vehicle", "altitude", "time_limit",
+            "uavs", "obstacles", "dynamic_obstacles"}
 
     def __init__(self, path: Path):
         self.path = path
@@ -92,12 +170,18 @@ class _Validator:
         line = node.start_mark.line + 1 if node is not None else 1
         return UserInputError(f"{self.path}:{line}: field {field!r}: {problem}")
 
-    def mapping(self, node: Any, field: str) -> dict[str, Any]:
+    def mapping(self, node: Any, field: str, allowed: set[str], required: set[str]) -> dict[str, Any]:
         if not isinstance(node, yaml.MappingNode):
             raise self.fail(node, field, "expected a mapping")
         out: dict[str, Any] = {}
         for k, v in node.value:
+            name = f"{field}.{k.value}" if field != "<top>" else k.value
+            if k.value not in allowed:
+                raise self.fail(k, name, f"unknown field; allowed: {', '.join(sorted(allowed))}")
             out[k.value] = v
+        for key in sorted(required - set(out)):
+            name = f"{field}.{key}" if field != "<top>" else key
+            raise self.fail(node, name, "missing")
         return out
 
     def scalar(self, node: Any, field: str, kind: type) -> Any:
@@ -112,51 +196,95 @@ class _Validator:
             raise self.fail(node, field, f"{value} is not finite")
         return value
 
+    def positive(self, node: Any, field: str) -> float:
+        v = self.scalar(node, field, float)
+        if v <= 0.0:
+            raise self.fail(node, field, f"must be > 0, got {v:g}")
+        return float(v)
+
     def point(self, node: Any, field: str) -> tuple[float, float]:
         if not isinstance(node, yaml.SequenceNode) or len(node.value) != 2:
             raise self.fail(node, field, "expected [x, y] in metres")
         x, y = (self.scalar(n, f"{field}[{i}]", float) for i, n in enumerate(node.value))
         return (x, y)
 
+    def sequence(self, node: Any, field: str) -> list[Any]:
+        if not isinstance(node, yaml.SequenceNode):
+            raise self.fail(node, field, "expected a list")
+        return list(node.value)
+
+    def footprint(self, node: Any, f: str, entry: dict[str, Any], centred: bool) -> Footprint:
+        if ("circle" in entry) == ("polygon" in entry):
+            raise self.fail(node, f, "needs exactly one of circle, polygon")
+        if "circle" in entry:
+            c = self.mapping(entry["circle"], f"{f}.circle", {"center", "radius"},
+                             {"radius"} if centred else {"center", "radius"})
+            center = (0.0, 0.0) if centred else self.point(c["center"], f"{f}.circle.center")
+            return Circle(center, self.positive(c["radius"], f"{f}.circle.radius"))
+        pts = self.sequence(entry["polygon"], f"{f}.polygon")
+        verts = tuple(self.point(p, f"{f}.polygon[{i}]") for i, p in enumerate(pts))
+        if not is_convex_ccw(verts):
+            raise self.fail(entry["polygon"], f"{f}.polygon",
+                            "must be a convex polygon with counter-clockwise vertices")
+        poly = Polygon(verts)
+        return poly.centered() if centred else poly
+
     def scene(self, root: Any) -> SceneSpec:
-        top = self.mapping(root, "<top>")
-        for key in top:
-            if key not in self._TOP:
-                raise self.fail(root, key, f"unknown field; allowed: {', '.join(sorted(self._TOP))}")
-        for key in ("name", "version", "vehicle", "altitude", "uavs"):
-            if key not in top:
-                raise self.fail(root, key, "missing")
+        top = self.mapping(root, "<top>", self._TOP, {"name", "version", "vehicle", "altitude",
+                                                      "time_limit", "uavs"})
         name = self.scalar(top["name"], "name", str)
-        if name != self.path.stem:
-            raise self.fail(top["name"], "name", f"{name!r} differs from the file name {self.path.stem!r}")
         version = self.scalar(top["version"], "version", int)
-        altitude = self.scalar(top["altitude"], "altitude", float)
-        if altitude <= 0.0:
-            raise self.fail(top["altitude"], "altitude", "must be > 0 m")
-        uav_nodes = top["uavs"]
-        if not isinstance(uav_nodes, yaml.SequenceNode) or not uav_nodes.value:
-            raise self.fail(uav_nodes, "uavs", "expected a non-empty list")
-        uavs = []
-        for i, un in enumerate(uav_nodes.value):
+        if f"{name}_v{version}" != self.path.stem:
+            raise self.fail(top["version"], "version",
+                            f"name {name!r} version {version} must live in {name}_v{version}.yaml, "
+                            f"not {self.path.name}")
+        altitude = self.positive(top["altitude"], "altitude")
+        time_limit = self.positive(top["time_limit"], "time_limit")
+        uav_nodes = self.sequence(top["uavs"], "uavs")
+        if not uav_nodes:
+            raise self.fail(top["uavs"], "uavs", "expected at least one UAV")
+        uavs: list[UavSpec] = []
+        for i, un in enumerate(uav_nodes):
             f = f"uavs[{i}]"
-            u = self.mapping(un, f)
-            for key in u:
-                if key not in ("start", "goal", "yaw"):
-                    raise self.fail(un, f"{f}.{key}", "unknown field; allowed: start, goal, yaw")
-            if "start" not in u or "goal" not in u:
-                raise self.fail(un, f, "needs start and goal")
-            start = self.point(u["start"], f"{f}.start")
-            goal = self.point(u["goal"], f"{f}.goal")
-            if "yaw" in u:
-                yaw = math.radians(self.scalar(u["yaw"], f"{f}.yaw", float))
+            um = self.mapping(un, f, {"start", "goal", "yaw"}, {"start", "goal"})
+            start = self.point(um["start"], f"{f}.start")
+            goal = self.point(um["goal"], f"{f}.goal")
+            if "yaw" in um:
+                yaw = math.radians(self.scalar(um["yaw"], f"{f}.yaw", float))
             elif start != goal:
                 yaw = math.atan2(goal[1] - start[1], goal[0] - start[0])
             else:
                 yaw = 0.0
+            for j, other in enumerate(uavs):
+                if math.dist(start, other.start) < MIN_START_SEPARATION:
+                    raise self.fail(um["start"], f"{f}.start",
+                                    f"overlaps uavs[{j}].start (closer than {MIN_START_SEPARATION} m)")
             uavs.append(UavSpec(start, goal, yaw))
-        if "obstacles" in top and not (isinstance(top["obstacles"], yaml.SequenceNode)
-                                       and not top["obstacles"].value):
-            raise self.fail(top["obstacles"], "obstacles", "obstacles are not supported by schema v1 yet")
+        obstacles = []
+        for k, on in enumerate(self.sequence(top["obstacles"], "obstacles") if "obstacles" in top else []):
+            f = f"obstacles[{k}]"
+            o = self.mapping(on, f, {"circle", "polygon", "height"}, {"height"})
+            obstacles.append(Obstacle(self.footprint(on, f, o, centred=False),
+                                      self.positive(o["height"], f"{f}.height")))
+        dyn = []
+        for k, dn in enumerate(self.sequence(top["dynamic_obstacles"], "dynamic_obstacles")
+                               if "dynamic_obstacles" in top else []):
+            f = f"dynamic_obstacles[{k}]"
+            o = self.mapping(dn, f, {"circle", "polygon", "height", "start", "end", "speed"},
+                             {"height", "start", "end", "speed"})
+            dyn.append(DynamicObstacle(self.footprint(dn, f, o, centred=True),
+                                       self.point(o["start"], f"{f}.start"),
+                                       self.point(o["end"], f"{f}.end"),
+                                       self.positive(o["speed"], f"{f}.speed"),
+                                       self.positive(o["height"], f"{f}.height")))
+        for i, (un, u) in enumerate(zip(uav_nodes, uavs, strict=True)):
+            umap = {k.value: v for k, v in un.value}
+            for what in ("start", "goal"):
+                p = np.asarray(getattr(u, what))
+                for k, ob in enumerate(obstacles):
+                    if ob.shape.distance(p) < MIN_OBSTACLE_CLEARANCE:
+                        raise self.fail(umap[what], f"uavs[{i}].{what}",
+                                        f"lies within {MIN_OBSTACLE_CLEARANCE} m of obstacles[{k}]")
         return SceneSpec(
             name=name,
             version=version,
@@ -164,6 +292,9 @@ class _Validator:
             provenance=self.scalar(top["provenance"], "provenance", str) if "provenance" in top else "",
             vehicle=self.scalar(top["vehicle"], "vehicle", str),
             altitude=altitude,
+            time_limit=time_limit,
             uavs=tuple(uavs),
+            obstacles=tuple(obstacles),
+            dynamic_obstacles=tuple(dyn),
             path=self.path,
         )

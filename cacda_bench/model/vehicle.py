@@ -69,7 +69,8 @@ class VehicleAsset:
 
 def available_vehicles() -> list[str]:
     root = assets_dir()
-    return sorted(p.name for p in root.iterdir() if (p / f"{p.name}.xml").is_file())
+    return sorted(p.name for p in root.iterdir()
+                  if (p / f"{p.name}.xml").is_file() and (p / "airframe.params").is_file())
 
 
 @cache

@@ -136,11 +136,13 @@ class Sim:
         params: PX4 parameter overrides on top of the defaults and the airframe file.
         params_file: a QGroundControl `.params` file applied last.
         timing: loop rates (checked here).
+        rangefinders: carry the full LiDAR ring of MuJoCo rangefinder sensors (the reference for
+            the batched LiDAR path; slower to step), instead of the case alone.
     """
 
     def __init__(self, scene: str | Path | SceneSpec = "hover", *, vehicle: str | None = None,
                  params: dict[str, float] | None = None, params_file: str | Path | None = None,
-                 timing: Timing | None = None):
+                 timing: Timing | None = None, rangefinders: bool = False):
         self.scene = scene if isinstance(scene, SceneSpec) else load_scene(scene)
         self.vehicle = load_vehicle(vehicle or self.scene.vehicle)
         self.timing = timing or Timing()
@@ -151,7 +153,7 @@ class Sim:
         if params_file is not None:
             px4 = px4.merged_with_file(params_file)
         self.params = px4
-        self.spec = build_spec(self.scene, self.vehicle, self.timing.physics_dt)
+        self.spec = build_spec(self.scene, self.vehicle, self.timing.physics_dt, rangefinders)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.n = self.scene.n_uavs
@@ -183,6 +185,15 @@ class Sim:
         self.geom_uav = np.full(m.ngeom, -1, dtype=np.int64)
         for i, b in enumerate(self.body_ids):
             self.geom_uav[root == b] = i
+        self.dyn_qadr = np.array([m.jnt_qposadr[m.joint(f"dynamic{k}_x").id]
+                                  for k in range(len(self.scene.dynamic_obstacles))], dtype=np.int64)
+        self.dyn_vadr = np.array([m.jnt_dofadr[m.joint(f"dynamic{k}_x").id]
+                                  for k in range(len(self.scene.dynamic_obstacles))], dtype=np.int64)
+        qa, va = self.I[:, layout.I_QPOS], self.I[:, layout.I_QVEL]
+        self._pos_idx = qa[:, None] + np.arange(3)
+        self._quat_idx = qa[:, None] + np.arange(3, 7)
+        self._vel_idx = va[:, None] + np.arange(3)
+        self._rate_idx = va[:, None] + np.arange(3, 6)
         self._qpos, self._qvel = self.data.qpos, self.data.qvel
         self._ctrl, self._xfrc = self.data.ctrl, self.data.xfrc_applied
 
@@ -220,6 +231,11 @@ class Sim:
             rec.last_time = 0.0
             rec.rejected.clear()
             rec.accepted = 0
+        self._dyn_stop_step = []
+        for k, dyn in enumerate(self.scene.dynamic_obstacles):
+            d.qvel[self.dyn_vadr[k]:self.dyn_vadr[k] + 2] = dyn.velocity(0.0)
+            length = float(np.hypot(dyn.end[0] - dyn.start[0], dyn.end[1] - dyn.start[1]))
+            self._dyn_stop_step.append(round(length / dyn.speed / self.timing.physics_dt))
         mujoco.mj_forward(m, d)
         # filters and attitude setpoint start from the reset state, not from zero
         from cacda_bench.px4.cascade import biquad_reset, read_estimates
@@ -293,8 +309,17 @@ class Sim:
                     deadline = self.receivers[i].last_time + loss_t
                     steps_left = math.floor((deadline - self.time) / dt + 1e-9) + 1
                     chunk = max(1, min(chunk, steps_left))
+            for k, stop in enumerate(self._dyn_stop_step):
+                if stop > self._k:
+                    chunk = min(chunk, stop - self._k)
             self._run(chunk)
             n_steps -= chunk
+            for k, stop in enumerate(self._dyn_stop_step):
+                if stop == self._k:  # arrived at its end: stop exactly there
+                    dyn = self.scene.dynamic_obstacles[k]
+                    qa, va = self.dyn_qadr[k], self.dyn_vadr[k]
+                    self.data.qpos[qa:qa + 2] = (dyn.end[0] - dyn.start[0], dyn.end[1] - dyn.start[1])
+                    self.data.qvel[va:va + 2] = 0.0
             for i in range(self.n):
                 if (self.X[i, X_MODE] == MODE_OFFBOARD
                         and self.time - self.receivers[i].last_time > loss_t):
@@ -318,7 +343,7 @@ class Sim:
         self._k = k
 
     def _warning_counts(self) -> np.ndarray:
-        return np.array([w.number for w in self.data.warning])
+        return np.array(self.data.warning.number)
 
     def _check_stable(self) -> None:
         """Raise on a new MuJoCo warning or a non-finite state, naming the UAV and the time.
@@ -327,16 +352,17 @@ class Sim:
         the failure is recovered from our own step count."""
         counts = self._warning_counts()
         new = np.flatnonzero(counts > self._warnings)
+        d = self.data
+        if new.size == 0 and np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() \
+                and np.isfinite(self.X[:, X_U:X_U + 8]).all():  # commands, rotor speeds
+            return
         bad_uav = -1
         for i in range(self.n):
             qa, va = self.I[i, 0], self.I[i, 1]
-            if not (np.all(np.isfinite(self.data.qpos[qa:qa + 7]))
-                    and np.all(np.isfinite(self.data.qvel[va:va + 6]))
-                    and np.all(np.isfinite(self.X[i, X_U:X_U + 8]))):  # commands, rotor speeds
+            if not (np.all(np.isfinite(d.qpos[qa:qa + 7])) and np.all(np.isfinite(d.qvel[va:va + 6]))
+                    and np.all(np.isfinite(self.X[i, X_U:X_U + 8]))):
                 bad_uav = i
                 break
-        if bad_uav < 0 and new.size == 0:
-            return
         t = self._k * self.timing.physics_dt
         names = [mujoco.mjtWarning(j).name for j in new]
         for j in new:
@@ -361,38 +387,41 @@ class Sim:
     # ------------------------------------------------------------------------- read-outs
     def positions(self) -> np.ndarray:
         """(n, 3) float64, m, world ENU."""
-        qa = self.I[:, layout.I_QPOS]
-        return np.stack([self.data.qpos[a:a + 3] for a in qa])
+        return self.data.qpos[self._pos_idx]
 
     def velocities(self) -> np.ndarray:
         """(n, 3) float64, m/s, world ENU."""
-        va = self.I[:, layout.I_QVEL]
-        return np.stack([self.data.qvel[a:a + 3] for a in va])
+        return self.data.qvel[self._vel_idx]
 
     def body_rates(self) -> np.ndarray:
         """(n, 3) float64, rad/s, body FLU."""
-        va = self.I[:, layout.I_QVEL]
-        return np.stack([self.data.qvel[a + 3:a + 6] for a in va])
+        return self.data.qvel[self._rate_idx]
 
     def yaws(self) -> np.ndarray:
         """(n,) float64, rad, ENU heading (from east, counter-clockwise)."""
-        qa = self.I[:, layout.I_QPOS]
-        out = np.empty(self.n)
-        for i, a in enumerate(qa):
-            w, x, y, z = self.data.qpos[a + 3:a + 7]
-            out[i] = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        q = self.data.qpos[self._quat_idx]
+        w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+        return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+    def dynamic_positions(self) -> np.ndarray:
+        """(k, 2) float64, m ENU: centres of the dynamic obstacles."""
+        out = np.empty((len(self.dyn_qadr), 2))
+        for k, dyn in enumerate(self.scene.dynamic_obstacles):
+            qa = self.dyn_qadr[k]
+            out[k] = (dyn.start[0] + self.data.qpos[qa], dyn.start[1] + self.data.qpos[qa + 1])
         return out
 
     def contacts(self) -> tuple[np.ndarray, np.ndarray]:
         """Per UAV: (touching another UAV, touching the world), (n,) bool each."""
         uav_uav = np.zeros(self.n, dtype=bool)
         uav_world = np.zeros(self.n, dtype=bool)
-        for c in self.data.contact[: self.data.ncon]:
-            a, b = self.geom_uav[c.geom1], self.geom_uav[c.geom2]
-            if a >= 0 and b >= 0 and a != b:
-                uav_uav[a] = uav_uav[b] = True
-            elif a >= 0 and b < 0:
-                uav_world[a] = True
-            elif b >= 0 and a < 0:
-                uav_world[b] = True
+        if self.data.ncon == 0:
+            return uav_uav, uav_world
+        g = self.data.contact.geom[: self.data.ncon]
+        a, b = self.geom_uav[g[:, 0]], self.geom_uav[g[:, 1]]
+        both = (a >= 0) & (b >= 0) & (a != b)
+        uav_uav[a[both]] = True
+        uav_uav[b[both]] = True
+        uav_world[a[(a >= 0) & (b < 0)]] = True
+        uav_world[b[(b >= 0) & (a < 0)]] = True
         return uav_uav, uav_world

@@ -7,6 +7,7 @@ provenance: >
   Ours, not the paper's: a minimal one-UAV scene for the cascade's closed-loop tests and the demo.
 vehicle: iris
 altitude: 2.0
+time_limit: 60.0
 uavs:
   - start: [0.0, 0.0]
     goal: [20.0, 0.0]

@@ -8,6 +8,7 @@ provenance: >
   on a 6 m circle); the exact layout of scene 1 comes with the sensing issue.
 vehicle: iris
 altitude: 2.0
+time_limit: 60.0
 uavs:
   - {start: [6.0, 0.0], goal: [-6.0, 0.0]}
   - {start: [3.0, 5.196], goal: [-3.0, -5.196]}

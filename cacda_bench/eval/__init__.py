@@ -1,0 +1,1 @@
+"""Evaluation: metrics (one module for every method), trial runner, CLI, tables and figures."""

@@ -1,0 +1,85 @@
+"""Table 5's metrics and the field's usual companions, computed once for every method alike.
+
+Inputs are a trial's record: the UAVs' horizontal positions sampled at `rate_hz` (world ENU, m),
+their arrival times (NaN if never), the collision events, and the scene's start/goal.
+
+- ANC: eq. 9 collision events (UAV–UAV and UAV–obstacle) per trial;
+- Time: mean arrival time over the UAVs that arrived (arrival: within d_g = 0.5 m of the goal), s;
+- Jerk: mean magnitude of the flown trajectory's jerk, m/s³: positions resampled at 10 Hz (the
+  policy period; PX4's logged local position and MAVROS's pose are of that order), third-order
+  backward differences, averaged over each UAV's samples from start to arrival (or to the end);
+  exact for polynomials up to degree 3;
+- success rate: fraction of UAVs that arrived;
+- minimum separation: smallest UAV–UAV centre distance, m;
+- path-length ratio: flown path length ÷ straight start–goal distance, mean over arrived UAVs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+JERK_RATE_HZ = 10.0
+
+
+@dataclass(frozen=True)
+class TrialMetrics:
+    anc: int
+    uav_uav: int
+    uav_obstacle: int
+    contacts: int
+    time: float  # s, mean over arrived UAVs (NaN if none)
+    jerk: float  # m/s^3
+    success_rate: float
+    min_separation: float  # m
+    path_length_ratio: float
+    arrival_times: tuple[float, ...]  # s per UAV, NaN = not arrived
+
+
+def jerk_series(xy: np.ndarray, rate_hz: float) -> np.ndarray:
+    """Jerk magnitudes (T−3,) of positions (T, 2) sampled at rate_hz, third backward differences."""
+    h = 1.0 / rate_hz
+    j = (xy[3:] - 3.0 * xy[2:-1] + 3.0 * xy[1:-2] - xy[:-3]) / h**3
+    return np.hypot(j[:, 0], j[:, 1])
+
+
+def resample(track: np.ndarray, rate_hz: float, target_hz: float) -> np.ndarray:
+    step = rate_hz / target_hz
+    k = round(step)
+    if abs(k - step) > 1e-9 or k < 1:
+        raise ValueError(f"sample rate {rate_hz} Hz is not a whole multiple of {target_hz} Hz")
+    return track[::k]
+
+
+def trial_metrics(tracks: np.ndarray, rate_hz: float, arrival_times: np.ndarray,
+                  starts: np.ndarray, goals: np.ndarray, uav_uav: int, uav_obstacle: int,
+                  contacts: int, min_separation: float) -> TrialMetrics:
+    """tracks (T, n, 2) m at rate_hz from t = 0; arrival_times (n,) s or NaN."""
+    n = tracks.shape[1]
+    arrived = np.isfinite(arrival_times)
+    jerks = []
+    ratios = []
+    for i in range(n):
+        end = len(tracks)
+        if arrived[i]:
+            end = min(end, round(float(arrival_times[i]) * rate_hz) + 1)
+        tr = resample(tracks[:end, i], rate_hz, JERK_RATE_HZ)
+        if len(tr) >= 4:
+            jerks.append(jerk_series(tr, JERK_RATE_HZ))
+        if arrived[i]:
+            length = float(np.sum(np.hypot(*np.diff(tracks[:end, i], axis=0).T)))
+            ratios.append(length / float(np.linalg.norm(goals[i] - starts[i])))
+    jerk = float(np.mean(np.concatenate(jerks))) if jerks else float("nan")
+    return TrialMetrics(
+        anc=uav_uav + uav_obstacle,
+        uav_uav=uav_uav,
+        uav_obstacle=uav_obstacle,
+        contacts=contacts,
+        time=float(np.mean(arrival_times[arrived])) if arrived.any() else float("nan"),
+        jerk=jerk,
+        success_rate=float(np.mean(arrived)),
+        min_separation=float(min_separation),
+        path_length_ratio=float(np.mean(ratios)) if ratios else float("nan"),
+        arrival_times=tuple(float(a) for a in arrival_times),
+    )

@@ -1,0 +1,1 @@
+"""Sensors: the UST-05LX LiDAR ring, positioning noise, nearest-neighbour communication."""

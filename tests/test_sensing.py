@@ -1,0 +1,206 @@
+"""LiDAR, communication, collision events and metrics: analytic cases and equivalences."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from cacda_bench.eval.metrics import jerk_series, trial_metrics
+from cacda_bench.model.scene import available_scenes, load_scene
+from cacda_bench.sensors.comm import CommConfig, NeighborComm
+from cacda_bench.sensors.lidar import DECIMATION, RAW_BEAMS, Lidar, beam_angles, policy_beam_angles
+from cacda_bench.sim.bench import Bench, BenchConfig
+from cacda_bench.sim.collisions import CollisionMonitor
+from cacda_bench.sim.world import Sim
+from tests.conftest import fly
+
+ANALYTIC = """name: probe
+version: 1
+vehicle: iris
+altitude: 2.0
+time_limit: 10.0
+uavs:
+  - {start: [0.0, 0.0], goal: [1.0, 0.0], yaw: 0.0}
+obstacles:
+  - {polygon: [[4.0, -2.0], [4.4, -2.0], [4.4, 2.0], [4.0, 2.0]], height: 3.0}
+  - {circle: {center: [0.0, 3.0], radius: 0.5}, height: 3.0}
+"""
+
+
+def _scan(sim: Sim) -> np.ndarray:
+    lidar = Lidar(sim.model, sim.vehicle, sim.n)
+    mujoco.mj_kinematics(sim.model, sim.data)
+    return lidar.readings(lidar.raw(sim.data), None)
+
+
+def test_lidar_reads_analytic_distances_to_a_wall_and_a_cylinder(tmp_path: Path) -> None:
+    f = tmp_path / "probe_v1.yaml"
+    f.write_text(ANALYTIC)
+    sim = Sim(load_scene(f))
+    r = _scan(sim)[0].astype(float)
+    th = beam_angles()
+    wall = np.abs(th) < math.atan2(2.0, 4.0) - 1e-3
+    assert r[wall] == pytest.approx(4.0 / np.cos(th[wall]), abs=1e-5)  # float32 readings
+    # cylinder at distance 3 on the left: t = d cos(a) - sqrt(r^2 - d^2 sin^2(a)), a = th - 90 deg
+    a = th - math.pi / 2
+    hit = (np.abs(3.0 * np.sin(a)) < 0.5 - 1e-3) & (np.cos(a) > 0.0)
+    expected = 3.0 * np.cos(a[hit]) - np.sqrt(0.25 - (3.0 * np.sin(a[hit])) ** 2)
+    assert r[hit] == pytest.approx(expected, abs=1e-5)
+    assert np.all(r[~(wall | hit) & (np.abs(th) > 0.6) & (np.abs(a) > 0.3)] == 5.0)
+
+
+def test_own_body_is_never_hit() -> None:
+    sim = Sim("hover")
+    assert np.all(_scan(sim) == 5.0)  # an empty world: every beam reads the maximum range
+    fly(sim, lambda t: (1.0, 0.8), 3.0, record_every=25)  # tilted and turning
+    assert np.all(_scan(sim) == 5.0)
+
+
+@pytest.mark.parametrize("name", available_scenes())
+def test_nothing_reads_closer_than_the_nearest_neighbour_hull(name: str) -> None:
+    assert _scan(Sim(name)).min() >= 0.5
+
+
+@pytest.mark.parametrize("name", available_scenes())
+def test_batched_path_equals_the_rangefinders(name: str) -> None:
+    ref, fast = Sim(name, rangefinders=True), Sim(name)
+    for t_end in (0.0, 2.0):
+        if t_end:
+            for s in (ref, fast):
+                fly(s, lambda t: (1.0, 0.4), t_end, record_every=25)
+        assert np.array_equal(ref.data.qpos, fast.data.qpos)
+        lr, lf = Lidar(ref.model, ref.vehicle, ref.n), Lidar(fast.model, fast.vehicle, fast.n)
+        mujoco.mj_kinematics(fast.model, fast.data)
+        rf = lr.rangefinders(ref.data)
+        got = lf.raw(fast.data)
+        # mj_multiRay's cutoff culls whole geoms, so a hit just past 5 m can survive: compare
+        # within range (beyond it both read the maximum)
+        def within(r: np.ndarray) -> np.ndarray:
+            return np.where((r < 0) | (r > 5.0), -1.0, r)
+        assert within(got) == pytest.approx(within(rf), abs=1e-9)
+        assert np.sum(within(rf) > 0) == np.sum(within(got) > 0)
+
+
+def test_downsampling_is_decimation() -> None:
+    assert len(DECIMATION) == 512 and DECIMATION[-1] == RAW_BEAMS - 3
+    assert policy_beam_angles()[0] == pytest.approx(-math.radians(135))
+    assert np.diff(policy_beam_angles()) == pytest.approx(np.full(511, math.radians(270 / 512)))
+
+
+def test_scans_are_due_every_25ms() -> None:
+    b = Bench("hover")
+    steps = b._scan_steps(0, 250)
+    assert len(steps) == 40 and steps[-1] == 250
+    times = np.array(steps) * 0.004
+    assert np.abs(times - 0.025 * np.arange(1, 41)).max() <= 0.002 + 1e-12
+
+
+def test_comm_observes_the_nearest_neighbour_in_the_body_frame() -> None:
+    c = NeighborComm(3)
+    xy = np.array([[0.0, 0.0], [3.0, 4.0], [0.0, -2.0]])
+    rng = np.random.default_rng(0)
+    c.broadcast(0.0, xy, xy, rng)
+    c.deliver(0.0)
+    rel, ok = c.observe(0, xy[0], math.pi / 2)  # facing north: the neighbour south is behind
+    assert ok and rel == pytest.approx([-2.0, 0.0])
+
+
+def test_comm_latency_drop_and_range() -> None:
+    xy = np.array([[0.0, 0.0], [3.0, 0.0]])
+    rng = np.random.default_rng(0)
+    c = NeighborComm(2, CommConfig(latency_s=0.2))
+    c.broadcast(0.0, xy, xy, rng)
+    c.deliver(0.1)
+    assert not c.observe(0, xy[0], 0.0)[1]
+    c.deliver(0.2)
+    assert c.observe(0, xy[0], 0.0)[0] == pytest.approx([3.0, 0.0])
+    lost = NeighborComm(2, CommConfig(drop_prob=1.0))
+    lost.broadcast(0.0, xy, xy, rng)
+    lost.deliver(1.0)
+    assert not lost.observe(0, xy[0], 0.0)[1] and lost.dropped == 2
+    far = NeighborComm(2, CommConfig(range_m=2.0))
+    far.broadcast(0.0, xy, xy, rng)
+    far.deliver(1.0)
+    assert not far.observe(0, xy[0], 0.0)[1]
+
+
+def test_bench_neighbor_observation_matches_true_positions() -> None:
+    b = Bench("scene1")
+    act = np.stack([np.linspace(0.4, 1.0, 6), np.linspace(-0.3, 0.3, 6)], axis=1)  # break symmetry
+    for _ in range(20):
+        b.step(act)
+    pos, yaw = b.sim.positions()[:, :2], b.sim.yaws()
+    for i in range(b.n):
+        rel = pos - pos[i]
+        d = np.hypot(*rel.T)
+        d[i] = np.inf
+        j = int(np.argmin(d))
+        c, s = math.cos(yaw[i]), math.sin(yaw[i])
+        expect = [c * rel[j, 0] + s * rel[j, 1], -s * rel[j, 0] + c * rel[j, 1]]
+        # the broadcast is up to one policy period old (10 Hz) and carries 1 mm mocap noise
+        assert b.observation(i)["neighbor"] == pytest.approx(expect, abs=0.15)
+
+
+def _pass(offset: float, linger: int = 0) -> CollisionMonitor:
+    """Two UAVs approach head-on on parallel lines `offset` apart, at 1 m/s each, 50 Hz."""
+    scene = load_scene("scene1")
+    m = CollisionMonitor(scene)
+    far = np.array([[100.0 + 3 * k, 100.0] for k in range(scene.n_uavs)])
+    xs = list(np.arange(-3.0, 0.0, 0.02)) + [0.0] * linger + list(np.arange(0.0, 3.0, 0.02))
+    for k, x in enumerate(xs):
+        xy = far.copy()
+        xy[0] = (x, 0.0)
+        xy[1] = (-x, offset)
+        m.update(k * 0.02, xy, np.zeros((0, 2)), np.zeros(6, bool), np.zeros(6, bool))
+    return m
+
+
+def test_collision_events_on_constructed_encounters() -> None:
+    assert _pass(1.1).counts()["uav_uav"] == 0
+    assert _pass(0.9).counts()["uav_uav"] == 1
+    assert _pass(0.9, linger=200).counts()["uav_uav"] == 1
+    assert _pass(0.9).min_separation == pytest.approx(0.9)
+
+
+def test_obstacle_events_count_entries() -> None:
+    scene = load_scene("scene2")
+    m = CollisionMonitor(scene)
+    c = np.array(scene.obstacles[1].shape.center)  # disc of radius 0.6
+    far = np.array([[100.0 + 3 * k, 100.0] for k in range(6)])
+    dyn = np.array([[50.0, 50.0]])
+    for k, dx in enumerate([2.0, 1.05, 1.0, 2.0, 1.0]):
+        xy = far.copy()
+        xy[0] = c + np.array([dx, 0.0])
+        m.update(0.02 * k, xy, dyn, np.zeros(6, bool), np.zeros(6, bool))
+    assert m.counts()["uav_obstacle"] == 2  # entered at 1.05 m (0.45 m from the surface), re-entered
+
+
+def test_jerk_of_a_known_polynomial() -> None:
+    t = np.arange(0.0, 5.0, 0.1)
+    xy = np.stack([0.3 * t**3 + t, -0.1 * t**3], axis=1)
+    j = jerk_series(xy, 10.0)
+    assert j == pytest.approx(np.full(len(t) - 3, math.hypot(1.8, 0.6)), rel=1e-8)
+
+
+def test_trial_metrics_report_non_arrivals() -> None:
+    rate = 50.0
+    t = np.arange(0.0, 10.0, 1 / rate)
+    tracks = np.stack([np.stack([t, 0 * t], 1), np.stack([0 * t, 0 * t + 5], 1)], axis=1)
+    m = trial_metrics(tracks, rate, np.array([4.0, np.nan]), np.array([[0.0, 0], [0, 5]]),
+                      np.array([[4.0, 0], [9, 5]]), 1, 0, 0, 5.0)
+    assert m.success_rate == 0.5 and m.time == 4.0 and m.anc == 1
+    assert m.path_length_ratio == pytest.approx(1.0, abs=0.01)
+    assert m.jerk == pytest.approx(0.0, abs=1e-6)
+
+
+def test_full_scan_rate_hands_every_scan_to_listeners() -> None:
+    b = Bench("hover", BenchConfig(full_scan_rate=True))
+    seen: list[float] = []
+    b.scan_listeners.append(lambda t, r: seen.append(t))
+    for _ in range(10):
+        b.step(np.zeros((1, 2)))
+    assert len(seen) == 40
