@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from numba import njit
+
 
 @dataclass(frozen=True)
 class RewardConfig:
@@ -29,27 +31,46 @@ class RewardConfig:
     d_e: float = 5.0  # m
 
 
+@njit(cache=True)
+def goal_term_c(dist_prev: float, dist: float, R_d: float, d_g: float, k_g: float) -> float:
+    """Eq. 8 (compiled; shared by the bench and the 2-D trainer)."""
+    if dist < d_g:
+        return R_d
+    return k_g * (dist_prev - dist)
+
+
+@njit(cache=True)
+def collision_term_c(d_n_prev: float, d_n: float, d_obstacle: float, R_c: float, R_s: float,
+                     d_e: float) -> float:
+    """Eq. 9 with Δd_n = d_n(t−1) − d_n(t) (compiled)."""
+    if d_n <= 2.0 * R_s or d_obstacle <= R_s:
+        return R_c
+    if 2.0 * R_s < d_n < d_e and math.isfinite(d_n_prev):
+        return math.log(d_n / d_e) * (d_n_prev - d_n)
+    return 0.0
+
+
+@njit(cache=True)
+def angular_term_c(w_z: float, k_w: float, w_m: float) -> float:
+    """Eq. 10 (compiled)."""
+    if abs(w_z) > w_m:
+        return -k_w * (abs(w_z) - w_m)
+    return 0.0
+
+
 def goal_term(dist_prev: float, dist: float, cfg: RewardConfig) -> float:
     """Eq. 8."""
-    if dist < cfg.d_g:
-        return cfg.R_d
-    return cfg.k_g * (dist_prev - dist)
+    return goal_term_c(dist_prev, dist, cfg.R_d, cfg.d_g, cfg.k_g)
 
 
 def collision_term(d_n_prev: float, d_n: float, d_obstacle: float, cfg: RewardConfig) -> float:
     """Eq. 9 with Δd_n = d_n(t−1) − d_n(t); distances in m (math.inf when absent)."""
-    if d_n <= 2.0 * cfg.R_s or d_obstacle <= cfg.R_s:
-        return cfg.R_c
-    if 2.0 * cfg.R_s < d_n < cfg.d_e and math.isfinite(d_n_prev):
-        return math.log(d_n / cfg.d_e) * (d_n_prev - d_n)
-    return 0.0
+    return collision_term_c(d_n_prev, d_n, d_obstacle, cfg.R_c, cfg.R_s, cfg.d_e)
 
 
 def angular_term(w_z: float, cfg: RewardConfig) -> float:
     """Eq. 10; w_z the commanded yaw rate, rad/s."""
-    if abs(w_z) > cfg.w_m:
-        return -cfg.k_w * (abs(w_z) - cfg.w_m)
-    return 0.0
+    return angular_term_c(w_z, cfg.k_w, cfg.w_m)
 
 
 def reward_terms(dist_prev: float, dist: float, d_n_prev: float, d_n: float, d_obstacle: float,
@@ -60,3 +81,6 @@ def reward_terms(dist_prev: float, dist: float, d_n_prev: float, d_n: float, d_o
         "collision": collision_term(d_n_prev, d_n, d_obstacle, cfg),
         "angular": angular_term(w_z, cfg),
     }
+
+
+REWARD_TERMS = ("goal", "collision", "angular")

@@ -1,0 +1,87 @@
+"""`python -m cacda_bench.train {cacda-crl,cacda-drl,ppo-nc} [--budget N] [--out DIR] [--resume]`
+
+Trains one method with the paper's PPO (Algorithm 1) in the 2-D simulator; the budget counts
+agent-steps (samples) over all stages. Writes DIR/config.json, DIR/metrics.jsonl (one row per
+iteration), DIR/checkpoint.pt (atomic, every --checkpoint-minutes and at the end or on
+Ctrl-C/SIGTERM), DIR/policy.pt (the final actor) and DIR/curve.png.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from cacda_bench.errors import UserInputError
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m cacda_bench.train", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("method", choices=("cacda-crl", "cacda-drl", "ppo-nc"))
+    ap.add_argument("--budget", type=int, default=2_000_000, help="agent-steps over all stages")
+    ap.add_argument("--out", type=Path, default=None, help="run folder (default runs/train/METHOD)")
+    ap.add_argument("--resume", action="store_true", help="continue exactly from OUT/checkpoint.pt")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--envs", type=int, default=8, help="parallel environments of the scene's 12 UAVs")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (fixed for exact resume)")
+    ap.add_argument("--device", default="cpu", help="cpu (default) or cuda")
+    ap.add_argument("--checkpoint-minutes", type=float, default=5.0)
+    ap.add_argument("--checkpoint-every-iter", type=int, default=0)
+    ap.add_argument("--t-max", type=int, default=8000, help="T_max of Algorithm 1 (Table 2: 8000)")
+    ap.add_argument("--no-bf16", action="store_true", help="float32 updates")
+    ap.add_argument("--quiet", action="store_true")
+    args = ap.parse_args(argv)
+    if args.budget <= 0:
+        print(f"error: --budget must be > 0 samples, got {args.budget}", file=sys.stderr)
+        return 2
+    out = args.out or Path("runs") / "train" / args.method
+    try:
+        return _run(args, out)
+    except UserInputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _run(args: argparse.Namespace, out: Path) -> int:
+    import torch
+
+    from cacda_bench.train.curves import plot_runs
+    from cacda_bench.train.ppo import PPOConfig
+    from cacda_bench.train.trainer import CHECKPOINT, METRICS, TrainConfig, Trainer
+
+    if args.device.startswith("cuda") and not torch.cuda.is_available():
+        raise UserInputError(f"--device {args.device}: no CUDA device is available here")
+    cfg = TrainConfig(method=args.method, budget=args.budget, seed=args.seed, n_envs=args.envs,
+                      threads=args.threads, device=args.device,
+                      checkpoint_every_s=60.0 * args.checkpoint_minutes,
+                      checkpoint_every_iter=args.checkpoint_every_iter,
+                      ppo=PPOConfig(t_max=args.t_max, bf16=not args.no_bf16))
+    if not args.resume and (out / CHECKPOINT).exists():
+        raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "
+                             "another --out")
+    trainer = Trainer(cfg, out)
+    if args.resume:
+        trainer.load(out / CHECKPOINT)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=cfg.budget, initial=trainer.samples, unit="samples", dynamic_ncols=True,
+                   desc=args.method)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.n = min(done, total)
+            bar.refresh()
+
+    trainer.run(progress)
+    if bar is not None:
+        bar.close()
+    if (out / METRICS).exists():
+        plot_runs({args.method: out / METRICS}, out / "curve.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,163 @@
+"""PPO as the paper's Algorithm 1 (Table 2), with the choices the paper leaves open.
+
+Per iteration: collect >= T_max samples with the current policy (all UAVs of all environments:
+centralized training, decentralized execution); GAE (λ, γ); π_old ← π; up to E_π actor epochs
+maximizing  Σ ρ·Â − β·KL(π_old‖π) − ξ·max(0, KL − 2·KL_target)²  (Adam, lr_θ), stopping when
+KL > 4·KL_target; E_v critic epochs on (reward-to-go − V)² (Adam, lr_φ); then β ← α·β if
+KL > β_high·KL_target, β ← β/α if KL < β_low·KL_target.
+
+Our choices where the paper is silent (saved in every run's config):
+- the ξ term is subtracted (a penalty): the printed "+" would reward leaving the trust region;
+- minibatches of 1024 within each epoch (Long et al.'s code uses 512-1024); the KL that
+  drives the early stop and β is the mean over the epoch's minibatches, measured before each
+  minibatch's step, so no extra pass over the batch is needed;
+- advantages normalized over the batch (Long et al.'s code does);
+- the critic's target (line 19) is the discounted reward-to-go within the collected segment,
+  bootstrapped with V(s_T) when the segment ends without a terminal state (the time cap or the
+  end of the batch); arrival and collision are terminal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from cacda_bench.train.network import ActorCritic
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """Table 2, plus our minibatch and precision choices."""
+
+    lam: float = 0.95
+    gamma: float = 0.99
+    t_max: int = 8000
+    epochs_pi: int = 20
+    epochs_v: int = 10
+    beta0: float = 1.0
+    kl_target: float = 15e-4
+    xi: float = 50.0
+    lr_pi: float = 5e-5
+    lr_v: float = 1e-3
+    beta_high: float = 2.0
+    beta_low: float = 0.5
+    alpha: float = 1.5
+    minibatch: int = 1024
+    bf16: bool = True  # autocast the update's passes to bfloat16 on CPUs that have it
+
+
+def gae(rewards: np.ndarray, values: np.ndarray, next_values: np.ndarray, terminal: np.ndarray,
+        cut: np.ndarray, gamma: float, lam: float) -> tuple[np.ndarray, np.ndarray]:
+    """Advantages and reward-to-go targets, vectorized over agents.
+
+    All arrays (T, M) for M agent slots; `next_values[t]` is V(s_{t+1}) for that slot;
+    `terminal` ends an episode (no bootstrap); `cut` ends a segment that is bootstrapped with
+    next_values (time cap, end of batch, or the slot idle afterwards). Slots that did not act
+    at t must have cut = True and reward 0 (their outputs are ignored).
+    Returns (advantages, returns-to-go), both (T, M)."""
+    T = rewards.shape[0]
+    adv = np.zeros_like(rewards)
+    ret = np.zeros_like(rewards)
+    a_next = np.zeros(rewards.shape[1])
+    g_next = np.zeros(rewards.shape[1])
+    for t in range(T - 1, -1, -1):
+        cont = ~(terminal[t] | cut[t])
+        boot = np.where(terminal[t], 0.0, next_values[t])
+        delta = rewards[t] + gamma * boot - values[t]
+        a_next = delta + gamma * lam * np.where(cont, a_next, 0.0)
+        g_next = rewards[t] + gamma * np.where(cont, g_next, boot)
+        adv[t] = a_next
+        ret[t] = g_next
+    return adv, ret
+
+
+@dataclass
+class Batch:
+    lidar: torch.Tensor | None  # (B, 3, 512)
+    low: torch.Tensor  # (B, 6)
+    action: torch.Tensor  # (B, 2) unclipped samples
+    adv: torch.Tensor  # (B,)
+    ret: torch.Tensor  # (B,)
+
+    def __len__(self) -> int:
+        return int(self.low.shape[0])
+
+    def take(self, idx: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor]:
+        return (None if self.lidar is None else self.lidar[idx]), self.low[idx]
+
+
+def kl_penalty_loss(ratio: torch.Tensor, adv: torch.Tensor, kl: torch.Tensor, beta: float,
+                    xi: float, kl_target: float) -> torch.Tensor:
+    """−L^PPO of line 12: −(mean ρ·Â − β·KL − ξ·max(0, KL − 2·KL_target)²)."""
+    return -(ratio * adv).mean() + beta * kl + xi * torch.clamp(kl - 2.0 * kl_target, min=0.0) ** 2
+
+
+def adapt_beta(kl: float, beta: float, cfg: PPOConfig) -> float:
+    """Lines 22-27."""
+    if kl > cfg.beta_high * cfg.kl_target:
+        return cfg.alpha * beta
+    if kl < cfg.beta_low * cfg.kl_target:
+        return beta / cfg.alpha
+    return beta
+
+
+def _autocast(enabled: bool, device: str) -> torch.autocast:
+    return torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=enabled)
+
+
+def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim.Optimizer,
+           batch: Batch, beta: float, cfg: PPOConfig, gen: torch.Generator,
+           device: str = "cpu") -> dict[str, float]:
+    """Lines 10-27 of Algorithm 1. Returns statistics including the new β."""
+    n = len(batch)
+    adv = (batch.adv - batch.adv.mean()) / (batch.adv.std() + 1e-8)
+    bf16 = cfg.bf16 and device in ("cpu", "cuda")
+    with torch.no_grad(), _autocast(bf16, device):
+        mean_old = torch.cat([model.mean(*batch.take(torch.arange(i, min(i + 4096, n))))
+                              for i in range(0, n, 4096)]).float()
+    logp_old = model.log_prob(mean_old, batch.action)
+    kl = 0.0
+    epochs_run = 0
+    pi_loss = 0.0
+    for _ in range(cfg.epochs_pi):
+        perm = torch.randperm(n, generator=gen)
+        kls = []
+        for i in range(0, n, cfg.minibatch):
+            idx = perm[i:i + cfg.minibatch]
+            with _autocast(bf16, device):
+                mean = model.mean(*batch.take(idx)).float()
+            logp = model.log_prob(mean, batch.action[idx])
+            ratio = torch.exp(logp - logp_old[idx])
+            kl_mb = model.kl(mean_old[idx], mean).mean()
+            loss = kl_penalty_loss(ratio, adv[idx], kl_mb, beta, cfg.xi, cfg.kl_target)
+            opt_pi.zero_grad(set_to_none=True)
+            loss.backward()
+            opt_pi.step()
+            kls.append(float(kl_mb.detach()))
+            pi_loss = float(loss.detach())
+        kl = float(np.mean(kls))
+        epochs_run += 1
+        if kl > 4.0 * cfg.kl_target:
+            break
+    v_loss = 0.0
+    v_first = None
+    for _ in range(cfg.epochs_v):
+        perm = torch.randperm(n, generator=gen)
+        losses = []
+        for i in range(0, n, cfg.minibatch):
+            idx = perm[i:i + cfg.minibatch]
+            with _autocast(bf16, device):
+                v = model.value(*batch.take(idx)).float()
+            loss = ((batch.ret[idx] - v) ** 2).mean()
+            opt_v.zero_grad(set_to_none=True)
+            loss.backward()
+            opt_v.step()
+            losses.append(float(loss.detach()))
+        v_loss = float(np.mean(losses))
+        if v_first is None:
+            v_first = v_loss
+    new_beta = adapt_beta(kl, beta, cfg)
+    return {"kl": kl, "beta": new_beta, "epochs_pi": float(epochs_run), "pi_loss": pi_loss,
+            "v_loss": v_loss, "v_loss_first_epoch": float(v_first or 0.0)}

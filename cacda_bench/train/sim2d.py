@@ -1,0 +1,353 @@
+"""A vectorized 2-D Stage-like simulator: many environments x the scene's UAVs, compiled.
+
+Shared with the bench (so that what is learned here is what is flown there):
+- the scene files (starts, goals, obstacle footprints; dynamic obstacles are not simulated here,
+  as the paper's training scenes have none);
+- the LiDAR geometry: the 512 decimated beams of the UST-05LX ring (sensors.lidar), 270°,
+  5 m, 3 frames stacked oldest first; other UAVs appear as the 0.47 m square hull of the iris
+  (the only part of a level UAV the bench's ring plane cuts), turned by their heading;
+- the communication observation (nearest UAV's relative position, body frame) and eq. 5's
+  layout; the collision definition of eq. 9 (R_s = 0.5 m); the reward terms (task.reward).
+Kinematics: the unicycle of eq. 4 at the policy period, with the bench's measured response as
+first-order lags on the speed and the yaw rate (experiments/transfer_lag/lag.json:
+τ_v ≈ 0.69 s, τ_w ≈ 0.14 s) so the policy learns the vehicle it will fly.
+
+Episode rules (ours; the paper is silent): per-UAV episodes end on arrival (‖p − g‖ < d_g) or
+on an eq. 9 collision, both terminal; a finished UAV stays where it ended, as a static body seen by
+the others' LiDAR and communication (as an arrived UAV hovers at its goal on the bench); the
+environment resets all its UAVs to Table 3's starts when every UAV has finished or after
+`max_steps` (1000 steps = 100 s: Table 3's 33 m legs need ~40-60 s with exploration noise,
+../shared/reference/training_notes.md), where the live UAVs are truncated (bootstrapped, not
+terminal). Whole-environment resets keep Table 3's fixed starts and goals, as the paper trains.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numba import njit, prange
+
+from cacda_bench.model.geometry import FootprintSet
+from cacda_bench.model.scene import SceneSpec, load_scene
+from cacda_bench.sensors.lidar import policy_beam_angles
+from cacda_bench.task.observation import LIDAR_FRAMES, LIDAR_RANGE
+from cacda_bench.task.reward import RewardConfig, angular_term_c, collision_term_c, goal_term_c
+
+UAV_HALF_SIZE = 0.235  # m, iris hull (assets/iris: collision box 0.47 x 0.47)
+ACTIVE, ARRIVED, COLLIDED = 0, 1, 2
+_LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
+
+
+def _measured_lags() -> tuple[float, float]:
+    """τ_v, τ_w from the bench measurement shipped in the repo (fallback: the values it gave)."""
+    try:
+        d = json.loads(_LAG_FILE.read_text())
+        return float(d["forward_speed"]["tau_63_s"]), float(d["yaw_rate"]["tau_63_s"])
+    except (OSError, KeyError, ValueError):
+        return 0.688, 0.144
+
+
+@dataclass(frozen=True)
+class Sim2DConfig:
+    scene: str = "stage2"
+    n_envs: int = 8
+    dt: float = 0.1  # s, policy period
+    max_steps: int = 1000
+    tau_v: float = field(default_factory=lambda: _measured_lags()[0])  # s
+    tau_w: float = field(default_factory=lambda: _measured_lags()[1])  # s
+    lidar: bool = True  # stage 1 of CRL runs without (the partial network sees none)
+    comm: bool = True  # PPO-NC has none: the neighbour observation reads (0, 0)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+
+@njit(cache=True)
+def _ray_circle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, r: float) -> float:
+    fx, fy = ox - cx, oy - cy
+    b = fx * dx + fy * dy
+    c = fx * fx + fy * fy - r * r
+    disc = b * b - c
+    if disc < 0.0:
+        return math.inf
+    s = math.sqrt(disc)
+    t = -b - s
+    if t >= 0.0:
+        return t
+    t = -b + s  # origin inside: the exit point, as MuJoCo's rays do
+    return t if t >= 0.0 else math.inf
+
+
+@njit(cache=True)
+def _ray_segment(ox: float, oy: float, dx: float, dy: float, ax: float, ay: float, bx: float,
+                 by: float) -> float:
+    ex, ey = bx - ax, by - ay
+    den = dx * ey - dy * ex
+    if abs(den) < 1e-15:
+        return math.inf
+    wx, wy = ax - ox, ay - oy
+    t = (wx * ey - wy * ex) / den
+    u = (wx * dy - wy * dx) / den
+    if t >= 0.0 and 0.0 <= u <= 1.0:
+        return t
+    return math.inf
+
+
+@njit(cache=True)
+def cast(ox: float, oy: float, yaw: float, angles: np.ndarray, max_range: float,
+         kind: np.ndarray, circ: np.ndarray, verts: np.ndarray, start: np.ndarray,
+         bound: np.ndarray, squares: np.ndarray, skip: int, out: np.ndarray) -> None:
+    """Distances along `angles` (rad, body frame) from (ox, oy) with heading yaw; max_range on a
+    miss. Static footprints (FootprintSet arrays, bounding circles `bound` (F, 3)) and squares
+    (K, 4, 2) of the other UAVs (index `skip` is the caster itself). Range culling first."""
+    nf = kind.shape[0]
+    cand = np.empty(nf, dtype=np.int64)
+    nc = 0
+    for k in range(nf):
+        if math.hypot(bound[k, 0] - ox, bound[k, 1] - oy) - bound[k, 2] < max_range:
+            cand[nc] = k
+            nc += 1
+    sq = np.empty(squares.shape[0], dtype=np.int64)
+    ns = 0
+    reach = max_range + UAV_HALF_SIZE * math.sqrt(2.0)
+    for j in range(squares.shape[0]):
+        if j != skip:
+            cx = 0.25 * (squares[j, 0, 0] + squares[j, 1, 0] + squares[j, 2, 0] + squares[j, 3, 0])
+            cy = 0.25 * (squares[j, 0, 1] + squares[j, 1, 1] + squares[j, 2, 1] + squares[j, 3, 1])
+            if math.hypot(cx - ox, cy - oy) < reach:
+                sq[ns] = j
+                ns += 1
+    for b in range(angles.shape[0]):
+        a = yaw + angles[b]
+        dx, dy = math.cos(a), math.sin(a)
+        best = max_range
+        for q in range(nc):
+            k = cand[q]
+            if kind[k] == 0:
+                t = _ray_circle(ox, oy, dx, dy, circ[k, 0], circ[k, 1], circ[k, 2])
+            else:
+                t = math.inf
+                n = start[k + 1] - start[k]
+                for e in range(n):
+                    i0 = start[k] + e
+                    i1 = start[k] + (e + 1) % n
+                    t = min(t, _ray_segment(ox, oy, dx, dy, verts[i0, 0], verts[i0, 1],
+                                            verts[i1, 0], verts[i1, 1]))
+            best = min(best, t)
+        for q in range(ns):
+            j = sq[q]
+            for e in range(4):
+                e1 = (e + 1) % 4
+                best = min(best, _ray_segment(ox, oy, dx, dy, squares[j, e, 0], squares[j, e, 1],
+                                              squares[j, e1, 0], squares[j, e1, 1]))
+        out[b] = best
+
+
+@njit(cache=True)
+def _squares(pos: np.ndarray, yaw: np.ndarray, out: np.ndarray) -> None:
+    h = UAV_HALF_SIZE
+    for j in range(pos.shape[0]):
+        c, s = math.cos(yaw[j]), math.sin(yaw[j])
+        for e, (lx, ly) in enumerate(((-h, -h), (h, -h), (h, h), (-h, h))):
+            out[j, e, 0] = pos[j, 0] + c * lx - s * ly
+            out[j, e, 1] = pos[j, 1] + s * lx + c * ly
+
+
+@njit(cache=True, parallel=True)
+def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
+          actions: np.ndarray, goals: np.ndarray, prev_dist: np.ndarray, prev_dn: np.ndarray,
+          lidar: np.ndarray, do_lidar: bool, angles: np.ndarray, max_range: float,
+          kind: np.ndarray, circ: np.ndarray, verts: np.ndarray, start: np.ndarray,
+          bound: np.ndarray, dt: float, a_v: float, a_w: float, rew_cfg: np.ndarray,
+          terms: np.ndarray) -> None:
+    """One policy step of every environment (in parallel over environments)."""
+    E, N = status.shape
+    R_d, d_g, k_g, R_c, R_s, k_w, w_m, d_e = (rew_cfg[0], rew_cfg[1], rew_cfg[2], rew_cfg[3],
+                                               rew_cfg[4], rew_cfg[5], rew_cfg[6], rew_cfg[7])
+    for e in prange(E):
+        for i in range(N):
+            terms[e, i, :] = 0.0
+            if status[e, i] != ACTIVE:
+                continue
+            v_cmd, w_cmd = actions[e, i, 0], actions[e, i, 1]
+            vel[e, i, 0] += a_v * (v_cmd - vel[e, i, 0])
+            vel[e, i, 1] += a_w * (w_cmd - vel[e, i, 1])
+            pos[e, i, 0] += vel[e, i, 0] * math.cos(yaw[e, i]) * dt
+            pos[e, i, 1] += vel[e, i, 0] * math.sin(yaw[e, i]) * dt
+            y = yaw[e, i] + vel[e, i, 1] * dt
+            yaw[e, i] = math.atan2(math.sin(y), math.cos(y))
+        obst = np.empty(N)
+        for i in range(N):
+            best = math.inf
+            for k in range(kind.shape[0]):
+                if kind[k] == 0:
+                    d = max(0.0, math.hypot(pos[e, i, 0] - circ[k, 0], pos[e, i, 1] - circ[k, 1])
+                            - circ[k, 2])
+                else:
+                    d = _poly_dist(pos[e, i, 0], pos[e, i, 1], verts, start[k], start[k + 1])
+                best = min(best, d)
+            obst[i] = best
+        for i in range(N):
+            if status[e, i] != ACTIVE:
+                continue
+            dn = math.inf
+            for j in range(N):
+                if j != i:
+                    dn = min(dn, math.hypot(pos[e, i, 0] - pos[e, j, 0], pos[e, i, 1] - pos[e, j, 1]))
+            dist = math.hypot(pos[e, i, 0] - goals[i, 0], pos[e, i, 1] - goals[i, 1])
+            terms[e, i, 0] = goal_term_c(prev_dist[e, i], dist, R_d, d_g, k_g)
+            terms[e, i, 1] = collision_term_c(prev_dn[e, i], dn, obst[i], R_c, R_s, d_e)
+            terms[e, i, 2] = angular_term_c(actions[e, i, 1], k_w, w_m)
+            prev_dist[e, i] = dist
+            prev_dn[e, i] = dn
+            if dn <= 2.0 * R_s or obst[i] <= R_s:
+                status[e, i] = COLLIDED
+            elif dist < d_g:
+                status[e, i] = ARRIVED
+        if do_lidar:
+            sq = np.empty((N, 4, 2))
+            _squares(pos[e], yaw[e], sq)
+            for i in range(N):
+                for f in range(lidar.shape[2] - 1):
+                    lidar[e, i, f, :] = lidar[e, i, f + 1, :]
+                buf = np.empty(angles.shape[0])
+                cast(pos[e, i, 0], pos[e, i, 1], yaw[e, i], angles, max_range, kind, circ, verts,
+                     start, bound, sq, i, buf)
+                for b in range(angles.shape[0]):
+                    lidar[e, i, lidar.shape[2] - 1, b] = buf[b]
+
+
+@njit(cache=True)
+def _poly_dist(px: float, py: float, verts: np.ndarray, a0: int, a1: int) -> float:
+    inside = True
+    best = math.inf
+    n = a1 - a0
+    for q in range(n):
+        ax, ay = verts[a0 + q, 0], verts[a0 + q, 1]
+        j = a0 + (q + 1) % n
+        ex, ey = verts[j, 0] - ax, verts[j, 1] - ay
+        if ex * (py - ay) - ey * (px - ax) < 0.0:
+            inside = False
+        t = min(max(((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey), 0.0), 1.0)
+        best = min(best, math.hypot(ax + t * ex - px, ay + t * ey - py))
+    return 0.0 if inside else best
+
+
+class Sim2D:
+    """`n_envs` copies of a scene's UAVs. Arrays are (E, N, ...) and public for the trainer."""
+
+    def __init__(self, config: Sim2DConfig | None = None, scene: SceneSpec | None = None):
+        self.config = cfg = config or Sim2DConfig()
+        self.scene = scene or load_scene(cfg.scene)
+        if self.scene.dynamic_obstacles:
+            raise ValueError(f"{self.scene.id}: the 2-D trainer does not simulate dynamic obstacles")
+        self.E, self.N = cfg.n_envs, self.scene.n_uavs
+        fs = FootprintSet([o.shape for o in self.scene.obstacles])
+        self.kind, self.circ, self.verts, self.start = fs.kind, fs.circ, fs.verts, fs.start
+        self.bound = np.zeros((fs.size, 3))
+        for k, o in enumerate(self.scene.obstacles):
+            if fs.kind[k] == 0:
+                self.bound[k] = self.circ[k]
+            else:
+                v = np.asarray(o.shape.vertices)  # type: ignore[union-attr]
+                c = v.mean(axis=0)
+                self.bound[k] = (c[0], c[1], float(np.max(np.hypot(*(v - c).T))))
+        if self.verts.shape[0] == 0:
+            self.verts = np.zeros((1, 2))
+        self.angles = policy_beam_angles()
+        self.goals = np.array([u.goal for u in self.scene.uavs])
+        self.starts = np.array([u.start for u in self.scene.uavs])
+        self.start_yaw = np.array([u.yaw for u in self.scene.uavs])
+        r = cfg.reward
+        self.rew_cfg = np.array([r.R_d, r.d_g, r.k_g, r.R_c, r.R_s, r.k_w, r.w_m, r.d_e])
+        self.a_v = 1.0 - math.exp(-cfg.dt / cfg.tau_v)
+        self.a_w = 1.0 - math.exp(-cfg.dt / cfg.tau_w)
+        E, N = self.E, self.N
+        self.pos = np.zeros((E, N, 2))
+        self.yaw = np.zeros((E, N))
+        self.vel = np.zeros((E, N, 2))
+        self.status = np.zeros((E, N), dtype=np.int64)
+        self.prev_dist = np.zeros((E, N))
+        self.prev_dn = np.zeros((E, N))
+        self.t = np.zeros(E, dtype=np.int64)
+        self.lidar = np.full((E, N, LIDAR_FRAMES, len(self.angles)), LIDAR_RANGE)
+        self.terms = np.zeros((E, N, 3))
+        self.episodes = 0  # finished UAV episodes (arrived, collided or truncated)
+        for e in range(E):
+            self.reset_env(e)
+
+    def reset_env(self, e: int) -> None:
+        self.pos[e] = self.starts
+        self.yaw[e] = self.start_yaw
+        self.vel[e] = 0.0
+        self.status[e] = ACTIVE
+        self.t[e] = 0
+        self.prev_dist[e] = np.hypot(*(self.starts - self.goals).T)
+        d = np.hypot(self.starts[:, None, 0] - self.starts[None, :, 0],
+                     self.starts[:, None, 1] - self.starts[None, :, 1])
+        np.fill_diagonal(d, np.inf)
+        self.prev_dn[e] = d.min(axis=1)
+        if self.config.lidar:
+            sq = np.empty((self.N, 4, 2))
+            _squares(self.pos[e], self.yaw[e], sq)
+            buf = np.empty(len(self.angles))
+            for i in range(self.N):
+                cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
+                     self.kind, self.circ, self.verts, self.start, self.bound, sq, i, buf)
+                self.lidar[e, i] = buf  # the first scan repeated over the stack (Long et al.)
+
+    def step(self, actions: np.ndarray) -> np.ndarray:
+        """Advance every environment by one policy step with actions (E, N, 2) (clipped to
+        eq. 6's box). Returns the status before the step (E, N): who acted."""
+        acted = self.status == ACTIVE
+        act = np.clip(actions, [0.0, -1.0], [1.0, 1.0])
+        _step(self.pos, self.yaw, self.vel, self.status, act, self.goals, self.prev_dist,
+              self.prev_dn, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE, self.kind,
+              self.circ, self.verts, self.start, self.bound, self.config.dt, self.a_v, self.a_w,
+              self.rew_cfg, self.terms)
+        self.t += 1
+        self.episodes += int(np.sum(acted & (self.status != ACTIVE)))
+        return acted
+
+    def truncated(self) -> np.ndarray:
+        """(E,) environments at the step cap."""
+        return self.t >= self.config.max_steps
+
+    def finished(self) -> np.ndarray:
+        """(E,) environments where every UAV has finished, or at the step cap."""
+        return np.all(self.status != ACTIVE, axis=1) | self.truncated()
+
+    def observation(self) -> dict[str, np.ndarray]:
+        """Eq. 5 for every UAV: lidar (E, N, 3, 512), goal/neighbor/velocity (E, N, 2)."""
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        g = self.goals[None] - self.pos
+        goal = np.stack([c * g[..., 0] + s * g[..., 1], -s * g[..., 0] + c * g[..., 1]], axis=-1)
+        rel = self.pos[:, None, :, :] - self.pos[:, :, None, :]  # [e, i, j] = p_j - p_i
+        d = np.hypot(rel[..., 0], rel[..., 1])
+        idx = np.arange(self.N)
+        d[:, idx, idx] = np.inf
+        if self.N > 1 and self.config.comm:
+            j = np.argmin(d, axis=2)
+            near = np.take_along_axis(rel, j[..., None, None], axis=2)[:, :, 0, :]
+            neighbor = np.stack([c * near[..., 0] + s * near[..., 1],
+                                 -s * near[..., 0] + c * near[..., 1]], axis=-1)
+        else:
+            neighbor = np.zeros_like(goal)
+        return {
+            "lidar": self.lidar.astype(np.float32),
+            "goal": goal.astype(np.float32),
+            "neighbor": neighbor.astype(np.float32),
+            "velocity": self.vel.astype(np.float32),
+        }
+
+    def state_dict(self) -> dict[str, np.ndarray | int]:
+        return {k: getattr(self, k).copy() for k in
+                ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar")} | \
+            {"episodes": self.episodes}
+
+    def load_state_dict(self, d: dict) -> None:
+        for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
+            getattr(self, k)[...] = d[k]
+        self.episodes = int(d["episodes"])

@@ -1,0 +1,380 @@
+"""The training loop: rollouts in `Sim2D`, Algorithm 1 updates, metrics, atomic checkpoints,
+exact resume, and the two-stage curriculum.
+
+Methods (equal budgets, counted in agent-steps = samples):
+- `cacda-crl`: stage 1 (partial network, scene stage1, no LiDAR) for half the budget, then the
+  expanded full network in stage2 for the other half;
+- `cacda-drl`: the full network in stage2 for the whole budget;
+- `ppo-nc`: the full network in stage2 without communication (the neighbour input reads 0).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import os
+import signal
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.train.network import ARCH_VERSION, ActorCritic, expand_partial
+from cacda_bench.train.ppo import Batch, PPOConfig, gae, update
+from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, Sim2D, Sim2DConfig
+
+log = logging.getLogger(__name__)
+METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
+CHECKPOINT = "checkpoint.pt"
+METRICS = "metrics.jsonl"
+
+
+@dataclass(frozen=True)
+class StagePlan:
+    name: str  # "stage1" | "stage2"
+    scene: str
+    lidar: bool
+    comm: bool
+    budget: int  # samples
+
+
+def plan(method: str, budget: int) -> list[StagePlan]:
+    if method == "cacda-crl":
+        half = budget // 2
+        return [StagePlan("stage1", "stage1", False, True, half),
+                StagePlan("stage2", "stage2", True, True, budget - half)]
+    if method == "cacda-drl":
+        return [StagePlan("stage2", "stage2", True, True, budget)]
+    if method == "ppo-nc":
+        return [StagePlan("stage2", "stage2", True, False, budget)]
+    raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    method: str
+    budget: int  # samples over all stages
+    seed: int = 0
+    n_envs: int = 8
+    max_steps: int = 1000
+    sigma: float = 0.3
+    threads: int = 1
+    device: str = "cpu"
+    checkpoint_every_s: float = 300.0
+    checkpoint_every_iter: int = 0  # > 0: also every that many iterations (tests)
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+
+    def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["stages"] = [dataclasses.asdict(s) for s in (stages or plan(self.method, self.budget))]
+        d["arch_version"] = ARCH_VERSION
+        lag = Sim2DConfig()
+        d["sim2d"] = {"tau_v": lag.tau_v, "tau_w": lag.tau_w, "dt": lag.dt}
+        return d
+
+
+class Trainer:
+    def __init__(self, cfg: TrainConfig, out: Path):
+        self.cfg = cfg
+        self.out = out
+        self.stages = plan(cfg.method, cfg.budget)
+        torch.set_num_threads(cfg.threads)
+        self.gen = torch.Generator().manual_seed(cfg.seed)
+        self.rng = np.random.default_rng(cfg.seed)
+        torch.manual_seed(cfg.seed)
+        self.stage_idx = 0
+        self.iteration = 0
+        self.samples = 0  # over all stages
+        self.stage_samples = 0
+        self.beta = cfg.ppo.beta0
+        self._build_stage(fresh_model=True)
+        self._stop = False
+
+    # ------------------------------------------------------------------------- setup
+    def _build_stage(self, fresh_model: bool) -> None:
+        st = self.stages[self.stage_idx]
+        self.sim = Sim2D(Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs, max_steps=self.cfg.max_steps,
+                                     lidar=st.lidar, comm=st.comm))
+        if fresh_model:
+            self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
+        self.opt_pi = torch.optim.Adam(self.model.actor.parameters(), lr=self.cfg.ppo.lr_pi)
+        self.opt_v = torch.optim.Adam(self.model.critic.parameters(), lr=self.cfg.ppo.lr_v)
+        self.ep_return = np.zeros((self.sim.E, self.sim.N))
+
+    def _next_stage(self) -> None:
+        self._episode_count = self._episodes()
+        partial = self.model
+        self.stage_idx += 1
+        self.stage_samples = 0
+        self.beta = self.cfg.ppo.beta0
+        self.model = expand_partial(partial).to(self.cfg.device) if not partial.has_lidar else partial
+        self._build_stage(fresh_model=False)
+
+    # ------------------------------------------------------------------------ rollouts
+    def _tensors(self, obs: dict[str, np.ndarray], mask: np.ndarray
+                 ) -> tuple[torch.Tensor | None, torch.Tensor]:
+        dev = self.cfg.device
+        low = np.concatenate([obs["goal"][mask], obs["neighbor"][mask], obs["velocity"][mask]], axis=1)
+        lidar = torch.from_numpy(obs["lidar"][mask]).to(dev) if self.model.has_lidar else None
+        return lidar, torch.from_numpy(low).to(dev)
+
+    @torch.no_grad()
+    def _values(self, obs: dict[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
+        out = np.zeros(mask.shape)
+        if mask.any():
+            out[mask] = self.model.value(*self._tensors(obs, mask)).cpu().numpy()
+        return out
+
+    @torch.no_grad()
+    def rollout(self) -> tuple[Batch, dict[str, float]]:
+        sim, t_max = self.sim, self.cfg.ppo.t_max
+        E, N = sim.E, sim.N
+        buf: dict[str, list[np.ndarray]] = {k: [] for k in (
+            "lidar", "low", "action", "reward", "value", "next_value", "terminal", "cut", "acted")}
+        finished_returns: list[float] = []
+        arrived = collided = truncated = 0
+        terms_sum = np.zeros(3)
+        n = 0
+        obs = sim.observation()
+        while n < t_max:
+            acted = sim.status == ACTIVE
+            lidar_t, low_t = self._tensors(obs, acted)
+            mean = self.model.mean(lidar_t, low_t)
+            noise = torch.randn(mean.shape, generator=self.gen, device=mean.device)
+            action = mean + self.model.sigma * noise
+            value = np.zeros((E, N))
+            value[acted] = self.model.value(lidar_t, low_t).cpu().numpy()
+            act_full = np.zeros((E, N, 2))
+            act_full[acted] = action.cpu().numpy()
+            sim.step(act_full)
+            reward = sim.terms.sum(axis=2)
+            terms_sum += sim.terms[acted].sum(axis=0)
+            terminal = acted & (sim.status != ACTIVE)
+            trunc_env = sim.truncated()
+            cut = ~acted | (acted & ~terminal & trunc_env[:, None])
+            next_obs = sim.observation()
+            next_value = np.zeros((E, N))
+            boot = acted & ~terminal
+            next_value[boot] = self._values(next_obs, boot)[boot]
+            self.ep_return[acted] += reward[acted]
+            done_now = terminal | (acted & trunc_env[:, None])
+            for e, i in zip(*np.nonzero(done_now), strict=True):
+                finished_returns.append(float(self.ep_return[e, i]))
+                self.ep_return[e, i] = 0.0
+            arrived += int(np.sum(terminal & (sim.status == ARRIVED)))
+            collided += int(np.sum(terminal & (sim.status == COLLIDED)))
+            truncated += int(np.sum(acted & ~terminal & trunc_env[:, None]))
+            if self.model.has_lidar:
+                buf["lidar"].append(obs["lidar"][acted])
+            buf["low"].append(np.concatenate([obs["goal"], obs["neighbor"], obs["velocity"]], axis=2)[acted])
+            buf["action"].append(action.cpu().numpy())
+            for k, v in (("reward", reward), ("value", value), ("next_value", next_value),
+                         ("terminal", terminal), ("cut", cut), ("acted", acted)):
+                buf[k].append(v)
+            n += int(acted.sum())
+            reset = np.nonzero(sim.finished())[0]
+            for e in reset:
+                sim.reset_env(int(e))
+            obs = sim.observation() if len(reset) else next_obs
+        # the last step's live agents are cut and bootstrapped
+        buf["cut"][-1] = buf["cut"][-1] | ~buf["terminal"][-1]
+        steps = len(buf["reward"])
+        grid = {k: np.stack(buf[k]).reshape(steps, -1)
+                for k in ("reward", "value", "next_value", "terminal", "cut", "acted")}
+        adv, ret = gae(grid["reward"], grid["value"], grid["next_value"], grid["terminal"], grid["cut"],
+                       self.cfg.ppo.gamma, self.cfg.ppo.lam)
+        mask = grid["acted"]
+        dev = self.cfg.device
+        batch = Batch(
+            lidar=torch.from_numpy(np.concatenate(buf["lidar"])).to(dev) if self.model.has_lidar else None,
+            low=torch.from_numpy(np.concatenate(buf["low"])).to(dev),
+            action=torch.from_numpy(np.concatenate(buf["action"])).to(dev),
+            adv=torch.from_numpy(adv[mask].astype(np.float32)).to(dev),
+            ret=torch.from_numpy(ret[mask].astype(np.float32)).to(dev),
+        )
+        finished = arrived + collided + truncated
+        stats = {
+            "samples": float(n),
+            "episodes_finished": float(finished),
+            "episode_return_mean": float(np.mean(finished_returns)) if finished_returns else float("nan"),
+            "success_rate": arrived / finished if finished else float("nan"),
+            "collision_rate": collided / finished if finished else float("nan"),
+            "timeout_rate": truncated / finished if finished else float("nan"),
+            "reward_goal": float(terms_sum[0] / n),
+            "reward_collision": float(terms_sum[1] / n),
+            "reward_angular": float(terms_sum[2] / n),
+        }
+        return batch, stats
+
+    # ---------------------------------------------------------------------- main loop
+    def run(self, progress: Callable[[int, int], None] | None = None,
+            max_iterations: int | None = None) -> None:
+        """Train to the budget (or stop after `max_iterations` more iterations, checkpointing)."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        (self.out / "config.json").write_text(json.dumps(self.cfg.to_json(self.stages), indent=2) + "\n")
+        last_ckpt = time.monotonic()
+        old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+
+        def stop(signum: int, frame: object) -> None:
+            self._stop = True
+
+        for s in old:
+            signal.signal(s, stop)
+        try:
+            stop_at = None if max_iterations is None else self.iteration + max_iterations
+            while self.stage_idx < len(self.stages) and not self._stop:
+                if stop_at is not None and self.iteration >= stop_at:
+                    break
+                st = self.stages[self.stage_idx]
+                if self.stage_samples >= st.budget:
+                    if self.stage_idx + 1 < len(self.stages):
+                        self._save_policy(f"policy_{st.name}.pt")
+                        self._next_stage()
+                        continue
+                    break
+                t0 = time.perf_counter()
+                batch, stats = self.rollout()
+                t1 = time.perf_counter()
+                ustats = update(self.model, self.opt_pi, self.opt_v, batch, self.beta, self.cfg.ppo,
+                                self.gen, self.cfg.device)
+                t2 = time.perf_counter()
+                self.beta = ustats["beta"]
+                self.iteration += 1
+                self.samples += len(batch)
+                self.stage_samples += len(batch)
+                row = {"iteration": self.iteration, "stage": st.name, "samples_total": self.samples,
+                       "stage_samples": self.stage_samples, "episodes_total": int(self._episodes()),
+                       **stats, **ustats, "rollout_s": t1 - t0, "update_s": t2 - t1,
+                       "samples_per_s": len(batch) / (t2 - t0)}
+                with open(self.out / METRICS, "a") as f:
+                    f.write(json.dumps(row) + "\n")
+                if progress:
+                    progress(self.samples, self.cfg.budget)
+                due = time.monotonic() - last_ckpt >= self.cfg.checkpoint_every_s or (
+                    self.cfg.checkpoint_every_iter and self.iteration % self.cfg.checkpoint_every_iter == 0)
+                if due:
+                    self.save()
+                    last_ckpt = time.monotonic()
+            self.save()
+            finished = self.stage_idx == len(self.stages) - 1 and \
+                self.stage_samples >= self.stages[-1].budget
+            if finished:
+                self._save_policy("policy.pt")
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+
+    def _episodes(self) -> int:
+        self._episode_count = getattr(self, "_episode_count", 0)
+        return self._episode_count + self.sim.episodes
+
+    # --------------------------------------------------------------------- checkpoints
+    def _atomic_save(self, obj: dict[str, Any], name: str) -> None:
+        tmp = self.out / (name + ".tmp")
+        torch.save(obj, tmp)
+        os.replace(tmp, self.out / name)
+
+    def _save_policy(self, name: str) -> None:
+        """The shipped policy: the actor (and critic for evaluation of values) in float32."""
+        self._atomic_save({"method": self.cfg.method, "stage": self.stages[self.stage_idx].name,
+                           "network": self.model.describe(), "comm": self.stages[self.stage_idx].comm,
+                           "actor": self.model.actor.state_dict(), "samples": self.samples,
+                           "iteration": self.iteration}, name)
+
+    def save(self) -> None:
+        self._atomic_save({
+            "method": self.cfg.method, "config": self.cfg.to_json(self.stages),
+            "network": self.model.describe(),
+            "stage_idx": self.stage_idx, "iteration": self.iteration, "samples": self.samples,
+            "stage_samples": self.stage_samples, "beta": self.beta,
+            "model": self.model.state_dict(), "opt_pi": self.opt_pi.state_dict(),
+            "opt_v": self.opt_v.state_dict(), "sim": self.sim.state_dict(),
+            "ep_return": self.ep_return.copy(),
+            "episode_count": getattr(self, "_episode_count", 0),
+            "torch_rng": torch.get_rng_state(), "gen": self.gen.get_state(),
+            "np_rng": self.rng.bit_generator.state,
+        }, CHECKPOINT)
+
+    def load(self, path: Path) -> None:
+        try:
+            ck = torch.load(path, weights_only=False)
+        except FileNotFoundError:
+            raise UserInputError(f"{path}: no checkpoint to resume from") from None
+        except Exception as exc:  # truncated or not a torch file
+            raise UserInputError(f"{path}: not a readable checkpoint ({type(exc).__name__}: {exc})") from None
+        if not isinstance(ck, dict) or "method" not in ck or "model" not in ck:
+            raise UserInputError(f"{path}: not a cacda_bench training checkpoint")
+        if ck["method"] != self.cfg.method:
+            raise UserInputError(f"{path}: checkpoint of method {ck['method']!r}, not {self.cfg.method!r}")
+        if ck["network"].get("arch_version") != ARCH_VERSION:
+            raise UserInputError(f"{path}: network version {ck['network'].get('arch_version')} "
+                                 f"differs from this code's {ARCH_VERSION}")
+        if ck["config"]["seed"] != self.cfg.seed or ck["config"]["n_envs"] != self.cfg.n_envs:
+            raise UserInputError(f"{path}: checkpoint seed/envs {ck['config']['seed']}/"
+                                 f"{ck['config']['n_envs']} differ from the requested "
+                                 f"{self.cfg.seed}/{self.cfg.n_envs}")
+        old_budget = int(ck["config"]["budget"])
+        if self.cfg.budget < old_budget:
+            raise UserInputError(f"{path}: --budget {self.cfg.budget} is below the checkpoint's "
+                                 f"{old_budget}; a resume may only extend a run")
+        # the recorded stages stand; a larger budget extends the last stage only
+        self.stages = [StagePlan(**s) for s in ck["config"]["stages"]]
+        extra = self.cfg.budget - old_budget
+        if extra:
+            last = self.stages[-1]
+            self.stages[-1] = dataclasses.replace(last, budget=last.budget + extra)
+        self.stage_idx = int(ck["stage_idx"])
+        if ck["network"]["lidar"] != self.stages[self.stage_idx].lidar:
+            raise UserInputError(f"{path}: network {ck['network']} does not match stage "
+                                 f"{self.stages[self.stage_idx].name}")
+        net = ck["network"]
+        self.model = ActorCritic(lidar=net["lidar"], sigma=net["sigma"]).to(self.cfg.device)
+        self._build_stage(fresh_model=False)
+        self.model.load_state_dict(ck["model"])
+        self.opt_pi.load_state_dict(ck["opt_pi"])
+        self.opt_v.load_state_dict(ck["opt_v"])
+        self.sim.load_state_dict(ck["sim"])
+        self.ep_return[...] = ck["ep_return"]
+        self._episode_count = int(ck["episode_count"])
+        self.iteration, self.samples = int(ck["iteration"]), int(ck["samples"])
+        self.stage_samples, self.beta = int(ck["stage_samples"]), float(ck["beta"])
+        torch.set_rng_state(ck["torch_rng"])
+        self.gen.set_state(ck["gen"])
+        self.rng.bit_generator.state = ck["np_rng"]
+        # metrics beyond the checkpoint belong to an interrupted iteration: drop them
+        mpath = self.out / METRICS
+        if mpath.exists():
+            rows = [r for r in mpath.read_text().splitlines()
+                    if r and json.loads(r)["iteration"] <= self.iteration]
+            mpath.write_text("".join(r + "\n" for r in rows))
+
+
+@torch.no_grad()
+def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, n_envs: int = 2,
+                    max_steps: int = 1000, deterministic: bool = True, seed: int = 0) -> dict[str, float]:
+    """One episode of every environment in the 2-D simulator: with the mean action
+    (`deterministic`) or sampling as in training. Rates are per UAV episode."""
+    sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm))
+    gen = torch.Generator().manual_seed(seed)
+    while not sim.finished().all():
+        obs = sim.observation()
+        acted = sim.status == ACTIVE
+        low = np.concatenate([obs["goal"][acted], obs["neighbor"][acted], obs["velocity"][acted]], axis=1)
+        lid = torch.from_numpy(obs["lidar"][acted]) if model.has_lidar else None
+        mean = model.mean(lid, torch.from_numpy(low))
+        if not deterministic:
+            mean = mean + model.sigma * torch.randn(mean.shape, generator=gen)
+        act = np.zeros((sim.E, sim.N, 2))
+        act[acted] = mean.numpy()
+        sim.step(act)
+    total = sim.E * sim.N
+    return {"success_rate": float(np.sum(sim.status == ARRIVED)) / total,
+            "collision_rate": float(np.sum(sim.status == COLLIDED)) / total,
+            "timeout_rate": float(np.sum(sim.status == ACTIVE)) / total,
+            "steps": float(sim.t.max())}

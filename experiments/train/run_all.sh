@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Train the three methods under equal budgets (agent-steps), in the background, at low priority,
+# one torch thread each. Re-running resumes every run exactly from its checkpoint.
+#   bash experiments/train/run_all.sh [BUDGET]
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+BUDGET=${1:-3000000}
+for m in cacda-crl cacda-drl ppo-nc; do
+  out=experiments/train/$m
+  mkdir -p "$out"
+  resume=""
+  [ -f "$out/checkpoint.pt" ] && resume="--resume"
+  nohup nice -n 10 python -m cacda_bench.train "$m" --budget "$BUDGET" --out "$out" --threads 1 \
+    --checkpoint-minutes 5 --quiet $resume > "$out/train.log" 2>&1 &
+  echo "$m: pid $! -> $out (log: $out/train.log)"
+done

@@ -1,0 +1,179 @@
+"""The trainer: GAE, the KL-penalty update, the 2-D LiDAR against the bench, smoke run, resume."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.sensors.lidar import DECIMATION, Lidar
+from cacda_bench.sim.world import Sim
+from cacda_bench.train.network import ActorCritic, expand_partial
+from cacda_bench.train.ppo import PPOConfig, adapt_beta, gae, kl_penalty_loss
+from cacda_bench.train.sim2d import Sim2D, Sim2DConfig, _squares, cast
+from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer, evaluate_policy
+
+
+def _gae_loop(r, v, nv, term, cut, gamma, lam):
+    T, M = r.shape
+    adv = np.zeros_like(r)
+    ret = np.zeros_like(r)
+    for m in range(M):
+        a = g = 0.0
+        for t in reversed(range(T)):
+            if term[t, m]:
+                a = r[t, m] - v[t, m]
+                g = r[t, m]
+            elif cut[t, m]:
+                a = r[t, m] + gamma * nv[t, m] - v[t, m]
+                g = r[t, m] + gamma * nv[t, m]
+            else:
+                a = r[t, m] + gamma * nv[t, m] - v[t, m] + gamma * lam * a
+                g = r[t, m] + gamma * g
+            adv[t, m], ret[t, m] = a, g
+    return adv, ret
+
+
+def test_gae_matches_a_plain_loop() -> None:
+    rng = np.random.default_rng(0)
+    T, M = 40, 7
+    r, v, nv = rng.normal(size=(3, T, M))
+    term = rng.random((T, M)) < 0.05
+    cut = (rng.random((T, M)) < 0.05) & ~term
+    cut[-1] |= ~term[-1]
+    got = gae(r, v, nv, term, cut, 0.99, 0.95)
+    want = _gae_loop(r, v, nv, term, cut, 0.99, 0.95)
+    assert got[0] == pytest.approx(want[0], abs=1e-12)
+    assert got[1] == pytest.approx(want[1], abs=1e-12)
+
+
+def test_kl_penalty_loss_by_hand() -> None:
+    ratio = torch.tensor([1.1, 0.9])
+    adv = torch.tensor([2.0, -1.0])
+    # KL below 2 KL_target: no hinge. mean(ρA) = (2.2 - 0.9)/2 = 0.65; loss = -0.65 + β KL
+    kl = torch.tensor(0.001)
+    assert float(kl_penalty_loss(ratio, adv, kl, 1.5, 50.0, 15e-4)) == pytest.approx(-0.65 + 0.0015)
+    # above: the hinge adds ξ (KL - 2 KL_target)^2 = 50 * (0.004 - 0.003)^2 = 5e-5
+    kl = torch.tensor(0.004)
+    assert float(kl_penalty_loss(ratio, adv, kl, 1.0, 50.0, 15e-4)) == pytest.approx(-0.65 + 0.004 + 5e-5)
+
+
+def test_beta_adaptation_lines_22_to_27() -> None:
+    cfg = PPOConfig()
+    assert adapt_beta(2.1 * cfg.kl_target, 1.0, cfg) == pytest.approx(1.5)
+    assert adapt_beta(0.4 * cfg.kl_target, 1.0, cfg) == pytest.approx(1.0 / 1.5)
+    assert adapt_beta(1.0 * cfg.kl_target, 1.0, cfg) == 1.0
+
+
+def test_gaussian_kl_and_log_prob() -> None:
+    m = ActorCritic(lidar=False, sigma=0.3)
+    a, b = torch.tensor([[0.2, -0.1]]), torch.tensor([[0.5, 0.3]])
+    assert float(m.kl(a, b)) == pytest.approx((0.09 + 0.16) / (2 * 0.09))
+    lp = float(m.log_prob(a, b))
+    ref = sum(-((x - y) ** 2) / (2 * 0.09) - math.log(0.3) - 0.5 * math.log(2 * math.pi)
+              for x, y in ((0.2, 0.5), (-0.1, 0.3)))
+    assert lp == pytest.approx(ref)
+
+
+def test_partial_network_expands_to_the_same_function() -> None:
+    torch.manual_seed(0)
+    p = ActorCritic(lidar=False)
+    f = expand_partial(p)
+    low, lid = torch.randn(9, 6), torch.rand(9, 3, 512) * 5
+    assert torch.allclose(p.mean(None, low), f.mean(lid, low), atol=1e-7)
+    assert torch.allclose(p.value(None, low), f.value(lid, low), atol=1e-6)
+    out = f.mean(lid, low)
+    assert torch.all((out[:, 0] >= 0) & (out[:, 0] <= 1) & (out[:, 1].abs() <= 1))
+
+
+def test_2d_lidar_equals_the_bench_rangefinders_at_the_same_poses() -> None:
+    """Six UAVs placed near stage 2's obstacles and near each other, level, at known headings."""
+    poses = np.array([[3.5, 2.0, 0.3], [4.8, 2.6, -1.0], [-2.0, -3.0, 2.0], [-2.5, -1.6, 0.5],
+                      [7.0, -1.0, -2.5], [0.0, 3.2, 1.2], [12.0, 0.0, 0.0], [-12.0, 0.0, 3.0],
+                      [0.0, -12.0, 1.0], [5.0, -5.5, 0.0], [-5.0, 5.0, -0.7], [0.5, -7.0, 2.2]])
+    sim = Sim("stage2", rangefinders=True)
+    d = sim.data
+    for i, (x, y, th) in enumerate(poses):
+        qa = sim.I[i, 0]
+        d.qpos[qa:qa + 3] = (x, y, 2.0)
+        d.qpos[qa + 3:qa + 7] = (math.cos(th / 2), 0, 0, math.sin(th / 2))
+    lidar = Lidar(sim.model, sim.vehicle, sim.n)
+    bench = lidar.readings(lidar.rangefinders(d), None)[:, DECIMATION]
+    s2 = Sim2D(Sim2DConfig(scene="stage2", n_envs=1))
+    sq = np.empty((12, 4, 2))
+    _squares(poses[:, :2].copy(), poses[:, 2].copy(), sq)
+    out = np.empty(512)
+    for i in range(12):
+        cast(poses[i, 0], poses[i, 1], poses[i, 2], s2.angles, 5.0, s2.kind, s2.circ, s2.verts,
+             s2.start, s2.bound, sq, i, out)
+        assert out == pytest.approx(bench[i].astype(float), abs=2e-6), i
+    assert (bench < 5.0).sum() > 300  # the poses do see obstacles and UAVs
+
+
+def test_mean_action_evaluation_beside_the_stochastic_policy() -> None:
+    torch.manual_seed(0)
+    m = ActorCritic(lidar=False)
+    det = [evaluate_policy(m, "stage1", lidar=False, comm=True, n_envs=1, max_steps=50) for _ in range(2)]
+    sto = evaluate_policy(m, "stage1", lidar=False, comm=True, n_envs=1, max_steps=50, deterministic=False)
+    assert det[0] == det[1]
+    for r in (det[0], sto):
+        total = r["success_rate"] + r["collision_rate"] + r["timeout_rate"]
+        assert total == pytest.approx(1.0)
+
+
+def _cfg(method: str = "cacda-crl", budget: int = 3200) -> TrainConfig:
+    return TrainConfig(method=method, budget=budget, n_envs=2, checkpoint_every_iter=1,
+                       ppo=PPOConfig(t_max=400, epochs_pi=3, epochs_v=4))
+
+
+def test_smoke_run_writes_its_files_and_the_value_loss_falls(tmp_path: Path) -> None:
+    from cacda_bench.train.__main__ import main
+
+    out = tmp_path / "run"
+    rc = main(["cacda-drl", "--budget", "1600", "--t-max", "400", "--envs", "2", "--out", str(out),
+               "--quiet", "--checkpoint-every-iter", "1"])
+    assert rc == 0
+    for f in ("config.json", "metrics.jsonl", "checkpoint.pt", "policy.pt", "curve.png"):
+        assert (out / f).is_file(), f
+    rows = [json.loads(r) for r in (out / "metrics.jsonl").read_text().splitlines()]
+    assert len(rows) >= 4
+    assert all(r["v_loss"] < r["v_loss_first_epoch"] for r in rows)
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["ppo"]["t_max"] == 400 and cfg["sim2d"]["tau_v"] > 0
+
+
+def test_resume_continues_exactly(tmp_path: Path) -> None:
+    a = Trainer(_cfg(), tmp_path / "a")
+    a.run()
+    b = Trainer(_cfg(), tmp_path / "b")
+    b.run(max_iterations=a.iteration // 2 + 1)  # stops inside stage 2 of the curriculum
+    b2 = Trainer(_cfg(), tmp_path / "b")
+    b2.load(tmp_path / "b" / CHECKPOINT)
+    b2.run()
+    assert (a.iteration, a.samples) == (b2.iteration, b2.samples)
+    sa, sb = a.model.state_dict(), b2.model.state_dict()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    assert (tmp_path / "a" / "metrics.jsonl").read_text().count("\n") == \
+        (tmp_path / "b" / "metrics.jsonl").read_text().count("\n")
+
+
+def test_resume_refuses_bad_checkpoints(tmp_path: Path) -> None:
+    t = Trainer(_cfg(), tmp_path / "x")
+    with pytest.raises(UserInputError, match="no checkpoint"):
+        t.load(tmp_path / "x" / CHECKPOINT)
+    t.run(max_iterations=1)
+    other = Trainer(_cfg("ppo-nc"), tmp_path / "x")
+    with pytest.raises(UserInputError, match="method 'cacda-crl', not 'ppo-nc'"):
+        other.load(tmp_path / "x" / CHECKPOINT)
+    broken = tmp_path / "broken.pt"
+    broken.write_bytes((tmp_path / "x" / CHECKPOINT).read_bytes()[:1000])
+    with pytest.raises(UserInputError, match="not a readable checkpoint"):
+        Trainer(_cfg(), tmp_path / "y").load(broken)
+    shutil.rmtree(tmp_path / "x")
