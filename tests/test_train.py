@@ -7,7 +7,6 @@ import math
 import shutil
 from pathlib import Path
 
-import mujoco
 import numpy as np
 import pytest
 import torch

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numba
 import numpy as np
 import torch
 
@@ -85,6 +86,8 @@ class Trainer:
         self.out = out
         self.stages = plan(cfg.method, cfg.budget)
         torch.set_num_threads(cfg.threads)
+        # the 2-D simulator's parallel loops must not compete with torch's threads
+        numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
         self.gen = torch.Generator().manual_seed(cfg.seed)
         self.rng = np.random.default_rng(cfg.seed)
         torch.manual_seed(cfg.seed)

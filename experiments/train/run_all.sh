@@ -5,6 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUDGET=${1:-3000000}
+# idle OpenMP threads must sleep, not spin, when three runs share two cores
+export OMP_WAIT_POLICY=PASSIVE
 for m in cacda-crl cacda-drl ppo-nc; do
   out=experiments/train/$m
   mkdir -p "$out"
