@@ -91,6 +91,7 @@ class Bench:
         self.arrived = np.zeros(self.n, dtype=bool)
         self.arrival_times = np.full(self.n, np.nan)
         self.track: list[np.ndarray] = []
+        self.dyn_track: list[np.ndarray] = []
         self.track_times: list[float] = []
         self._scan_index = 0
         self._lidar_stack = np.empty((self.n, LIDAR_FRAMES, len(DECIMATION)), dtype=np.float32)
@@ -177,6 +178,7 @@ class Bench:
         uu, uw = self.sim.contacts()
         self.monitor.update(now, xy, self.sim.dynamic_positions(), uu, uw)
         self.track.append(xy.copy())
+        self.dyn_track.append(self.sim.dynamic_positions())
         self.track_times.append(now)
         d = np.hypot(*(xy - self.goals).T)
         newly = (d < self.config.arrival_radius) & ~self.arrived

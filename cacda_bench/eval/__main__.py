@@ -1,0 +1,175 @@
+"""`python -m cacda_bench.eval SCENE [--trials N] [--methods ...] [--seed S] [--out DIR]
+[--workers K] [--backend local|ray] [--check FILE]`
+
+Runs N seeded trials per method on the bench (each with §4.1's height noise), in parallel
+processes, and writes DIR/results.json, DIR/results.md (Table 5's layout), DIR/config.json and a
+trajectory figure per method. The results are the same bytes whatever the workers or backend:
+trial i of a method uses seed S + i and results are gathered in trial order.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+import time
+from collections.abc import Iterator
+from datetime import datetime
+from pathlib import Path
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.eval.runner import ALL_METHODS, TrialOutcome, TrialSpec
+from cacda_bench.model.scene import SceneSpec
+from cacda_bench.sim.bench import BenchConfig
+
+
+def parse(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="python -m cacda_bench.eval", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("scene")
+    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--methods", nargs="+", default=list(ALL_METHODS))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--backend", choices=("local", "ray"), default="local")
+    ap.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    ap.add_argument("--check", type=Path, default=None)
+    ap.add_argument("--quiet", action="store_true")
+    return ap.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse(argv)
+    try:
+        return run(args)
+    except UserInputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
+    from cacda_bench.eval.report import load_check
+    from cacda_bench.model.scene import load_scene
+    from cacda_bench.policies.learned import LearnedPolicy
+
+    if args.trials <= 0:
+        raise UserInputError(f"--trials must be >= 1, got {args.trials}")
+    if args.workers <= 0:
+        raise UserInputError(f"--workers must be >= 1, got {args.workers}")
+    for m in args.methods:
+        if m not in ALL_METHODS:
+            raise UserInputError(f"unknown method {m!r}; choose from {', '.join(ALL_METHODS)}")
+    scene = load_scene(args.scene)
+    for m in args.methods:
+        if m != "nh-orca":
+            LearnedPolicy(m)  # a missing or mismatched checkpoint fails here, before any trial
+    bands = load_check(args.check) if args.check else None
+    out = args.out or Path("runs") / f"{scene.id}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise UserInputError(f"--out {out}: not writable ({exc.strerror})") from None
+    return scene, out, bands
+
+
+def run(args: argparse.Namespace) -> int:
+    scene, out, bands = _validate(args)
+    from cacda_bench.eval.report import (
+        apply_check,
+        summarize,
+        table_md,
+        trajectory_figure,
+        write_json,
+    )
+
+    cfg = BenchConfig()
+    specs = [TrialSpec(scene.id, m, args.seed + i, i) for m in args.methods for i in range(args.trials)]
+    write_json(out / "config.json", {"scene": scene.id, "trials": args.trials, "seed": args.seed,
+                                     "methods": args.methods, "bench": dataclasses.asdict(cfg),
+                                     "command": " ".join(["python -m cacda_bench.eval", *sys.argv[1:]])})
+    outcomes = {}
+    partial = False
+    t0 = time.perf_counter()
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(specs), unit="trial", desc=scene.id, dynamic_ncols=True)
+    try:
+        for o in _execute(specs, cfg, args):
+            outcomes[(o.spec.method, o.spec.index)] = o
+            if bar is not None:
+                bar.update(1)
+    except KeyboardInterrupt:
+        partial = True
+        print("interrupted: writing the completed trials, marked partial", file=sys.stderr)
+    finally:
+        if bar is not None:
+            bar.close()
+    per_method = {m: [dict(seed=args.seed + i, **_trial_row(outcomes[(m, i)]))
+                      for i in range(args.trials) if (m, i) in outcomes] for m in args.methods}
+    res = summarize(scene.id, args.trials, args.seed, per_method, partial)
+    write_json(out / "results.json", res)
+    (out / "results.md").write_text(table_md(res))
+    write_json(out / "timing.json", {"wall_s": time.perf_counter() - t0, "workers": args.workers,
+                                     "backend": args.backend})
+    for m in args.methods:
+        if (m, 0) in outcomes:
+            o = outcomes[(m, 0)]
+            trajectory_figure(out / f"trajectories_{m}.png", scene, m, o.tracks, o.dyn_tracks, o.events)
+    if not args.quiet:
+        from rich.console import Console
+        from rich.markdown import Markdown
+
+        Console().print(Markdown(table_md(res)))
+        print(f"results in {out}")
+    if bands is not None:
+        failures = apply_check(res, bands)
+        if failures:
+            print("check failed:\n  " + "\n  ".join(failures), file=sys.stderr)
+            return 1
+        print(f"check passed: {args.check}")
+    return 130 if partial else 0
+
+
+def _trial_row(o: TrialOutcome) -> dict:
+    m = o.metrics
+    return {"collisions": m["anc"], "uav_uav": m["uav_uav"], "uav_obstacle": m["uav_obstacle"],
+            "contacts": m["contacts"], "arrival_times": list(m["arrival_times"]), "time": m["time"],
+            "jerk": m["jerk"], "success_rate": m["success_rate"], "anc": m["anc"],
+            "min_separation": m["min_separation"], "path_length_ratio": m["path_length_ratio"]}
+
+
+def _execute(specs: list[TrialSpec], cfg: BenchConfig,
+             args: argparse.Namespace) -> Iterator[TrialOutcome]:
+    from cacda_bench.eval.runner import _run_for_pool
+
+    jobs = [(s, cfg) for s in specs]
+    if args.backend == "ray":
+        try:
+            import ray
+        except ImportError:
+            raise UserInputError("--backend ray needs Ray: pip install 'ray[default]'") from None
+        ray.init(address=args.address, ignore_reinit_error=True, log_to_driver=False)
+        remote = ray.remote(_run_for_pool)
+        refs = [remote.remote(j) for j in jobs]
+        for r in refs:
+            yield ray.get(r)
+        return
+    if args.workers == 1:
+        for j in jobs:
+            yield _run_for_pool(j)
+        return
+    import multiprocessing as mp
+
+    with mp.get_context("fork").Pool(args.workers) as pool:
+        yield from pool.imap(_run_for_pool, jobs)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

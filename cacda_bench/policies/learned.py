@@ -1,0 +1,58 @@
+"""Learned policies (CACDA-CRL, CACDA-DRL, PPO-NC) as the bench flies them: the actor of a
+trainer checkpoint, fed eq. 5's observation at the policy period, its mean action sent as
+[vx, wz] (§4.1); PPO-NC's neighbour input reads 0, as in its training."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.train.network import ARCH_VERSION, ActorCritic
+
+POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
+METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
+
+
+def default_checkpoint(method: str) -> Path:
+    return POLICY_DIR / method / "policy.pt"
+
+
+class LearnedPolicy:
+    def __init__(self, method: str, path: Path | None = None):
+        if method not in METHODS:
+            raise UserInputError(f"unknown learned method {method!r}; choose one of {', '.join(METHODS)}")
+        self.name = method
+        path = path or default_checkpoint(method)
+        train_cmd = f"python -m cacda_bench.train {method} --out {path.parent}"
+        if not path.is_file():
+            raise UserInputError(f"{method}: no trained policy at {path}; train it with `{train_cmd}`")
+        try:
+            ck = torch.load(path, weights_only=False, map_location="cpu")
+        except Exception as exc:
+            raise UserInputError(f"{path}: not a readable policy checkpoint ({exc})") from None
+        if not isinstance(ck, dict) or "actor" not in ck or "network" not in ck:
+            raise UserInputError(f"{path}: not a cacda_bench policy checkpoint")
+        if ck.get("method") != method:
+            raise UserInputError(f"{path}: a policy of method {ck.get('method')!r}, not {method!r}")
+        net = ck["network"]
+        if net.get("arch_version") != ARCH_VERSION or not net.get("lidar"):
+            raise UserInputError(f"{path}: network {net} is not the full network of version {ARCH_VERSION}")
+        if ck.get("stage") != "stage2":
+            raise UserInputError(f"{path}: a {ck.get('stage')} policy; the bench flies stage-2 policies")
+        self.comm = bool(ck.get("comm", True))
+        self.model = ActorCritic(lidar=True, sigma=net["sigma"])
+        self.model.actor.load_state_dict(ck["actor"])
+        self.model.eval()
+        self.samples = int(ck.get("samples", 0))
+
+    @torch.no_grad()
+    def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:
+        """(n, 2) mean actions for the observations of n UAVs."""
+        lidar = torch.from_numpy(np.stack([o["lidar"] for o in obs]))
+        nb = [o["neighbor"] if self.comm else np.zeros(2, np.float32) for o in obs]
+        low = torch.from_numpy(np.stack([np.concatenate([o["goal"], n, o["velocity"]])
+                                         for o, n in zip(obs, nb, strict=True)]).astype(np.float32))
+        return self.model.mean(lidar, low).numpy().astype(float)

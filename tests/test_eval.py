@@ -1,0 +1,126 @@
+"""NH-ORCA against pyrvo, the eval CLI's outputs, determinism across workers, checks, bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cacda_bench.eval.__main__ import main
+from cacda_bench.policies.orca import holonomic_step, max_tracking_speed, track
+
+pyrvo = pytest.importorskip("pyrvo")
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _compare_with_pyrvo(pos0: np.ndarray, goals: np.ndarray, steps: int, radius: float,
+                        dt: float, seed: int) -> float:
+    n = len(pos0)
+    sim = pyrvo.RVOSimulator(dt, 5.0, 5, 3.0, 3.0, radius, 1.0)
+    for p in pos0:
+        sim.add_agent(tuple(p))
+    rng = np.random.default_rng(seed)
+    worst = 0.0
+    for _ in range(steps):
+        P = np.array([sim.get_agent_position(i).to_tuple() for i in range(n)], float)
+        V = np.array([sim.get_agent_velocity(i).to_tuple() for i in range(n)], float)
+        pref = goals - P
+        nr = np.linalg.norm(pref, axis=1, keepdims=True)
+        pref = np.where(nr > 1, pref / np.maximum(nr, 1e-12), pref) + rng.uniform(-0.01, 0.01, (n, 2))
+        pref = pref.astype(np.float32).astype(float)  # what pyrvo stores
+        for i in range(n):
+            sim.set_agent_pref_velocity(i, tuple(pref[i]))
+        mine = np.empty((n, 2))
+        holonomic_step(P, V, pref, radius, 1.0, 5.0, 5, 3.0, dt, mine)
+        sim.do_step()
+        theirs = np.array([sim.get_agent_velocity(i).to_tuple() for i in range(n)], float)
+        worst = max(worst, float(np.abs(mine - theirs).max()))
+    return worst
+
+
+@pytest.mark.parametrize("n", [6, 12])
+def test_holonomic_core_matches_pyrvo_on_a_circle(n: int) -> None:
+    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    pos = np.stack([4 * np.cos(a), 4 * np.sin(a)], 1)
+    assert _compare_with_pyrvo(pos, -pos, 200, 0.3, 0.1, 0) < 1e-4  # pyrvo computes in float32
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_holonomic_core_matches_pyrvo_on_random_scenarios(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    pos = rng.uniform(-4, 4, (15, 2))
+    goals = rng.uniform(-4, 4, (15, 2))
+    assert _compare_with_pyrvo(pos, goals, 150, 0.3, 0.25, seed) < 1e-3  # LP3 in float32 there
+
+
+def test_nh_tracking_bounds() -> None:
+    assert max_tracking_speed(0.0, 0.5, 0.1, 1.0, 1.0) == 1.0
+    assert max_tracking_speed(np.pi / 2, 0.5, 0.1, 1.0, 1.0) == pytest.approx(0.090, abs=1e-3)
+    v, w = track(np.array([0.0, 0.5]), 0.0, 0.5, 1.0, 1.0)
+    assert 0.0 <= v <= 0.5 and w == pytest.approx(1.0)
+    assert track(np.array([0.7, 0.0]), 0.0, 0.5, 1.0, 1.0) == pytest.approx((0.7, 0.0))
+
+
+def test_eval_writes_its_outputs_and_passes_the_ci_check(tmp_path: Path) -> None:
+    out = tmp_path / "e"
+    rc = main(["scene2", "--trials", "2", "--methods", "nh-orca", "--out", str(out), "--workers", "2",
+               "--quiet", "--check", str(ROOT / "experiments/ci/nh_orca_scene2.yaml")])
+    assert rc == 0
+    res = json.loads((out / "results.json").read_text())
+    r = res["methods"]["nh-orca"]
+    assert {"anc", "time", "jerk", "success_rate", "trials"} <= set(r)
+    assert len(r["trials"]) == 2 and set(r["trials"][0]) >= {
+        "seed", "collisions", "uav_uav", "uav_obstacle", "contacts", "arrival_times", "time", "jerk"}
+    for f in ("results.md", "config.json", "trajectories_nh-orca.png"):
+        assert (out / f).is_file()
+
+
+def test_results_are_the_same_bytes_whatever_the_workers(tmp_path: Path) -> None:
+    outs = []
+    for w in (1, 2):
+        out = tmp_path / f"w{w}"
+        assert main(["scene1", "--trials", "2", "--methods", "nh-orca", "--out", str(out),
+                     "--workers", str(w), "--quiet"]) == 0
+        outs.append((out / "results.json").read_bytes())
+    assert outs[0] == outs[1]
+
+
+def test_failed_check_names_what_fell_outside(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    check = tmp_path / "c.yaml"
+    check.write_text("methods:\n  nh-orca:\n    time: {max: 1.0}\n")
+    rc = main(["scene2", "--trials", "1", "--methods", "nh-orca", "--out", str(tmp_path / "o"),
+               "--workers", "1", "--quiet", "--check", str(check)])
+    assert rc == 1
+    assert "nh-orca.time" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["nowhere"], "unknown scene 'nowhere'"),
+    (["scene2", "--trials", "0"], "--trials must be >= 1"),
+    (["scene2", "--methods", "magic"], "unknown method 'magic'"),
+    (["scene2", "--methods", "nh-orca", "--out", "/proc/forbidden"], "not writable"),
+])
+def test_bad_input_exits_2_before_simulating(args: list[str], message: str,
+                                             capsys: pytest.CaptureFixture) -> None:
+    assert main([*args, "--quiet"]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_malformed_check_file(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    check = tmp_path / "c.yaml"
+    check.write_text("methods:\n  nh-orca:\n    speed: {max: 1}\n")
+    assert main(["scene2", "--methods", "nh-orca", "--check", str(check), "--quiet",
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "unknown metric" in capsys.readouterr().err
+
+
+def test_missing_policy_names_the_file_and_the_training_command(tmp_path: Path, monkeypatch,
+                                                                  capsys: pytest.CaptureFixture) -> None:
+    import cacda_bench.policies.learned as learned
+
+    monkeypatch.setattr(learned, "POLICY_DIR", tmp_path)
+    assert main(["scene2", "--methods", "cacda-crl", "--quiet", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "policy.pt" in err and "python -m cacda_bench.train cacda-crl" in err
