@@ -34,6 +34,7 @@ from cacda_bench.px4.layout import (
     C_HTE_VZ,
     C_INT_LIM,
     C_KF,
+    C_LAND_SPEED,
     C_MIX,
     C_POS,
     C_RATE_G,
@@ -52,6 +53,7 @@ from cacda_bench.px4.layout import (
     I_QVEL,
     MODE_DISARMED,
     MODE_HOLD,
+    MODE_LAND,
     X_ACC,
     X_DGYRO,
     X_DGYRO_DELAY,
@@ -61,12 +63,17 @@ from cacda_bench.px4.layout import (
     X_HOLD_POS,
     X_HOLD_YAW,
     X_HTE,
+    X_IN_AIR,
+    X_LIM_THR_MIN,
+    X_LIM_TILT,
+    X_LIM_VZ_UP,
     X_MODE,
     X_NED_POS,
     X_NED_VEL,
     X_OMEGA,
     X_POS_OUT,
     X_POS_VALID,
+    X_PRE_TAKEOFF,
     X_Q,
     X_RATE_INT,
     X_RATE_SP,
@@ -80,7 +87,16 @@ from cacda_bench.px4.layout import (
     X_VEL_PREV,
 )
 from cacda_bench.px4.mathlib import quat_to_dcm, quat_yaw
-from cacda_bench.px4.position_control import C_HOVER, O_ACC, O_QD, O_THRUST_BODY_Z, O_YAWSPEED
+from cacda_bench.px4.position_control import (
+    C_HOVER,
+    C_THR_MIN,
+    C_TILT,
+    C_VEL_UP,
+    O_ACC,
+    O_QD,
+    O_THRUST_BODY_Z,
+    O_YAWSPEED,
+)
 
 
 def biquad_coefficients(sample_hz: float, cutoff_hz: float) -> np.ndarray:
@@ -144,7 +160,20 @@ def _position_loop(x: np.ndarray, C: np.ndarray, dt: float) -> None:
         sp[3:9] = np.nan
         sp[9] = x[X_HOLD_YAW]
         sp[10] = np.nan
+    elif x[X_MODE] == MODE_LAND:
+        sp[:] = np.nan
+        sp[0:2] = x[X_HOLD_POS:X_HOLD_POS + 2]
+        sp[5] = C[C_LAND_SPEED]
+        sp[9] = x[X_HOLD_YAW]
     cfg = C[C_POS:C_POS + 20].copy()
+    cfg[C_THR_MIN] = x[X_LIM_THR_MIN]
+    cfg[C_TILT] = x[X_LIM_TILT]
+    cfg[C_VEL_UP] = x[X_LIM_VZ_UP]
+    if x[X_PRE_TAKEOFF] > 0.5:  # Takeoff: before rampup, zero thrust and no integration
+        sp[:] = np.nan
+        sp[6:9] = (0.0, 0.0, 100.0)
+        for j in range(3):
+            x[X_VEL_INT + j] = 0.0
     hte = x[X_HTE:X_HTE + 6]
     if C[C_USE_HTE] > 0.5 and hte[H_VALID] > 0.5:
         cfg[C_HOVER] = hte[H_THR]
@@ -157,7 +186,8 @@ def _position_loop(x: np.ndarray, C: np.ndarray, dt: float) -> None:
         position_control.update(sp, st, cfg, x[X_VEL_INT:X_VEL_INT + 3], out, dt)
     # hover thrust estimator: flying, slow, and thrust known
     thrust = -out[O_THRUST_BODY_Z]
-    if (C[C_USE_HTE] > 0.5 and thrust > 0.0 and math.hypot(vel[0], vel[1]) < C[C_HTE_VXY]
+    if (C[C_USE_HTE] > 0.5 and thrust > 0.0 and x[X_IN_AIR] > 0.5
+            and math.hypot(vel[0], vel[1]) < C[C_HTE_VXY]
             and abs(vel[2]) < C[C_HTE_VZ]):
         old = hte[H_THR]
         was_valid = hte[H_VALID] > 0.5
@@ -280,7 +310,7 @@ def step(k: int, pos_div: int, inner_div: int, dt: float, X: np.ndarray, C: np.n
             if k % pos_div == 0:
                 _position_loop(x, C, dt * pos_div)
             if k % inner_div == 0:
-                _inner_loops(x, C, gyro_raw, dt * inner_div, False)
+                _inner_loops(x, C, gyro_raw, dt * inner_div, x[X_PRE_TAKEOFF] > 0.5)
         else:
             for j in range(3):
                 x[X_VEL_INT + j] = 0.0

@@ -34,11 +34,21 @@ X_NED_VEL = 95  # (3), m/s NED
 X_Q = 98  # vehicle_attitude (4), FRD -> NED
 X_HOLD_POS = 102  # failsafe hold position (3), m NED
 X_HOLD_YAW = 105  # failsafe hold heading, rad
-X_SIZE = 106
+# takeoff state machine's limits, written by the commander (sim/commander.py), read by the
+# position loop: MPC_THR_MIN (0 until "flight"), the tilt limit (MPC_TILTMAX_LND until
+# "flight"), the upward velocity limit (the takeoff ramp), and 1.0 while the takeoff state is
+# before rampup (zero thrust setpoint, integrators reset: motors idle)
+X_LIM_THR_MIN = 106
+X_LIM_TILT = 107  # rad
+X_LIM_VZ_UP = 108  # m/s
+X_PRE_TAKEOFF = 109
+X_IN_AIR = 110  # 1.0 when the land detector says airborne: the hover-thrust estimator runs
+X_SIZE = 111
 
 MODE_DISARMED = 0.0
 MODE_OFFBOARD = 1.0
-MODE_HOLD = 2.0  # offboard loss failsafe (COM_OBL_RC_ACT = 0 -> hold without RC)
+MODE_HOLD = 2.0  # hold a position (Hold / Position without sticks / offboard-loss failsafe)
+MODE_LAND = 3.0  # AUTO.LAND: hold xy, descend at MPC_LAND_SPEED
 
 # ---- configuration C (C_SIZE,) ------------------------------------------------------------
 C_POS = 0  # position control (20), see position_control.C_*
@@ -67,7 +77,8 @@ C_ROLL_MOM = 113  # rolling moment coefficient, N m/(rad/s)/(m/s)
 C_ROTOR_POS = 114  # rotor positions (4 x 3), m FLU, relative to the base body's CoM
 C_ROTOR_DIR = 126  # +1 CCW, -1 CW (4)
 C_AXIAL_VMAX = 130  # m/s at which thrust vanishes (Gazebo: 25)
-C_SIZE = 131
+C_LAND_SPEED = 131  # m/s, MPC_LAND_SPEED
+C_SIZE = 132
 
 # ---- per-vehicle MuJoCo addresses I (n, I_SIZE) -------------------------------------------
 I_QPOS, I_QVEL, I_BODY, I_CTRL, I_SIZE = 0, 1, 2, 3, 4

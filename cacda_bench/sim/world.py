@@ -57,6 +57,18 @@ from cacda_bench.sim.timing import Timing
 log = logging.getLogger(__name__)
 
 
+def _half_height(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
+    """Vertical half-extent of geom g in its current pose (box, cylinder, others by rbound)."""
+    R = d.geom_xmat[g].reshape(3, 3)
+    t = m.geom_type[g]
+    size = m.geom_size[g]
+    if t == mujoco.mjtGeom.mjGEOM_BOX:
+        return float(np.abs(R[2]) @ size)
+    if t == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        return float(size[0] * math.hypot(R[2, 0], R[2, 1]) + size[1] * abs(R[2, 2]))
+    return float(m.geom_rbound[g])
+
+
 @dataclass(frozen=True)
 class Event:
     """Something that happened to a UAV: `offboard_loss`, `mode`, `arm`, `disarm`, ..."""
@@ -124,6 +136,7 @@ def build_config(params: Px4Params, vehicle: VehicleAsset, timing: Timing) -> np
     C[layout.C_ROTOR_POS:layout.C_ROTOR_POS + 12] = pl.rotor_positions.ravel()
     C[layout.C_ROTOR_DIR:layout.C_ROTOR_DIR + 4] = pl.rotor_direction
     C[layout.C_AXIAL_VMAX] = pl.axial_velocity_zero_thrust
+    C[layout.C_LAND_SPEED] = p["MPC_LAND_SPEED"]
     return C
 
 
@@ -138,11 +151,14 @@ class Sim:
         timing: loop rates (checked here).
         rangefinders: carry the full LiDAR ring of MuJoCo rangefinder sensors (the reference for
             the batched LiDAR path; slower to step), instead of the case alone.
+        on_ground: reset every UAV resting on the ground, disarmed, rotors still, the
+            hover-thrust estimate at MPC_THR_HOVER (as PX4 SITL boots) instead of airborne.
     """
 
     def __init__(self, scene: str | Path | SceneSpec = "hover", *, vehicle: str | None = None,
                  params: dict[str, float] | None = None, params_file: str | Path | None = None,
-                 timing: Timing | None = None, rangefinders: bool = False):
+                 timing: Timing | None = None, rangefinders: bool = False,
+                 on_ground: bool = False):
         self.scene = scene if isinstance(scene, SceneSpec) else load_scene(scene)
         self.vehicle = load_vehicle(vehicle or self.scene.vehicle)
         self.timing = timing or Timing()
@@ -157,6 +173,7 @@ class Sim:
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.n = self.scene.n_uavs
+        self.on_ground = on_ground
         self._index_model()
         self.C = build_config(px4, self.vehicle, self.timing)
         self.X = np.zeros((self.n, layout.X_SIZE))
@@ -223,6 +240,10 @@ class Sim:
             x[X_HTE + hover_thrust.H_VALID] = 1.0
             x[X_U:X_U + 4] = u_hover
             x[X_OMEGA:X_OMEGA + 4] = w_hover
+            x[layout.X_LIM_THR_MIN] = self.params["MPC_THR_MIN"]
+            x[layout.X_LIM_TILT] = math.radians(self.params["MPC_TILTMAX_AIR"])
+            x[layout.X_LIM_VZ_UP] = self.params["MPC_Z_VEL_MAX_UP"]
+            x[layout.X_IN_AIR] = 1.0
             out = x[X_POS_OUT:X_POS_OUT + pc.O_SIZE]
             out[pc.O_QD:pc.O_QD + 4] = (1.0, 0.0, 0.0, 0.0)
             out[pc.O_THRUST_BODY_Z] = -u_hover
@@ -236,6 +257,8 @@ class Sim:
             d.qvel[self.dyn_vadr[k]:self.dyn_vadr[k] + 2] = dyn.velocity(0.0)
             length = float(np.hypot(dyn.end[0] - dyn.start[0], dyn.end[1] - dyn.start[1]))
             self._dyn_stop_step.append(round(length / dyn.speed / self.timing.physics_dt))
+        if self.on_ground:
+            self._ground_state()
         mujoco.mj_forward(m, d)
         # filters and attitude setpoint start from the reset state, not from zero
         from cacda_bench.px4.cascade import biquad_reset, read_estimates
@@ -251,6 +274,30 @@ class Sim:
             biquad_reset(x[layout.X_DGYRO_DELAY:layout.X_DGYRO_DELAY + 6], np.zeros(3),
                          self.C[layout.C_DGYRO_LPF:layout.C_DGYRO_LPF + 5])
         self._warnings = self._warning_counts()
+
+    def _ground_state(self) -> None:
+        """Rest every UAV on the ground (1 mm above its lowest collision geom), disarmed."""
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        for i in range(self.n):
+            geoms = np.flatnonzero((self.geom_uav == i) & (m.geom_contype != 0))
+            bottom = min(d.geom_xpos[g, 2] - _half_height(m, d, int(g)) for g in geoms)
+            qa = self.I[i, layout.I_QPOS]
+            d.qpos[qa + 2] += 0.001 - bottom
+            x = self.X[i]
+            x[X_MODE] = MODE_DISARMED
+            x[X_U:X_U + 4] = 0.0
+            x[X_OMEGA:X_OMEGA + 4] = 0.0
+            x[X_HTE:X_HTE + hover_thrust.H_SIZE] = hover_thrust.initial_state(
+                self.params["MPC_THR_HOVER"], self.params["HTE_HT_ERR_INIT"])
+            x[X_POS_OUT + pc.O_THRUST_BODY_Z] = 0.0
+            x[layout.X_LIM_THR_MIN] = 1e-3
+            x[layout.X_LIM_TILT] = math.radians(self.params["MPC_TILTMAX_LND"])
+            x[layout.X_LIM_VZ_UP] = -GRAVITY / self.params["MPC_Z_VEL_P_ACC"]
+            x[layout.X_PRE_TAKEOFF] = 1.0
+            x[layout.X_IN_AIR] = 0.0
+            self.receivers[i].last_time = -math.inf
+        mujoco.mj_forward(m, d)
 
     # ------------------------------------------------------------------------ commanding
     @property
@@ -289,8 +336,8 @@ class Sim:
         return True
 
     def mode(self, uav: int) -> str:
-        return {MODE_DISARMED: "DISARMED", MODE_OFFBOARD: "OFFBOARD", MODE_HOLD: "HOLD"}[
-            float(self.X[uav, X_MODE])]
+        return {MODE_DISARMED: "DISARMED", MODE_OFFBOARD: "OFFBOARD", MODE_HOLD: "HOLD",
+                layout.MODE_LAND: "LAND"}[float(self.X[uav, X_MODE])]
 
     def _hold_here(self, uav: int) -> None:
         x = self.X[uav]

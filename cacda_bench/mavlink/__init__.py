@@ -1,0 +1,1 @@
+"""PX4 SITL-compatible MAVLink endpoints for the bench's vehicles."""

@@ -1,0 +1,151 @@
+"""The SITL endpoints, driven by pymavlink from this (separate) process over loopback."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+
+import pytest
+from pymavlink import mavutil
+
+from cacda_bench.offboard.mavros import body_velocity_setpoint
+
+SPEED = 4.0
+OFFBOARD = 6 << 16
+LOITER = (4 << 16) | (3 << 24)
+
+
+def _free_offset() -> int:
+    import random
+
+    for off in random.Random(os.getpid()).sample(range(300, 3000, 10), 200):
+        ok = True
+        for port in [b + off + k for b in (14580, 18570, 14540) for k in range(6)]:
+            s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                ok = False
+            finally:
+                s.close()
+        if ok:
+            return off
+    raise RuntimeError("no free ports")
+
+
+@pytest.fixture
+def sitl(request: pytest.FixtureRequest) -> Iterator[tuple[int, subprocess.Popen]]:
+    scene = getattr(request, "param", "hover")
+    off = _free_offset()
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    p = subprocess.Popen([sys.executable, "-m", "cacda_bench.sitl", scene, "--speed", str(SPEED),
+                          "--port-offset", str(off), "--duration", "120"],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    assert p.stdout is not None
+    line = p.stdout.readline()
+    assert "PX4 SITL ports" in line, line
+    yield off, p
+    if p.poll() is None:
+        p.terminate()
+        p.communicate(timeout=10)
+
+
+class Client:
+    """A pymavlink client that keeps draining its socket, so what it reads is current."""
+
+    def __init__(self, port: int):
+        self.m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255)
+        hb = self.m.wait_heartbeat(timeout=15)
+        assert hb is not None
+        self.hb = hb
+        self.tgt = self.m.target_system
+        self.last: dict[str, object] = {}
+
+    def pump(self, seconds: float, setpoint: tuple[float, float, float] | None = None) -> None:
+        end = time.monotonic() + seconds
+        next_sp = 0.0
+        while time.monotonic() < end:
+            if setpoint is not None and time.monotonic() >= next_sp:
+                self.m.mav.send(body_velocity_setpoint(setpoint[0], 0.0, setpoint[1], setpoint[2],
+                                                       target_system=self.tgt))
+                next_sp = time.monotonic() + 0.05 / SPEED * 2  # 10 Hz of sim time
+            msg = self.m.recv_match(blocking=True, timeout=0.01)
+            while msg is not None:
+                self.last[msg.get_type()] = msg
+                msg = self.m.recv_match(blocking=False)
+
+    def command(self, cmd: int, *params: float) -> int:
+        p = list(params) + [0.0] * (7 - len(params))
+        self.last.pop("COMMAND_ACK", None)
+        self.m.mav.command_long_send(self.tgt, 1, cmd, 0, *p)
+        for _ in range(100):
+            self.pump(0.02)
+            ack = self.last.get("COMMAND_ACK")
+            if ack is not None and ack.command == cmd:  # type: ignore[attr-defined]
+                return int(ack.result)  # type: ignore[attr-defined]
+        raise AssertionError(f"no COMMAND_ACK for {cmd}")
+
+
+def test_offboard_flight_and_failsafe(sitl: tuple[int, subprocess.Popen]) -> None:
+    off, _ = sitl
+    c = Client(14540 + off)
+    assert c.hb.autopilot == 12 and c.hb.type == 2 and c.hb.custom_mode == LOITER
+    c.pump(0.3)
+    assert c.last["SYS_STATUS"].onboard_control_sensors_health & (1 << 28)  # armable
+    assert c.last["EXTENDED_SYS_STATE"].landed_state == 1
+    assert c.command(400, 1.0) == 0  # arm
+    c.pump(0.3, (0.0, 1.0, 0.0))  # proof of life before OFFBOARD
+    assert c.command(176, 1.0, 6.0) == 0
+    c.pump(8.0 / SPEED * 1.5, (0.0, 1.0, 0.0))  # spool-up 1 s, ramp 3 s, climb
+    lp = c.last["LOCAL_POSITION_NED"]
+    assert lp.z < -1.0  # type: ignore[attr-defined]
+    x0 = lp.x  # type: ignore[attr-defined]
+    c.pump(4.0 / SPEED, (1.0, 0.0, 0.0))  # forward, facing east (NED y)
+    lp = c.last["LOCAL_POSITION_NED"]
+    assert lp.vy > 0.5 and abs(lp.x - x0) < 0.5  # type: ignore[attr-defined]
+    assert c.last["HEARTBEAT"].custom_mode == OFFBOARD
+    c.pump(2.5 / SPEED)  # stop streaming: COM_OF_LOSS_T = 1 s of sim time
+    assert c.last["HEARTBEAT"].custom_mode == LOITER
+    assert c.command(12345) == 3  # unknown command: UNSUPPORTED
+    assert c.command(512, 148.0) == 0 and "AUTOPILOT_VERSION" in c.last
+    assert c.command(21) == 0  # land
+    c.pump(6.0 / SPEED)
+    assert c.last["EXTENDED_SYS_STATE"].landed_state in (1, 4)
+
+
+def test_garbage_and_wrong_targets_are_counted_not_fatal(sitl: tuple[int, subprocess.Popen]) -> None:
+    off, proc = sitl
+    c = Client(14540 + off)
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    for junk in (b"\xfd\x09\x00", os.urandom(300), b"\xfe" * 40, b""):
+        s.sendto(junk, ("127.0.0.1", 14580 + off))
+    c.m.mav.command_long_send(77, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)  # other system
+    c.pump(0.5)
+    assert c.command(400, 1.0) == 0  # still answering
+    proc.terminate()
+    out, _ = proc.communicate(timeout=10)
+    assert "garbage" in out and "wrong_target" in out
+
+
+@pytest.mark.parametrize("sitl", ["hover6"], indirect=True)
+def test_several_vehicles_at_once(sitl: tuple[int, subprocess.Popen]) -> None:
+    off, _ = sitl
+    a, b = Client(14540 + off), Client(14541 + off)
+    assert (a.tgt, b.tgt) == (1, 2)
+    assert a.command(400, 1.0) == 0 and b.command(400, 1.0) == 0
+
+
+def test_port_in_use_is_a_clear_error() -> None:
+    off = _free_offset()
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 14580 + off))
+    try:
+        r = subprocess.run([sys.executable, "-m", "cacda_bench.sitl", "hover", "--port-offset", str(off),
+                            "--duration", "1"], capture_output=True, text=True, timeout=60)
+    finally:
+        s.close()
+    assert r.returncode == 2 and f"UDP port {14580 + off} is already in use" in r.stderr
