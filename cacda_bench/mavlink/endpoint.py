@@ -23,8 +23,8 @@ from pymavlink.dialects.v20 import common as mav
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.px4 import layout
-from cacda_bench.sim.commander import Commander, yaw_of
 from cacda_bench.px4.mathlib import euler_from_quat
+from cacda_bench.sim.commander import Commander, yaw_of
 from cacda_bench.sim.world import Sim
 
 HOME_LAT, HOME_LON, HOME_ALT = 47.397742, 8.545594, 488.0  # PX4 SITL's default home (Zurich)
