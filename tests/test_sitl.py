@@ -72,7 +72,7 @@ class Client:
             if setpoint is not None and time.monotonic() >= next_sp:
                 self.m.mav.send(body_velocity_setpoint(setpoint[0], 0.0, setpoint[1], setpoint[2],
                                                        target_system=self.tgt))
-                next_sp = time.monotonic() + 0.05 / SPEED * 2  # 10 Hz of sim time
+                next_sp = time.monotonic() + 0.05 / SPEED  # 20 Hz of sim time
             msg = self.m.recv_match(blocking=True, timeout=0.01)
             while msg is not None:
                 self.last[msg.get_type()] = msg
@@ -129,6 +129,23 @@ def test_garbage_and_wrong_targets_are_counted_not_fatal(sitl: tuple[int, subpro
     proc.terminate()
     out, _ = proc.communicate(timeout=10)
     assert "garbage" in out and "wrong_target" in out
+
+
+def test_mavros_set_mode_and_requests(sitl: tuple[int, subprocess.Popen]) -> None:
+    """MAVROS switches modes with SET_MODE (#11); PX4 answers with an ACK for command 176."""
+    off, _ = sitl
+    c = Client(14540 + off)
+    assert c.command(400, 1.0) == 0
+    c.pump(0.3, (0.0, 1.0, 0.0))
+    c.last.pop("COMMAND_ACK", None)
+    c.m.mav.set_mode_send(c.tgt, 1 | 128, OFFBOARD)
+    c.pump(0.3, (0.0, 1.0, 0.0))
+    assert c.last["COMMAND_ACK"].command == 176 and c.last["COMMAND_ACK"].result == 0
+    c.pump(0.3, (0.0, 1.0, 0.0))
+    assert c.last["HEARTBEAT"].custom_mode == OFFBOARD
+    assert c.last["HEARTBEAT"].base_mode & 128  # armed
+    assert c.command(512, 242.0) == 0 and "HOME_POSITION" in c.last
+    assert c.command(400, 7.0) == 2  # out of range: DENIED, counted
 
 
 @pytest.mark.parametrize("sitl", ["hover6"], indirect=True)
