@@ -84,7 +84,7 @@ class CacdaParallelEnv(ParallelEnv):
         self._dn = self._neighbor_dist()
         self._seen_events = 0
         obs = {a: self.bench.observation(i) for i, a in enumerate(self.possible_agents)}
-        return obs, {a: self._info(i, set()) for i, a in enumerate(self.possible_agents)}
+        return obs, {a: self._info(i, False, False) for i, a in enumerate(self.possible_agents)}
 
     def step(self, actions: dict[str, np.ndarray]) -> tuple[dict, dict, dict, dict, dict]:
         b = self.bench
@@ -100,12 +100,14 @@ class CacdaParallelEnv(ParallelEnv):
         self._t += 1
         new_events = b.monitor.events[self._seen_events:]
         self._seen_events = len(b.monitor.events)
-        hit: set[int] = set()
+        hit_uav: set[int] = set()
+        hit_obstacle: set[int] = set()
         for e in new_events:
-            if e.kind in ("uav_uav", "uav_obstacle"):
-                hit.add(e.uav)
-                if e.kind == "uav_uav":
-                    hit.add(e.other)
+            if e.kind == "uav_uav":
+                hit_uav |= {e.uav, e.other}
+            elif e.kind == "uav_obstacle":
+                hit_obstacle.add(e.uav)
+        hit = hit_uav | hit_obstacle
         dist, dn = self._goal_dist(), self._neighbor_dist()
         obs, rew, term, trunc, info = {}, {}, {}, {}, {}
         out_of_time = self._t >= self.max_steps or b.time >= b.scene.time_limit - 1e-9
@@ -121,7 +123,7 @@ class CacdaParallelEnv(ParallelEnv):
             rew[agent] = float(sum(terms.values()))
             term[agent] = bool(b.arrived[i])
             trunc[agent] = bool(out_of_time and not b.arrived[i])
-            info[agent] = self._info(i, hit)
+            info[agent] = self._info(i, i in hit_uav, i in hit_obstacle)
             info[agent]["reward_terms"] = terms
         self._dist, self._dn = dist, dn
         self.agents = [a for a in self.agents if not (term[a] or trunc[a])]
@@ -143,18 +145,17 @@ class CacdaParallelEnv(ParallelEnv):
         np.fill_diagonal(d, np.inf)
         return d.min(axis=1) if self.bench.n > 1 else np.full(1, np.inf)
 
-    def _info(self, i: int, hit: set[int]) -> dict[str, Any]:
+    def _info(self, i: int, uav_uav: bool, uav_obstacle: bool) -> dict[str, Any]:
+        """`collided`, `uav_uav`, `uav_obstacle`: an eq. 9 event began during this step."""
         sim = self.bench.sim
         uu, uw = sim.contacts()
         return {
             "position": sim.positions()[i].copy(),
             "velocity": sim.velocities()[i].copy(),
             "yaw": float(sim.yaws()[i]),
-            "collided": i in hit,
-            "uav_uav": any(e.kind == "uav_uav" and i in (e.uav, e.other)
-                           for e in self.bench.monitor.events[-20:]) and i in hit,
-            "uav_obstacle": any(e.kind == "uav_obstacle" and e.uav == i
-                                for e in self.bench.monitor.events[-20:]) and i in hit,
+            "collided": uav_uav or uav_obstacle,
+            "uav_uav": uav_uav,
+            "uav_obstacle": uav_obstacle,
             "contact_uav": bool(uu[i]),
             "contact_world": bool(uw[i]),
             "arrived": bool(self.bench.arrived[i]),

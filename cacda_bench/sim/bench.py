@@ -94,6 +94,7 @@ class Bench:
         self.dyn_track: list[np.ndarray] = []
         self.track_times: list[float] = []
         self._scan_index = 0
+        self._last_policy_scan: tuple[int, np.ndarray] | None = None
         self._lidar_stack = np.empty((self.n, LIDAR_FRAMES, len(DECIMATION)), dtype=np.float32)
         self._measured = self.positioning.measure(self.sim.positions(), 0.0, self.rng)
         self._broadcast(0.0)
@@ -201,7 +202,7 @@ class Bench:
             self._last_policy_scan = (self.sim._k, readings[:, DECIMATION])
 
     def _policy_scan(self) -> np.ndarray:
-        cached = getattr(self, "_last_policy_scan", None)
+        cached = self._last_policy_scan
         if cached is not None and cached[0] == self.sim._k:
             return cached[1]
         self._kinematics()

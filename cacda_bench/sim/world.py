@@ -33,7 +33,7 @@ from cacda_bench.model.vehicle import VehicleAsset, load_vehicle
 from cacda_bench.px4 import attitude_control, hover_thrust, layout, rate_control
 from cacda_bench.px4 import position_control as pc
 from cacda_bench.px4.allocation import allocation_from_params
-from cacda_bench.px4.cascade import biquad_coefficients, step
+from cacda_bench.px4.cascade import biquad_coefficients, biquad_reset, read_estimates, step
 from cacda_bench.px4.layout import (
     MODE_DISARMED,
     MODE_HOLD,
@@ -261,8 +261,6 @@ class Sim:
             self._ground_state()
         mujoco.mj_forward(m, d)
         # filters and attitude setpoint start from the reset state, not from zero
-        from cacda_bench.px4.cascade import biquad_reset, read_estimates
-
         gyro = np.zeros(3)
         for i in range(self.n):
             x = self.X[i]
@@ -313,14 +311,9 @@ class Sim:
             self.X[uav, X_SP:X_SP + 11] = rec.setpoint  # trajectory_setpoint only in OFFBOARD
         return ok
 
-    def arm(self, uav: int) -> None:
-        if self.X[uav, X_MODE] == MODE_DISARMED:
-            self._hold_here(uav)
-            self.X[uav, X_MODE] = MODE_HOLD
-            self.events.append(Event(self.time, uav, "arm"))
-
     def disarm(self, uav: int) -> None:
-        """Disarm at once (motors to zero), as PX4's kill/force-disarm does."""
+        """Disarm at once (motors to zero), as PX4's kill/force-disarm does. Arming, modes and
+        takeoff go through `sim.commander.Commander`."""
         self.X[uav, X_MODE] = MODE_DISARMED
         self.events.append(Event(self.time, uav, "disarm"))
 

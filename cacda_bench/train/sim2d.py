@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from cacda_bench.model.geometry import FootprintSet
+from cacda_bench.model.geometry import FootprintSet, _point_polygon_distance
 from cacda_bench.model.scene import SceneSpec, load_scene
 from cacda_bench.sensors.lidar import policy_beam_angles
 from cacda_bench.task.observation import LIDAR_FRAMES, LIDAR_RANGE
@@ -186,7 +186,8 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
                     d = max(0.0, math.hypot(pos[e, i, 0] - circ[k, 0], pos[e, i, 1] - circ[k, 1])
                             - circ[k, 2])
                 else:
-                    d = _poly_dist(pos[e, i, 0], pos[e, i, 1], verts, start[k], start[k + 1])
+                    d = _point_polygon_distance(pos[e, i, 0], pos[e, i, 1], verts, start[k],
+                                                start[k + 1], 0.0, 0.0)
                 best = min(best, d)
             obst[i] = best
         for i in range(N):
@@ -217,22 +218,6 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
                      start, bound, sq, i, buf)
                 for b in range(angles.shape[0]):
                     lidar[e, i, lidar.shape[2] - 1, b] = buf[b]
-
-
-@njit(cache=True)
-def _poly_dist(px: float, py: float, verts: np.ndarray, a0: int, a1: int) -> float:
-    inside = True
-    best = math.inf
-    n = a1 - a0
-    for q in range(n):
-        ax, ay = verts[a0 + q, 0], verts[a0 + q, 1]
-        j = a0 + (q + 1) % n
-        ex, ey = verts[j, 0] - ax, verts[j, 1] - ay
-        if ex * (py - ay) - ey * (px - ax) < 0.0:
-            inside = False
-        t = min(max(((px - ax) * ex + (py - ay) * ey) / (ex * ex + ey * ey), 0.0), 1.0)
-        best = min(best, math.hypot(ax + t * ex - px, ay + t * ey - py))
-    return 0.0 if inside else best
 
 
 class Sim2D:

@@ -96,6 +96,7 @@ class Trainer:
         self.samples = 0  # over all stages
         self.stage_samples = 0
         self.beta = cfg.ppo.beta0
+        self._episode_count = 0  # UAV episodes finished in earlier stages
         self._build_stage(fresh_model=True)
         self._stop = False
 
@@ -274,7 +275,6 @@ class Trainer:
                 signal.signal(s, h)
 
     def _episodes(self) -> int:
-        self._episode_count = getattr(self, "_episode_count", 0)
         return self._episode_count + self.sim.episodes
 
     # --------------------------------------------------------------------- checkpoints
@@ -299,7 +299,7 @@ class Trainer:
             "model": self.model.state_dict(), "opt_pi": self.opt_pi.state_dict(),
             "opt_v": self.opt_v.state_dict(), "sim": self.sim.state_dict(),
             "ep_return": self.ep_return.copy(),
-            "episode_count": getattr(self, "_episode_count", 0),
+            "episode_count": self._episode_count,
             "torch_rng": torch.get_rng_state(), "gen": self.gen.get_state(),
             "np_rng": self.rng.bit_generator.state,
         }, CHECKPOINT)
