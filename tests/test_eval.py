@@ -124,3 +124,14 @@ def test_missing_policy_names_the_file_and_the_training_command(tmp_path: Path, 
     assert main(["scene2", "--methods", "cacda-crl", "--quiet", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "policy.pt" in err and "python -m cacda_bench.train cacda-crl" in err
+
+
+def test_ray_backend_gives_the_same_bytes(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    outs = []
+    for extra in (["--backend", "ray"], ["--workers", "1"]):
+        out = tmp_path / extra[-1]
+        assert main(["scene1", "--trials", "2", "--methods", "nh-orca", "--out", str(out), "--quiet",
+                     *extra]) == 0
+        outs.append((out / "results.json").read_bytes())
+    assert outs[0] == outs[1]
