@@ -176,3 +176,20 @@ def test_resume_refuses_bad_checkpoints(tmp_path: Path) -> None:
     with pytest.raises(UserInputError, match="not a readable checkpoint"):
         Trainer(_cfg(), tmp_path / "y").load(broken)
     shutil.rmtree(tmp_path / "x")
+
+
+def test_ray_rollout_workers_train_and_resume_exactly(tmp_path: Path) -> None:
+    pytest.importorskip("ray")
+    import dataclasses
+
+    cfg = dataclasses.replace(_cfg("cacda-drl", 1600), backend="ray", ray_workers=2, n_envs=2)
+    a = Trainer(cfg, tmp_path / "a")
+    a.run()
+    b = Trainer(cfg, tmp_path / "b")
+    b.run(max_iterations=2)
+    b2 = Trainer(cfg, tmp_path / "b")
+    b2.load(tmp_path / "b" / CHECKPOINT)
+    b2.run()
+    assert a.iteration == b2.iteration >= 3
+    sa, sb = a.model.state_dict(), b2.model.state_dict()
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)

@@ -26,6 +26,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--envs", type=int, default=8, help="parallel environments of the scene's 12 UAVs")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (fixed for exact resume)")
     ap.add_argument("--device", default="cpu", help="cpu (default) or cuda")
+    ap.add_argument("--backend", choices=("local", "ray"), default="local",
+                    help="ray: rollout workers as Ray actors (local machine or --address)")
+    ap.add_argument("--ray-workers", type=int, default=2)
+    ap.add_argument("--address", default=None, help="an existing Ray cluster")
     ap.add_argument("--checkpoint-minutes", type=float, default=5.0)
     ap.add_argument("--checkpoint-every-iter", type=int, default=0)
     ap.add_argument("--t-max", type=int, default=8000, help="T_max of Algorithm 1 (Table 2: 8000)")
@@ -55,7 +59,8 @@ def _run(args: argparse.Namespace, out: Path) -> int:
     cfg = TrainConfig(method=args.method, budget=args.budget, seed=args.seed, n_envs=args.envs,
                       threads=args.threads, device=args.device,
                       checkpoint_every_s=60.0 * args.checkpoint_minutes,
-                      checkpoint_every_iter=args.checkpoint_every_iter,
+                      checkpoint_every_iter=args.checkpoint_every_iter, backend=args.backend,
+                      ray_workers=args.ray_workers, ray_address=args.address,
                       ppo=PPOConfig(t_max=args.t_max, bf16=not args.no_bf16))
     if not args.resume and (out / CHECKPOINT).exists():
         raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "

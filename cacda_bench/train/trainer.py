@@ -27,7 +27,8 @@ import torch
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.train.network import ARCH_VERSION, ActorCritic, expand_partial
-from cacda_bench.train.ppo import Batch, PPOConfig, gae, update
+from cacda_bench.train.ppo import Batch, PPOConfig, update
+from cacda_bench.train.rollout import Collector, merge, start_workers
 from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, Sim2D, Sim2DConfig
 
 log = logging.getLogger(__name__)
@@ -69,6 +70,9 @@ class TrainConfig:
     device: str = "cpu"
     checkpoint_every_s: float = 300.0
     checkpoint_every_iter: int = 0  # > 0: also every that many iterations (tests)
+    backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
+    ray_workers: int = 2
+    ray_address: str | None = None
     ppo: PPOConfig = field(default_factory=PPOConfig)
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
@@ -103,13 +107,15 @@ class Trainer:
     # ------------------------------------------------------------------------- setup
     def _build_stage(self, fresh_model: bool) -> None:
         st = self.stages[self.stage_idx]
-        self.sim = Sim2D(Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs, max_steps=self.cfg.max_steps,
-                                     lidar=st.lidar, comm=st.comm))
+        sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs, max_steps=self.cfg.max_steps,
+                              lidar=st.lidar, comm=st.comm)
+        self.sim = Sim2D(sim_cfg)
+        self.collector = Collector(self.sim, self.gen)
+        self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
             self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
         self.opt_pi = torch.optim.Adam(self.model.actor.parameters(), lr=self.cfg.ppo.lr_pi)
         self.opt_v = torch.optim.Adam(self.model.critic.parameters(), lr=self.cfg.ppo.lr_v)
-        self.ep_return = np.zeros((self.sim.E, self.sim.N))
 
     def _next_stage(self) -> None:
         self._episode_count = self._episodes()
@@ -121,100 +127,20 @@ class Trainer:
         self._build_stage(fresh_model=False)
 
     # ------------------------------------------------------------------------ rollouts
-    def _tensors(self, obs: dict[str, np.ndarray], mask: np.ndarray
-                 ) -> tuple[torch.Tensor | None, torch.Tensor]:
-        dev = self.cfg.device
-        low = np.concatenate([obs["goal"][mask], obs["neighbor"][mask], obs["velocity"][mask]], axis=1)
-        lidar = torch.from_numpy(obs["lidar"][mask]).to(dev) if self.model.has_lidar else None
-        return lidar, torch.from_numpy(low).to(dev)
-
-    @torch.no_grad()
-    def _values(self, obs: dict[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
-        out = np.zeros(mask.shape)
-        if mask.any():
-            out[mask] = self.model.value(*self._tensors(obs, mask)).cpu().numpy()
-        return out
-
-    @torch.no_grad()
     def rollout(self) -> tuple[Batch, dict[str, float]]:
-        sim, t_max = self.sim, self.cfg.ppo.t_max
-        E, N = sim.E, sim.N
-        buf: dict[str, list[np.ndarray]] = {k: [] for k in (
-            "lidar", "low", "action", "reward", "value", "next_value", "terminal", "cut", "acted")}
-        finished_returns: list[float] = []
-        arrived = collided = truncated = 0
-        terms_sum = np.zeros(3)
-        n = 0
-        obs = sim.observation()
-        while n < t_max:
-            acted = sim.status == ACTIVE
-            lidar_t, low_t = self._tensors(obs, acted)
-            mean = self.model.mean(lidar_t, low_t)
-            noise = torch.randn(mean.shape, generator=self.gen, device=mean.device)
-            action = mean + self.model.sigma * noise
-            value = np.zeros((E, N))
-            value[acted] = self.model.value(lidar_t, low_t).cpu().numpy()
-            act_full = np.zeros((E, N, 2))
-            act_full[acted] = action.cpu().numpy()
-            sim.step(act_full)
-            reward = sim.terms.sum(axis=2)
-            terms_sum += sim.terms[acted].sum(axis=0)
-            terminal = acted & (sim.status != ACTIVE)
-            trunc_env = sim.truncated()
-            cut = ~acted | (acted & ~terminal & trunc_env[:, None])
-            next_obs = sim.observation()
-            next_value = np.zeros((E, N))
-            boot = acted & ~terminal
-            next_value[boot] = self._values(next_obs, boot)[boot]
-            self.ep_return[acted] += reward[acted]
-            done_now = terminal | (acted & trunc_env[:, None])
-            for e, i in zip(*np.nonzero(done_now), strict=True):
-                finished_returns.append(float(self.ep_return[e, i]))
-                self.ep_return[e, i] = 0.0
-            arrived += int(np.sum(terminal & (sim.status == ARRIVED)))
-            collided += int(np.sum(terminal & (sim.status == COLLIDED)))
-            truncated += int(np.sum(acted & ~terminal & trunc_env[:, None]))
-            if self.model.has_lidar:
-                buf["lidar"].append(obs["lidar"][acted])
-            buf["low"].append(np.concatenate([obs["goal"], obs["neighbor"], obs["velocity"]], axis=2)[acted])
-            buf["action"].append(action.cpu().numpy())
-            for k, v in (("reward", reward), ("value", value), ("next_value", next_value),
-                         ("terminal", terminal), ("cut", cut), ("acted", acted)):
-                buf[k].append(v)
-            n += int(acted.sum())
-            reset = np.nonzero(sim.finished())[0]
-            for e in reset:
-                sim.reset_env(int(e))
-            obs = sim.observation() if len(reset) else next_obs
-        # the last step's live agents are cut and bootstrapped
-        buf["cut"][-1] = buf["cut"][-1] | ~buf["terminal"][-1]
-        steps = len(buf["reward"])
-        grid = {k: np.stack(buf[k]).reshape(steps, -1)
-                for k in ("reward", "value", "next_value", "terminal", "cut", "acted")}
-        adv, ret = gae(grid["reward"], grid["value"], grid["next_value"], grid["terminal"], grid["cut"],
-                       self.cfg.ppo.gamma, self.cfg.ppo.lam)
-        mask = grid["acted"]
-        dev = self.cfg.device
-        batch = Batch(
-            lidar=torch.from_numpy(np.concatenate(buf["lidar"])).to(dev) if self.model.has_lidar else None,
-            low=torch.from_numpy(np.concatenate(buf["low"])).to(dev),
-            action=torch.from_numpy(np.concatenate(buf["action"])).to(dev),
-            adv=torch.from_numpy(adv[mask].astype(np.float32)).to(dev),
-            ret=torch.from_numpy(ret[mask].astype(np.float32)).to(dev),
-        )
-        finished = arrived + collided + truncated
-        stats = {
-            "samples": float(n),
-            "episodes_finished": float(finished),
-            "episode_return_mean": float(np.mean(finished_returns)) if finished_returns else float("nan"),
-            "success_rate": arrived / finished if finished else float("nan"),
-            "collision_rate": collided / finished if finished else float("nan"),
-            "timeout_rate": truncated / finished if finished else float("nan"),
-            "reward_goal": float(terms_sum[0] / n),
-            "reward_collision": float(terms_sum[1] / n),
-            "reward_angular": float(terms_sum[2] / n),
-        }
-        return batch, stats
+        """Collect >= T_max samples: locally, or split over the Ray workers' environments."""
+        if self.workers:
+            import ray
+
+            weights = {k: v.cpu() for k, v in self.model.state_dict().items()}
+            share = -(-self.cfg.ppo.t_max // len(self.workers))
+            parts = ray.get([w.collect.remote(weights, self.model.describe(), share,
+                                              self.cfg.ppo.gamma, self.cfg.ppo.lam)
+                             for w in self.workers])
+        else:
+            parts = [self.collector.collect(self.model, self.cfg.ppo.t_max, self.cfg.ppo.gamma,
+                                            self.cfg.ppo.lam)]
+        return merge(parts, self.model.has_lidar, self.cfg.device)
 
     # ---------------------------------------------------------------------- main loop
     def run(self, progress: Callable[[int, int], None] | None = None,
@@ -275,9 +201,34 @@ class Trainer:
                 signal.signal(s, h)
 
     def _episodes(self) -> int:
+        if self.workers:
+            import ray
+
+            return self._episode_count + sum(ray.get([w.episodes.remote() for w in self.workers]))
         return self._episode_count + self.sim.episodes
 
     # --------------------------------------------------------------------- checkpoints
+    def _collector_states(self) -> list[dict[str, Any]]:
+        if self.workers:
+            import ray
+
+            return list(ray.get([w.state_dict.remote() for w in self.workers]))
+        return [self.collector.state_dict(with_generator=False)]
+
+    def _load_collector_states(self, states: list[dict[str, Any]]) -> None:
+        if self.workers:
+            import ray
+
+            if len(states) != len(self.workers):
+                raise UserInputError(f"checkpoint has {len(states)} rollout workers, this run "
+                                     f"{len(self.workers)}")
+            ray.get([w.load_state_dict.remote(st) for w, st in zip(self.workers, states, strict=True)])
+        else:
+            if len(states) != 1:
+                raise UserInputError(f"checkpoint of a {len(states)}-worker Ray run; resume it with "
+                                     "--backend ray")
+            self.collector.load_state_dict(states[0])
+
     def _atomic_save(self, obj: dict[str, Any], name: str) -> None:
         tmp = self.out / (name + ".tmp")
         torch.save(obj, tmp)
@@ -297,8 +248,7 @@ class Trainer:
             "stage_idx": self.stage_idx, "iteration": self.iteration, "samples": self.samples,
             "stage_samples": self.stage_samples, "beta": self.beta,
             "model": self.model.state_dict(), "opt_pi": self.opt_pi.state_dict(),
-            "opt_v": self.opt_v.state_dict(), "sim": self.sim.state_dict(),
-            "ep_return": self.ep_return.copy(),
+            "opt_v": self.opt_v.state_dict(), "collector": self._collector_states(),
             "episode_count": self._episode_count,
             "torch_rng": torch.get_rng_state(), "gen": self.gen.get_state(),
             "np_rng": self.rng.bit_generator.state,
@@ -342,8 +292,8 @@ class Trainer:
         self.model.load_state_dict(ck["model"])
         self.opt_pi.load_state_dict(ck["opt_pi"])
         self.opt_v.load_state_dict(ck["opt_v"])
-        self.sim.load_state_dict(ck["sim"])
-        self.ep_return[...] = ck["ep_return"]
+        # checkpoints written before the rollout/learner split hold one local collector's state
+        self._load_collector_states(ck.get("collector") or [{"sim": ck["sim"], "ep_return": ck["ep_return"]}])
         self._episode_count = int(ck["episode_count"])
         self.iteration, self.samples = int(ck["iteration"]), int(ck["samples"])
         self.stage_samples, self.beta = int(ck["stage_samples"]), float(ck["beta"])
