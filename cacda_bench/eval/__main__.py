@@ -36,6 +36,11 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--backend", choices=("local", "ray"), default="local")
     ap.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
     ap.add_argument("--check", type=Path, default=None)
+    ap.add_argument("--log", default="", help="comma list of mcap, rerun: per-trial logs in OUT/logs/")
+    ap.add_argument("--log-full-scans", action="store_true",
+                    help="log every 25 ms LiDAR scan (1025 beams), not just the policy's 10 Hz ones")
+    ap.add_argument("--rerun", choices=("save", "spawn", "serve"), default=None,
+                    help="save .rrd files (default without a display), spawn a viewer, or serve to a browser")
     ap.add_argument("--quiet", action="store_true")
     return ap.parse_args(argv)
 
@@ -66,12 +71,24 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         if m != "nh-orca":
             LearnedPolicy(m)  # a missing or mismatched checkpoint fails here, before any trial
     bands = load_check(args.check) if args.check else None
+    kinds = tuple(k for k in args.log.split(",") if k)
+    for k in kinds:
+        if k not in ("mcap", "rerun"):
+            raise UserInputError(f"--log {args.log}: unknown log kind {k!r}; use mcap and/or rerun")
+    args.log_kinds = kinds
+    if args.rerun is None:
+        args.rerun = "spawn" if os.environ.get("DISPLAY") else "save"
     out = args.out or Path("runs") / f"{scene.id}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / ".write_test"
         probe.write_text("")
         probe.unlink()
+        if args.log:
+            (out / "logs").mkdir(exist_ok=True)
+            probe = out / "logs" / ".write_test"
+            probe.write_text("")
+            probe.unlink()
     except OSError as exc:
         raise UserInputError(f"--out {out}: not writable ({exc.strerror})") from None
     return scene, out, bands
@@ -88,7 +105,9 @@ def run(args: argparse.Namespace) -> int:
     )
 
     cfg = BenchConfig()
-    specs = [TrialSpec(scene.id, m, args.seed + i, i) for m in args.methods for i in range(args.trials)]
+    log_dir = str(out / "logs") if args.log_kinds else None
+    specs = [TrialSpec(scene.id, m, args.seed + i, i, log_dir, args.log_kinds, args.rerun,
+                       args.log_full_scans) for m in args.methods for i in range(args.trials)]
     write_json(out / "config.json", {"scene": scene.id, "trials": args.trials, "seed": args.seed,
                                      "methods": args.methods, "bench": dataclasses.asdict(cfg),
                                      "command": " ".join(["python -m cacda_bench.eval", *sys.argv[1:]])})

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -21,6 +22,10 @@ class TrialSpec:
     method: str
     seed: int
     index: int
+    log_dir: str | None = None  # where logs go; None: no logging
+    log: tuple[str, ...] = ()  # "mcap", "rerun"
+    rerun_mode: str = "save"
+    log_full_scans: bool = False  # every 25 ms scan (1025 beams) instead of the policy's 10 Hz
 
 
 @dataclass
@@ -38,9 +43,34 @@ def make_policy(method: str, bench: Bench) -> NhOrcaPolicy | LearnedPolicy:
     return LearnedPolicy(method)
 
 
+def _sinks(spec: TrialSpec, bench: Bench) -> list:
+    sinks: list = []
+    if not spec.log or spec.log_dir is None:
+        return sinks
+    base = Path(spec.log_dir) / f"{spec.method}_{spec.index:03d}"
+    if "mcap" in spec.log:
+        from cacda_bench.record.mcap_sink import McapSink
+
+        p = base.with_suffix(".mcap")
+        p.unlink(missing_ok=True)
+        sinks.append(McapSink(p, full_scans=spec.log_full_scans))
+    if "rerun" in spec.log:
+        from cacda_bench.record.rerun_sink import RerunSink
+
+        sinks.append(RerunSink(base.with_suffix(".rrd"), spec.rerun_mode,
+                               recording_id=f"{spec.scene}/{spec.method}/{spec.index}",
+                               full_scans=spec.log_full_scans))
+    bench.listeners.extend(sinks)
+    return sinks
+
+
 def run_trial(spec: TrialSpec, config: BenchConfig | None = None) -> TrialOutcome:
-    bench = Bench(spec.scene, config or BenchConfig())
+    cfg = config or BenchConfig()
+    if spec.log and spec.log_full_scans:  # per-scan noise keeps the flight unchanged
+        cfg = dataclasses.replace(cfg, full_scan_rate=True)
+    bench = Bench(spec.scene, cfg)
     policy = make_policy(spec.method, bench)
+    sinks = _sinks(spec, bench)
     bench.reset(spec.seed)
     sim = bench.sim
     while not bench.done():
@@ -64,6 +94,11 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None) -> TrialOutcom
     step = round(rate / 10.0)
     events = [dataclasses.asdict(e) for e in bench.monitor.events]
     dyn = np.array(bench.dyn_track)[::step]
+    for sink in sinks:
+        if hasattr(sink, "path") and sink.path is not None and str(sink.path).endswith(".mcap"):
+            sink.finish(bench.time, dataclasses.asdict(m))
+        else:
+            sink.finish(bench)
     return TrialOutcome(spec, dataclasses.asdict(m), tracks[::step], dyn, events)
 
 

@@ -118,12 +118,18 @@ class Lidar:
             out[i] = data.sensordata[a:a + RAW_BEAMS]
         return out
 
-    def readings(self, raw: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
-        """Raw distances -> readings: misses and hits beyond range read max range; noise on hits."""
+    def readings(self, raw: np.ndarray, rng: np.random.Generator | None,
+                 beams: np.ndarray | None = None) -> np.ndarray:
+        """Raw distances -> readings: misses and hits beyond range read max range; noise on hits.
+
+        The noise is drawn for all 1025 beams of every UAV and `beams` picks the ones in `raw`,
+        so a decimated scan reads exactly the decimated beams of the full one."""
         r = self.config.max_range
         miss = (raw < 0.0) | (raw > r)
         out = np.where(miss, r, raw)
         if rng is not None and self.config.noise_std > 0.0:
-            out = np.where(miss, r, np.clip(out + rng.normal(0.0, self.config.noise_std, out.shape),
-                                            0.0, r))
+            noise = rng.normal(0.0, self.config.noise_std, (raw.shape[0], RAW_BEAMS))
+            if beams is not None:
+                noise = noise[:, beams]
+            out = np.where(miss, r, np.clip(out + noise, 0.0, r))
         return out.astype(np.float32)

@@ -39,6 +39,24 @@ from cacda_bench.task.observation import LIDAR_FRAMES
 ScanListener = Callable[[float, np.ndarray], None]
 
 
+class BenchListener:
+    """What a recorder sees (override what you need); the bench calls, recorders never call back."""
+
+    def on_start(self, bench: Bench) -> None: ...
+
+    def on_monitor(self, bench: Bench, t: float) -> None: ...
+
+    def on_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
+        """Every 25 ms scan, 1025 beams (only with `full_scan_rate`)."""
+
+    def on_policy_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
+        """The scans the policy consumes: at each policy time, the 512 decimated beams."""
+
+    def on_setpoint(self, bench: Bench, t: float, uav: int, msg: object) -> None: ...
+
+    def on_events(self, bench: Bench, events: list) -> None: ...
+
+
 @dataclass(frozen=True)
 class BenchConfig:
     """Everything that shapes a trial besides the scene and the seed; saved beside results."""
@@ -75,11 +93,13 @@ class Bench:
         self.goals = np.array([u.goal for u in self.scene.uavs])
         self.starts = np.array([u.start for u in self.scene.uavs])
         self.scan_listeners: list[ScanListener] = []
+        self.listeners: list[BenchListener] = []
         self._pids = [HeightPid(cfg.height_gains) for _ in range(self.n)]
         self.reset(0)
 
     # ------------------------------------------------------------------------------ episode
     def reset(self, seed: int) -> None:
+        self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.sim.reset()
         for p in self._pids:
@@ -97,11 +117,15 @@ class Bench:
         self._last_policy_scan: tuple[int, np.ndarray] | None = None
         self._lidar_stack = np.empty((self.n, LIDAR_FRAMES, len(DECIMATION)), dtype=np.float32)
         self._measured = self.positioning.measure(self.sim.positions(), 0.0, self.rng)
+        for listener in self.listeners:
+            listener.on_start(self)
         self._broadcast(0.0)
         self._monitor(0.0)
         scan = self._policy_scan()
         self._lidar_stack[:] = scan[:, None, :]
         self._scan_index = 1
+        for listener in self.listeners:
+            listener.on_policy_scan(self, 0.0, scan)
 
     @property
     def time(self) -> float:
@@ -143,6 +167,8 @@ class Bench:
         scan = self._policy_scan()
         self._lidar_stack[:, :-1] = self._lidar_stack[:, 1:]
         self._lidar_stack[:, -1] = scan
+        for listener in self.listeners:
+            listener.on_policy_scan(self, self.sim.time, scan)
 
     # ---------------------------------------------------------------------------- internals
     def _scan_steps(self, k_from: int, k_to: int) -> list[int]:
@@ -167,8 +193,10 @@ class Bench:
         for i in range(self.n):
             vz = self._pids[i].update(self.scene.altitude, pos[i, 2] + noise[i], dt)
             vx, wz = self.actions[i]
-            self.sim.send(i, body_velocity_setpoint(vx, 0.0, vz, wz, target_system=i + 1,
-                                                    time_boot_ms=ms))
+            msg = body_velocity_setpoint(vx, 0.0, vz, wz, target_system=i + 1, time_boot_ms=ms)
+            self.sim.send(i, msg)
+            for listener in self.listeners:
+                listener.on_setpoint(self, self.sim.time, i, msg)
 
     def _broadcast(self, now: float) -> None:
         self._measured = self.positioning.measure(self.sim.positions(), now, self.rng)
@@ -177,7 +205,11 @@ class Bench:
     def _monitor(self, now: float) -> None:
         xy = self.sim.positions()[:, :2]
         uu, uw = self.sim.contacts()
-        self.monitor.update(now, xy, self.sim.dynamic_positions(), uu, uw)
+        new = self.monitor.update(now, xy, self.sim.dynamic_positions(), uu, uw)
+        for listener in self.listeners:
+            listener.on_monitor(self, now)
+            if new:
+                listener.on_events(self, new)
         self.track.append(xy.copy())
         self.dyn_track.append(self.sim.dynamic_positions())
         self.track_times.append(now)
@@ -193,11 +225,18 @@ class Bench:
         # after mj_step the poses are those before the step; scans need the current ones
         mujoco.mj_kinematics(self.sim.model, self.sim.data)
 
+    def _scan_rng(self, now: float) -> np.random.Generator:
+        """The noise of scan j depends on (seed, j) alone, whichever scans are cast."""
+        j = round(now / self.config.lidar.scan_period)
+        return np.random.default_rng((self.seed, 0x5CA7, j))
+
     def _full_scan(self, now: float) -> None:
         self._kinematics()
-        readings = self.lidar.readings(self.lidar.raw(self.sim.data), self.rng)
+        readings = self.lidar.readings(self.lidar.raw(self.sim.data), self._scan_rng(now))
         for listener in self.scan_listeners:
             listener(now, readings)
+        for bl in self.listeners:
+            bl.on_scan(self, now, readings)
         if abs(now / self.config.timing.policy_dt - round(now / self.config.timing.policy_dt)) < 1e-9:
             self._last_policy_scan = (self.sim._k, readings[:, DECIMATION])
 
@@ -206,12 +245,16 @@ class Bench:
         if cached is not None and cached[0] == self.sim._k:
             return cached[1]
         self._kinematics()
+        now = self.sim.time
         if self.config.full_scan_rate and self.sim._k == 0:
-            readings = self.lidar.readings(self.lidar.raw(self.sim.data), self.rng)
+            readings = self.lidar.readings(self.lidar.raw(self.sim.data), self._scan_rng(now))
             for listener in self.scan_listeners:
-                listener(self.sim.time, readings)
+                listener(now, readings)
+            for bl in self.listeners:
+                bl.on_scan(self, now, readings)
             return readings[:, DECIMATION]
-        return self.lidar.readings(self.lidar.raw(self.sim.data, DECIMATION), self.rng)
+        return self.lidar.readings(self.lidar.raw(self.sim.data, DECIMATION), self._scan_rng(now),
+                                   DECIMATION)
 
     # ------------------------------------------------------------------------- observation
     def observation(self, i: int) -> dict[str, np.ndarray]:

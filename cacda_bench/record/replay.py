@@ -1,0 +1,160 @@
+"""MCAP -> Rerun: re-log a recorded trial through the same entity layout as the live Rerun sink,
+so both logs show the same flight."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rerun as rr
+from mcap.decoder import DecoderFactory as McapDecoderFactory
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.record import topics
+from cacda_bench.record.rerun_sink import HULL, blueprint
+
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
+class JsonDecoderFactory(McapDecoderFactory):
+    def decoder_for(self, message_encoding: str, schema: Any) -> Any:
+        return json.loads if message_encoding == "json" else None
+
+
+def _messages(path: Path) -> Any:
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory(), JsonDecoderFactory()])
+        yield from reader.iter_decoded_messages(log_time_order=True)
+
+
+def replay(mcap_path: Path, rrd_path: Path) -> dict[str, int]:
+    """Write `rrd_path` from `mcap_path`; returns message counts per topic."""
+    try:
+        head = mcap_path.read_bytes()[:8]
+    except OSError as exc:
+        raise UserInputError(f"{mcap_path}: cannot read ({exc.strerror})") from None
+    if head != MCAP_MAGIC:
+        raise UserInputError(f"{mcap_path}: not an MCAP file (no MCAP magic bytes)")
+    rec = rr.RecordingStream("cacda_bench", recording_id=f"replay:{mcap_path.name}")
+    rec.save(str(rrd_path))
+    counts: dict[str, int] = {}
+    poses: dict[str, tuple[np.ndarray, float]] = {}
+    uavs: set[int] = set()
+    track: dict[str, list[tuple[float, float, float, float]]] = {}
+    try:
+        for _schema, channel, message, decoded in _messages(mcap_path):
+            topic = channel.topic
+            counts[topic] = counts.get(topic, 0) + 1
+            t = message.log_time / 1e9
+            rec.set_time("sim_time", duration=t)
+            if topic == topics.TF:
+                for one in decoded.transforms:
+                    _log_tf(rec, one, t, poses, track, uavs)
+            elif topic.endswith("/scan"):
+                name = topic.split("/")[1]
+                if name not in poses:
+                    continue
+                p, yaw = poses[name]
+                r = np.asarray(decoded.ranges)
+                ang = np.linspace(decoded.start_angle, decoded.end_angle, len(r)) + yaw
+                hit = r < np.max(r) - 1e-6 if len(r) else r > 0
+                pts = np.c_[
+                    p[0] + r[hit] * np.cos(ang[hit]),
+                    p[1] + r[hit] * np.sin(ang[hit]),
+                    np.full(int(hit.sum()), p[2]),
+                ]
+                rec.log(f"world/lidar/{name}", rr.Points3D(pts, radii=0.02, colors=[230, 60, 60]))
+            elif "/px4/local_position" in topic:
+                d = decoded
+                name = topic.split("/")[1]
+                rec.log(f"plots/{name}/altitude", rr.Scalars(-d["z"]))
+                rec.log(f"plots/{name}/speed", rr.Scalars(math.hypot(d["vx"], d["vy"])))
+            elif "/px4/actuator_motors" in topic:
+                d = decoded
+                name = topic.split("/")[1]
+                for j in range(4):
+                    rec.log(f"plots/{name}/motors/m{j}", rr.Scalars(d[f"m{j}"]))
+            elif topic.endswith("/offboard/setpoint"):
+                d = decoded
+                rec.log(
+                    f"plots/{topic.split('/')[1]}/speed_setpoint", rr.Scalars(math.hypot(d["vx"], d["vy"]))
+                )
+            elif topic == topics.EVENTS:
+                d = decoded
+                p = poses.get(f"uav{int(d['uav'])}", (np.zeros(3), 0.0))[0]
+                if d["kind"] in ("uav_uav", "uav_obstacle"):
+                    rec.log("world/collisions", rr.Points3D([p], radii=0.6, colors=[255, 140, 0]))
+            elif topic == topics.SCENE:
+                _log_scene(rec, decoded)
+    except McapError as exc:
+        raise UserInputError(f"{mcap_path}: unreadable MCAP ({exc})") from None
+    if topics.TF not in counts:
+        raise UserInputError(f"{mcap_path}: an MCAP file, but not a cacda_bench recording (no {topics.TF})")
+    for child, rows in track.items():
+        if not child.startswith("uav") or len(rows) < 2:
+            continue
+        a = np.asarray(rows)
+        f = (a[:, 0] / max(a[-1, 0], 1e-9))[:-1]
+        segs = np.stack([a[:-1, 1:], a[1:, 1:]], axis=1)
+        colors = np.c_[255 * f, 80 + 0 * f, 255 * (1 - f)].astype(np.uint8)
+        rec.log(f"world/trajectories/{child}", rr.LineStrips3D(segs, colors=colors, radii=0.03), static=True)
+    rec.send_blueprint(blueprint(max(len(uavs), 1)))
+    rec.flush()
+    rec.disconnect()
+    return counts
+
+
+def _log_tf(rec: rr.RecordingStream, tf: Any, t: float, poses: dict, track: dict, uavs: set) -> None:
+    tr, q = tf.translation, tf.rotation
+    child = tf.child_frame_id
+    rec.log(
+        f"world/{child}",
+        rr.Transform3D(translation=[tr.x, tr.y, tr.z], quaternion=rr.Quaternion(xyzw=[q.x, q.y, q.z, q.w])),
+    )
+    yaw = math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+    poses[child] = (np.array([tr.x, tr.y, tr.z]), yaw)
+    track.setdefault(child, []).append((t, tr.x, tr.y, tr.z))
+    if child.startswith("uav") and int(child[3:]) not in uavs:
+        uavs.add(int(child[3:]))
+        rec.log(
+            f"world/{child}/hull",
+            rr.Boxes3D(half_sizes=[[h / 2 for h in HULL]], colors=[[60, 120, 230]]),
+            static=True,
+        )
+
+
+def _log_scene(rec: rr.RecordingStream, scene: Any) -> None:
+    goals = []
+    for e in scene.entities:
+        for c in e.cylinders:
+            a = np.linspace(0, 2 * math.pi, 24, endpoint=False)
+            r, h = c.size.x / 2, c.size.z
+            v2 = np.c_[c.pose.position.x + r * np.cos(a), c.pose.position.y + r * np.sin(a)]
+            n = len(v2)
+            verts = np.r_[np.c_[v2, np.zeros(n)], np.c_[v2, np.full(n, h)]]
+            tris = [(k, (k + 1) % n, n + (k + 1) % n) for k in range(n)] + [
+                (k, n + (k + 1) % n, n + k) for k in range(n)
+            ]
+            path = (
+                f"world/{e.id}/body"
+                if e.frame_id != "world"
+                else f"world/obstacles/{e.id.removeprefix('obstacle')}"
+            )
+            rec.log(path, rr.Mesh3D(vertex_positions=verts, triangle_indices=tris), static=True)
+        for t in e.triangles:
+            pts = np.array([[p.x, p.y, p.z] for p in t.points])
+            rec.log(
+                f"world/obstacles/{e.id.removeprefix('obstacle')}",
+                rr.Mesh3D(vertex_positions=pts, triangle_indices=np.arange(len(pts)).reshape(-1, 3)),
+                static=True,
+            )
+        for s in e.spheres:
+            goals.append([s.pose.position.x, s.pose.position.y, s.pose.position.z])
+    if goals:
+        rec.log("world/goals", rr.Points3D(goals, radii=0.15, colors=[30, 200, 60]), static=True)

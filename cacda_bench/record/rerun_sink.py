@@ -1,0 +1,237 @@
+"""A trial as a Rerun recording with a blueprint that opens on a useful layout.
+
+Entities (timeline `sim_time`): `world/obstacles/*` and `world/dynamic{k}` (extruded footprints),
+`world/goals`, `world/uav{i}` (its transform and hull), `world/lidar/uav{i}` (LiDAR hits, world
+frame), `world/collisions` (eq. 9 events), `world/trajectories/uav{i}` (the flown path coloured
+by time, at the end); `plots/uav{i}/speed` and `.../speed_setpoint`, `plots/uav{i}/altitude`,
+`plots/uav{i}/motors/m{j}`. Modes: `save` (write `.rrd`, headless), `spawn` (a live viewer),
+`serve` (gRPC + web viewer in a browser).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from cacda_bench.model.geometry import Circle
+from cacda_bench.px4 import layout
+from cacda_bench.sensors.lidar import DECIMATION, beam_angles
+from cacda_bench.sim.bench import Bench, BenchListener
+
+HULL = (0.47, 0.47, 0.11)  # m, iris collision box
+
+
+def blueprint(n: int) -> rrb.Blueprint:
+    plots = [
+        rrb.TimeSeriesView(
+            origin="/plots",
+            contents=[f"/plots/uav{i}/speed*/**" for i in range(n)]
+            + [f"/plots/uav{i}/speed*" for i in range(n)],
+            name="speed vs setpoint",
+        ),
+        rrb.TimeSeriesView(
+            origin="/plots", contents=[f"/plots/uav{i}/altitude" for i in range(n)], name="altitude"
+        ),
+        rrb.TimeSeriesView(origin="/plots/uav0/motors", name="uav0 motor commands"),
+    ]
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(origin="/world", name="scene"), rrb.Vertical(*plots), column_shares=[3, 2]
+        ),
+        collapse_panels=True,
+    )
+
+
+def prism_mesh(shape: Any, height: float, segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (V, 3) and triangles (T, 3) of a footprint extruded from 0 to height."""
+    if isinstance(shape, Circle):
+        a = np.linspace(0, 2 * math.pi, segments, endpoint=False)
+        v2 = np.stack(
+            [shape.center[0] + shape.radius * np.cos(a), shape.center[1] + shape.radius * np.sin(a)], 1
+        )
+    else:
+        v2 = np.asarray(shape.vertices, dtype=float)
+    n = len(v2)
+    verts = np.concatenate([np.c_[v2, np.zeros(n)], np.c_[v2, np.full(n, height)]])
+    tris = []
+    for a_ in range(n):
+        b = (a_ + 1) % n
+        tris += [(a_, b, n + b), (a_, n + b, n + a_)]
+    for a_ in range(1, n - 1):
+        tris += [(n, n + a_, n + a_ + 1), (0, a_ + 1, a_)]
+    return verts, np.array(tris)
+
+
+class RerunSink(BenchListener):
+    def __init__(
+        self, path: Path | None, mode: str = "save", recording_id: str = "trial", full_scans: bool = False
+    ):
+        self.rec = rr.RecordingStream("cacda_bench", recording_id=recording_id)
+        self.full_scans = full_scans
+        self._t: list[float] = []
+        self._pos: list[np.ndarray] = []
+        self._quat: list[np.ndarray] = []
+        self._vel: list[np.ndarray] = []
+        self._motors: list[np.ndarray] = []
+        self._dyn: list[np.ndarray] = []
+        self._sp: dict[int, list[tuple[float, float]]] = {}
+        self.mode = mode
+        self.path = path
+        if mode == "save":
+            assert path is not None
+            self.rec.save(str(path))
+        elif mode == "spawn":
+            self.rec.spawn()
+        elif mode == "serve":
+            url = self.rec.serve_grpc()
+            rr.serve_web_viewer(connect_to=url)
+        else:
+            raise ValueError(f"rerun mode {mode!r}")
+        self._hits_dirs = None
+
+    def _time(self, t: float) -> None:
+        self.rec.set_time("sim_time", duration=t)
+
+    def on_start(self, bench: Bench) -> None:
+        self.rec.send_blueprint(blueprint(bench.n))
+        self._time(0.0)
+        for k, o in enumerate(bench.scene.obstacles):
+            v, tr = prism_mesh(o.shape, o.height)
+            self.rec.log(
+                f"world/obstacles/{k}",
+                rr.Mesh3D(vertex_positions=v, triangle_indices=tr, albedo_factor=[0.25, 0.25, 0.25]),
+                static=True,
+            )
+        for k, d in enumerate(bench.scene.dynamic_obstacles):
+            v, tr = prism_mesh(d.shape, d.height)
+            self.rec.log(
+                f"world/dynamic{k}/body",
+                rr.Mesh3D(vertex_positions=v, triangle_indices=tr, albedo_factor=[0.95, 0.95, 0.95]),
+                static=True,
+            )
+        goals = np.c_[bench.goals, np.full(bench.n, bench.scene.altitude)]
+        self.rec.log(
+            "world/goals",
+            rr.Points3D(
+                goals, radii=0.15, colors=[30, 200, 60], labels=[f"goal {i}" for i in range(bench.n)]
+            ),
+            static=True,
+        )
+        for i in range(bench.n):
+            self.rec.log(
+                f"world/uav{i}/hull",
+                rr.Boxes3D(half_sizes=[[h / 2 for h in HULL]], colors=[[60, 120, 230]]),
+                static=True,
+            )
+        ang = beam_angles()
+        self._dirs = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], 1)
+
+    def on_monitor(self, bench: Bench, t: float) -> None:
+        """Buffered: poses and time series go out as columns at `finish` (one call per entity)."""
+        sim = bench.sim
+        self._t.append(t)
+        self._pos.append(sim.positions().copy())
+        self._quat.append(sim.data.qpos[sim._quat_idx].copy())
+        self._vel.append(sim.velocities()[:, :2].copy())
+        self._motors.append(sim.X[:, layout.X_U : layout.X_U + 4].copy())
+        self._dyn.append(sim.dynamic_positions())
+
+    def on_setpoint(self, bench: Bench, t: float, uav: int, msg: Any) -> None:
+        self._sp.setdefault(uav, []).append((t, math.hypot(msg.vx, msg.vy)))
+
+    def on_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
+        if self.full_scans:
+            self._hits(bench, t, readings, self._dirs)
+
+    def on_policy_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
+        if not self.full_scans:
+            self._hits(bench, t, readings, self._dirs[DECIMATION])
+
+    def _hits(self, bench: Bench, t: float, readings: np.ndarray, dirs: np.ndarray) -> None:
+        self._time(t)
+        sim = bench.sim
+        pos, yaw = sim.positions(), sim.yaws()
+        for i in range(bench.n):
+            hit = readings[i] < bench.config.lidar.max_range
+            c, s = math.cos(yaw[i]), math.sin(yaw[i])
+            d = dirs[hit] * readings[i][hit, None]
+            world = np.c_[
+                pos[i, 0] + c * d[:, 0] - s * d[:, 1],
+                pos[i, 1] + s * d[:, 0] + c * d[:, 1],
+                np.full(len(d), pos[i, 2]),
+            ]
+            self.rec.log(f"world/lidar/uav{i}", rr.Points3D(world, radii=0.02, colors=[230, 60, 60]))
+
+    def _flush_columns(self, bench: Bench) -> None:
+        if not self._t:
+            return
+        t = np.asarray(self._t)
+        idx = [rr.TimeColumn("sim_time", duration=t)]
+        pos, quat = np.asarray(self._pos), np.asarray(self._quat)
+        vel, motors = np.asarray(self._vel), np.asarray(self._motors)
+        for i in range(bench.n):
+            xyzw = np.c_[quat[:, i, 1:], quat[:, i, 0]]
+            self.rec.send_columns(
+                f"world/uav{i}",
+                indexes=idx,
+                columns=rr.Transform3D.columns(translation=pos[:, i], quaternion=xyzw),
+            )
+            self.rec.send_columns(
+                f"plots/uav{i}/speed",
+                indexes=idx,
+                columns=rr.Scalars.columns(scalars=np.hypot(vel[:, i, 0], vel[:, i, 1])),
+            )
+            self.rec.send_columns(
+                f"plots/uav{i}/altitude", indexes=idx, columns=rr.Scalars.columns(scalars=pos[:, i, 2])
+            )
+            for j in range(4):
+                self.rec.send_columns(
+                    f"plots/uav{i}/motors/m{j}",
+                    indexes=idx,
+                    columns=rr.Scalars.columns(scalars=motors[:, i, j]),
+                )
+            if i in self._sp:
+                sp = np.asarray(self._sp[i])
+                self.rec.send_columns(
+                    f"plots/uav{i}/speed_setpoint",
+                    indexes=[rr.TimeColumn("sim_time", duration=sp[:, 0])],
+                    columns=rr.Scalars.columns(scalars=sp[:, 1]),
+                )
+        dyn = np.asarray(self._dyn)
+        for k in range(dyn.shape[1] if dyn.ndim == 3 else 0):
+            tr = np.c_[dyn[:, k], np.zeros(len(dyn))]
+            self.rec.send_columns(
+                f"world/dynamic{k}", indexes=idx, columns=rr.Transform3D.columns(translation=tr)
+            )
+
+    def on_events(self, bench: Bench, events: list) -> None:
+        pts = [
+            (*bench.sim.positions()[e.uav, :2], bench.scene.altitude)
+            for e in events
+            if e.kind in ("uav_uav", "uav_obstacle")
+        ]
+        if pts:
+            self._time(events[0].time)
+            self.rec.log("world/collisions", rr.Points3D(pts, radii=0.6, colors=[255, 140, 0]))
+
+    def finish(self, bench: Bench) -> None:
+        self._flush_columns(bench)
+        times, tracks = bench.tracks()
+        tmax = max(float(times[-1]), 1e-9) if len(times) else 1.0
+        for i in range(bench.n):
+            strip = np.c_[tracks[:, i], np.full(len(tracks), bench.scene.altitude)]
+            f = times / tmax
+            colors = np.c_[255 * f, 80 + 0 * f, 255 * (1 - f)].astype(np.uint8)
+            segs = np.stack([strip[:-1], strip[1:]], axis=1)
+            self.rec.log(
+                f"world/trajectories/uav{i}",
+                rr.LineStrips3D(segs, colors=colors[:-1], radii=0.03),
+                static=True,
+            )
+        self.rec.flush()
+        self.rec.disconnect()

@@ -1,0 +1,199 @@
+"""MCAP and Rerun logs read back: schemas, counts, poses, entities; replay; crash safety."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("foxglove")
+rr = pytest.importorskip("rerun")
+
+from mcap.reader import make_reader  # noqa: E402
+from mcap.stream_reader import StreamReader  # noqa: E402
+from mcap_protobuf.decoder import DecoderFactory  # noqa: E402
+
+from cacda_bench.errors import UserInputError  # noqa: E402
+from cacda_bench.record import topics  # noqa: E402
+from cacda_bench.record.mcap_sink import McapSink  # noqa: E402
+from cacda_bench.record.replay import JsonDecoderFactory, replay  # noqa: E402
+from cacda_bench.record.rerun_sink import RerunSink  # noqa: E402
+from cacda_bench.sim.bench import Bench, BenchConfig  # noqa: E402
+
+SECONDS = 3.0
+
+
+@pytest.fixture(scope="module")
+def logged(tmp_path_factory: pytest.TempPathFactory) -> tuple[Bench, Path, Path]:
+    d = tmp_path_factory.mktemp("logs")
+    b = Bench("scene2", BenchConfig(full_scan_rate=True))
+    mc, rs = McapSink(d / "t.mcap", full_scans=True), RerunSink(d / "t.rrd", full_scans=True)
+    b.listeners += [mc, rs]
+    b.reset(0)
+    for _ in range(round(SECONDS / 0.1)):
+        b.step(np.tile([0.8, 0.3], (6, 1)))
+    mc.finish(b.time, {"anc": 0})
+    rs.finish(b)
+    return b, d / "t.mcap", d / "t.rrd"
+
+
+def _json_ok(value: dict, schema: dict) -> bool:
+    kinds = {"number": (int, float), "string": str, "object": dict}
+    return all(k in value for k in schema.get("required", [])) and all(
+        isinstance(value[k], kinds[p["type"]]) for k, p in schema["properties"].items() if k in value
+    )
+
+
+def test_every_channel_decodes_against_its_schema(logged) -> None:
+    _, mcap, _ = logged
+    with open(mcap, "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory(), JsonDecoderFactory()])
+        summary = r.get_summary()
+        encodings = {
+            (summary.schemas[c.schema_id].encoding, c.message_encoding) for c in summary.channels.values()
+        }
+        assert encodings <= {("protobuf", "protobuf"), ("jsonschema", "json")}
+        for schema, channel, _msg, decoded in r.iter_decoded_messages():
+            if channel.message_encoding == "json":
+                assert _json_ok(decoded, json.loads(schema.data)), channel.topic
+            else:
+                assert schema.name.startswith("foxglove."), schema.name
+    names = {summary.schemas[c.schema_id].name for c in summary.channels.values()}
+    assert {"foxglove.FrameTransforms", "foxglove.LaserScan", "foxglove.SceneUpdate"} <= names
+
+
+def test_message_counts_equal_rates_times_duration(logged) -> None:
+    b, mcap, _ = logged
+    with open(mcap, "rb") as f:
+        s = make_reader(f).get_summary()
+    counts = {s.channels[c].topic: n for c, n in s.statistics.channel_message_counts.items()}
+    ticks = round(SECONDS * b.config.monitor_hz) + 1  # t = 0 included
+    assert counts[topics.TF] == ticks  # one FrameTransforms per tick, all frames in it
+    assert counts[topics.scan(0)] == round(SECONDS / b.config.lidar.scan_period) + 1
+    assert counts[topics.setpoint(0)] == round(SECONDS * b.config.timing.offboard_hz)
+    for name, rate in topics.ULOG_RATES_HZ.items():
+        assert counts[topics.px4(0, name)] == round(SECONDS * rate) + 1, name
+    assert counts[topics.SCENE] == 1 and counts[topics.METRICS] == 1
+
+
+def test_poses_in_the_mcap_equal_the_sims(logged) -> None:
+    b, mcap, _ = logged
+    times, tracks = b.tracks()
+    got = []
+    with open(mcap, "rb") as f:
+        for _s, ch, msg, dec in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+            topics=[topics.TF]
+        ):
+            assert len(dec.transforms) == b.n + len(b.scene.dynamic_obstacles)
+            tf = next(x for x in dec.transforms if x.child_frame_id == "uav3")
+            got.append((msg.log_time / 1e9, tf.translation.x, tf.translation.y))
+    got = np.array(got)
+    assert got[:, 0] == pytest.approx(times, abs=1e-9)
+    assert np.array_equal(got[:, 1:], tracks[:, 3])
+
+
+def _entities(path: Path) -> dict[str, int]:
+    out: dict[str, int] = {}
+    for ch in rr.chunk.RrdReader(str(path)).stream():
+        out[ch.entity_path] = out.get(ch.entity_path, 0) + ch.num_rows
+    return out
+
+
+def test_rrd_loads_with_the_expected_entities(logged) -> None:
+    b, _, rrd = logged
+    e = _entities(rrd)
+    ticks = round(SECONDS * b.config.monitor_hz) + 1
+    for i in range(b.n):
+        assert e[f"/world/uav{i}"] == ticks
+        assert e[f"/world/lidar/uav{i}"] == round(SECONDS / 0.025) + 1
+        assert e[f"/plots/uav{i}/altitude"] == ticks
+        assert f"/world/trajectories/uav{i}" in e
+    assert "/world/goals" in e and "/world/obstacles/0" in e and "/world/dynamic0" in e
+
+
+def test_replay_shows_the_same_flight(logged, tmp_path: Path) -> None:
+    _, mcap, rrd = logged
+    replay(mcap, tmp_path / "r.rrd")
+    a, b = _entities(rrd), _entities(tmp_path / "r.rrd")
+    assert set(a) == set(b)
+    assert a["/world/uav0"] == b["/world/uav0"] and a["/world/lidar/uav2"] == b["/world/lidar/uav2"]
+
+
+def test_replay_refuses_other_files(tmp_path: Path) -> None:
+    junk = tmp_path / "x.mcap"
+    junk.write_text("not mcap")
+    with pytest.raises(UserInputError, match="not an MCAP file"):
+        replay(junk, tmp_path / "x.rrd")
+    from mcap.writer import Writer
+
+    other = tmp_path / "other.mcap"
+    with open(other, "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema("x", "jsonschema", b"{}")
+        cid = w.register_channel("/other", "json", sid)
+        w.add_message(cid, 0, b"{}", 0)
+        w.finish()
+    with pytest.raises(UserInputError, match="not a cacda_bench recording"):
+        replay(other, tmp_path / "o.rrd")
+
+
+def test_a_full_disk_stops_logging_and_keeps_the_trial(tmp_path: Path, caplog) -> None:
+    b = Bench("scene1", BenchConfig(full_scan_rate=True))
+    sink = McapSink(tmp_path / "f.mcap")
+    b.listeners.append(sink)
+    b.reset(0)
+
+    class FullDisk:
+        def log(self, *a: object, **k: object) -> None:
+            raise OSError(28, "No space left on device")
+
+    sink.tf = FullDisk()  # type: ignore[assignment]
+    for _ in range(5):
+        b.step(np.zeros((6, 2)))
+    assert sink.failed is not None and "No space left" in sink.failed
+    assert b.time == pytest.approx(0.5)  # the trial went on
+
+
+def test_an_interrupted_trial_leaves_a_readable_mcap(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "cacda_bench.eval",
+            "scene3",
+            "--trials",
+            "1",
+            "--methods",
+            "nh-orca",
+            "--log",
+            "mcap",
+            "--out",
+            str(out),
+            "--workers",
+            "1",
+            "--quiet",
+        ]
+    )
+    mcap = out / "logs" / "nh-orca_000.mcap"
+    for _ in range(600):
+        if mcap.exists() and mcap.stat().st_size > 2_000_000:
+            break
+        time.sleep(0.05)
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    n = 0
+    with open(mcap, "rb") as f:
+        try:
+            for _record in StreamReader(f).records:
+                n += 1
+        except Exception:  # the torn tail of the file
+            pass
+    assert n > 100
