@@ -16,6 +16,7 @@ from typing import Any
 
 import foxglove
 import numpy as np
+import orjson
 from foxglove.channels import FrameTransformsChannel, LaserScanChannel, SceneUpdateChannel
 from foxglove.messages import (
     Color,
@@ -47,6 +48,11 @@ log = logging.getLogger(__name__)
 def _ts(t: float) -> Timestamp:
     sec = math.floor(t)
     return Timestamp(sec=int(sec), nsec=round((t - sec) * 1e9) % 1_000_000_000)
+
+
+def _json(d: dict[str, Any]) -> bytes:
+    """JSON bytes of a flat record (orjson: the Python json module costs most of a log call)."""
+    return orjson.dumps(d, option=orjson.OPT_SERIALIZE_NUMPY)
 
 
 def _ns(t: float) -> int:
@@ -171,7 +177,7 @@ class McapSink(BenchListener):
                 if t + 1e-9 >= self._next.get(name, 0.0):
                     self._next[name] = self._next.get(name, 0.0) + 1.0 / rate
                     for i in range(bench.n):
-                        self.px4[i][name].log(px4_topic(sim.X[i], name), log_time=_ns(t))
+                        self.px4[i][name].log(_json(px4_topic(sim.X[i], name)), log_time=_ns(t))
 
         self._guard(write)
 
@@ -209,7 +215,7 @@ class McapSink(BenchListener):
     def on_setpoint(self, bench: Bench, t: float, uav: int, msg: Any) -> None:
         self._guard(
             lambda: self.setpoints[uav].log(
-                {k: float(getattr(msg, k)) for k in SETPOINT_FIELDS}, log_time=_ns(t)
+                _json({k: float(getattr(msg, k)) for k in SETPOINT_FIELDS}), log_time=_ns(t)
             )
         )
 

@@ -80,6 +80,8 @@ class RerunSink(BenchListener):
         self._motors: list[np.ndarray] = []
         self._dyn: list[np.ndarray] = []
         self._sp: dict[int, list[tuple[float, float]]] = {}
+        self._scan_t: dict[int, list[float]] = {}
+        self._scan_pts: dict[int, list[np.ndarray]] = {}
         self.mode = mode
         self.path = path
         if mode == "save":
@@ -153,7 +155,7 @@ class RerunSink(BenchListener):
             self._hits(bench, t, readings, self._dirs[DECIMATION])
 
     def _hits(self, bench: Bench, t: float, readings: np.ndarray, dirs: np.ndarray) -> None:
-        self._time(t)
+        """Buffered: the hits of every scan go out as one partitioned column per UAV at `finish`."""
         sim = bench.sim
         pos, yaw = sim.positions(), sim.yaws()
         for i in range(bench.n):
@@ -165,7 +167,8 @@ class RerunSink(BenchListener):
                 pos[i, 1] + s * d[:, 0] + c * d[:, 1],
                 np.full(len(d), pos[i, 2]),
             ]
-            self.rec.log(f"world/lidar/uav{i}", rr.Points3D(world, radii=0.02, colors=[230, 60, 60]))
+            self._scan_t.setdefault(i, []).append(t)
+            self._scan_pts.setdefault(i, []).append(world)
 
     def _flush_columns(self, bench: Bench) -> None:
         if not self._t:
@@ -202,6 +205,13 @@ class RerunSink(BenchListener):
                     indexes=[rr.TimeColumn("sim_time", duration=sp[:, 0])],
                     columns=rr.Scalars.columns(scalars=sp[:, 1]),
                 )
+        for i, pts in self._scan_pts.items():
+            lengths = [len(p) for p in pts]
+            self.rec.send_columns(
+                f"world/lidar/uav{i}",
+                indexes=[rr.TimeColumn("sim_time", duration=np.asarray(self._scan_t[i]))],
+                columns=rr.Points3D.columns(positions=np.concatenate(pts)).partition(lengths=lengths),
+            )
         dyn = np.asarray(self._dyn)
         for k in range(dyn.shape[1] if dyn.ndim == 3 else 0):
             tr = np.c_[dyn[:, k], np.zeros(len(dyn))]
