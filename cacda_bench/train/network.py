@@ -24,8 +24,14 @@ from torch import nn
 
 from cacda_bench.task.observation import LIDAR_BEAMS, LIDAR_FRAMES, LIDAR_RANGE
 
-ARCH_VERSION = 1
+ARCH_VERSION = 2
 LOW_DIM = 6  # goal (2), neighbor (2), velocity (2)
+# Input scales of [goal, neighbor, velocity] (ours; the paper is silent and Long et al. feed raw
+# values with goals <= 10 m away). Table 3's goals are 33 m away: raw, they put a fresh network's
+# pre-activations at about -5 (v = sigmoid -> 0.005) and +2..3.5 (w = tanh -> ±1), so both heads
+# start saturated and their gradients vanish (measured on stage 1's start, version 1). Goal in
+# units of 10 m, neighbour in units of d_e = 5 m, velocity as is.
+LOW_SCALE = (10.0, 10.0, 5.0, 5.0, 1.0, 1.0)
 
 
 def lidar_features_dim() -> int:
@@ -46,8 +52,10 @@ class Tower(nn.Module):
             self.fc_lidar = nn.Linear(lidar_features_dim(), 256)
         self.fc = nn.Linear((256 if lidar else 0) + LOW_DIM, 128)
         self.head = nn.Linear(128, out)
+        self.register_buffer("low_scale", torch.tensor(LOW_SCALE), persistent=False)
 
     def forward(self, lidar: torch.Tensor | None, low: torch.Tensor) -> torch.Tensor:
+        low = low / self.low_scale
         if self.lidar:
             assert lidar is not None
             x = lidar / LIDAR_RANGE - 0.5  # Long et al.'s normalization to [-0.5, 0.5]

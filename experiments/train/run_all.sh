@@ -1,13 +1,16 @@
 #!/usr/bin/env bash
 # Train the three methods under equal budgets (agent-steps), in the background, at low priority,
 # one torch thread each. Re-running resumes every run exactly from its checkpoint.
-#   bash experiments/train/run_all.sh [BUDGET]
+#   bash experiments/train/run_all.sh [BUDGET] [METHOD ...]     (default: all three methods)
+# On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUDGET=${1:-3000000}
+shift || true
+METHODS=${*:-cacda-crl cacda-drl ppo-nc}
 # idle OpenMP threads must sleep, not spin, when three runs share two cores
 export OMP_WAIT_POLICY=PASSIVE
-for m in cacda-crl cacda-drl ppo-nc; do
+for m in $METHODS; do
   out=experiments/train/$m
   mkdir -p "$out"
   resume=""
