@@ -13,8 +13,11 @@ first-order lags on the speed and the yaw rate (experiments/transfer_lag/lag.jso
 τ_v ≈ 0.69 s, τ_w ≈ 0.14 s) so the policy learns the vehicle it will fly.
 
 Episode rules (ours; the paper is silent): per-UAV episodes end on arrival (‖p − g‖ < d_g) or
-on an eq. 9 collision, both terminal; a finished UAV stays where it ended, as a static body seen by
-the others' LiDAR and communication (as an arrived UAV hovers at its goal on the bench); the
+on an eq. 9 collision, both terminal; an arrived UAV stays at its goal, as a static body seen by
+the others' LiDAR and communication (as an arrived UAV hovers at its goal on the bench); a collided
+UAV leaves the environment until it resets (Long et al. reset a crashed robot at once; left in place,
+wrecks at the swap's centre made every later UAV collide, which collapsed a stage-1 policy that had
+reached 100 % success, measured at 1.2 M samples with network version 2); the
 environment resets all its UAVs to Table 3's starts when every UAV has finished or after
 `max_steps` (1000 steps = 100 s: Table 3's 33 m legs need ~40-60 s with exploration noise,
 ../shared/reference/training_notes.md), where the live UAVs are truncated (bootstrapped, not
@@ -39,6 +42,7 @@ from cacda_bench.task.reward import RewardConfig, angular_term_c, collision_term
 
 UAV_HALF_SIZE = 0.235  # m, iris hull (assets/iris: collision box 0.47 x 0.47)
 ACTIVE, ARRIVED, COLLIDED = 0, 1, 2
+PARK = 1.0e4  # m: where a collided UAV waits, out of everyone's sight, until its environment resets
 _LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
 
 
@@ -207,6 +211,10 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
                 status[e, i] = COLLIDED
             elif dist < d_g:
                 status[e, i] = ARRIVED
+        for i in range(N):  # after every check, so both parties of a collision see it
+            if status[e, i] == COLLIDED and pos[e, i, 0] < PARK:
+                pos[e, i, 0] = PARK + 3.0 * i
+                pos[e, i, 1] = PARK
         if do_lidar:
             sq = np.empty((N, 4, 2))
             _squares(pos[e], yaw[e], sq)
