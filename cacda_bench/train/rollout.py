@@ -57,7 +57,7 @@ class Collector:
             acted = sim.status == ACTIVE
             lidar_t, low_t = self._tensors(model, obs, acted)
             mean = model.mean(lidar_t, low_t)
-            noise = torch.randn(mean.shape, generator=self.gen, device=mean.device)
+            noise = torch.randn(mean.shape, generator=self.gen).to(mean.device)  # CPU stream, any device
             action = mean + model.sigma * noise
             value = np.zeros((E, N))
             value[acted] = model.value(lidar_t, low_t).cpu().numpy()

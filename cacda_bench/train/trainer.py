@@ -322,7 +322,7 @@ def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, 
         lid = torch.from_numpy(obs["lidar"][acted]) if model.has_lidar else None
         mean = model.mean(lid, torch.from_numpy(low))
         if not deterministic:
-            mean = mean + model.sigma * torch.randn(mean.shape, generator=gen)
+            mean = mean + model.sigma * torch.randn(mean.shape, generator=gen).to(mean.device)
         act = np.zeros((sim.E, sim.N, 2))
         act[acted] = mean.numpy()
         sim.step(act)
