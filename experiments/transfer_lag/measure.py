@@ -4,8 +4,9 @@
 
 Steps of the two action components through the full offboard path (MAVROS setpoint, height PID,
 PX4 cascade, iris plant), from hover: vx 0 -> 1 m/s and wz 0 -> 0.5 rad/s, each from rest and
-each alone; the time constant is the time to 63.2 % of the final value (first-order fit), and a
-dead time is the time to 5 %. The trainer's default lag reads this file (cacda_bench.train.sim2d).
+each alone (and the speed step once more with the iris's rotor drag off, to separate the
+controller from the plant); the time constant is the time to 63.2 % of the final value
+(first-order fit), and a dead time is the time to 5 %. The trainer's default lag reads this file (cacda_bench.train.sim2d).
 """
 
 from __future__ import annotations
@@ -24,8 +25,12 @@ STEP_AT = 1.0
 DURATION = 8.0
 
 
-def step_response(vx: float, wz: float) -> tuple[np.ndarray, np.ndarray]:
+def step_response(vx: float, wz: float, rotor_drag: bool = True) -> tuple[np.ndarray, np.ndarray]:
     sim = Sim("hover")
+    if not rotor_drag:  # the controller alone: Gazebo's rotor drag switched off
+        from cacda_bench.px4 import layout
+
+        sim.C[layout.C_DRAG] = 0.0
     pid = HeightPid()
     off = sim.timing.offboard_steps
     dt = off * sim.timing.physics_dt
@@ -57,6 +62,7 @@ def main() -> None:
     res = {
         "forward_speed": fit(*step_response(1.0, 0.0), 1.0),
         "yaw_rate": fit(*step_response(0.0, 0.5), 0.5),
+        "forward_speed_without_rotor_drag": fit(*step_response(1.0, 0.0, rotor_drag=False), 1.0),
         "command": "python experiments/transfer_lag/measure.py",
         "setup": "scene hover_v1 (iris), PX4 v1.14 defaults, height PID default gains, no noise",
     }
