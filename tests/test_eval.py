@@ -135,3 +135,20 @@ def test_ray_backend_gives_the_same_bytes(tmp_path: Path) -> None:
                      *extra]) == 0
         outs.append((out / "results.json").read_bytes())
     assert outs[0] == outs[1]
+
+
+def test_ctrl_c_writes_the_completed_trials_marked_partial(tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "p"
+    p = subprocess.Popen([sys.executable, "-m", "cacda_bench.eval", "scene3", "--trials", "50", "--methods",
+                          "nh-orca", "--workers", "1", "--quiet", "--out", str(out)])
+    time.sleep(12.0)
+    p.send_signal(signal.SIGINT)
+    assert p.wait(timeout=60) == 130
+    res = json.loads((out / "results.json").read_text())
+    assert res["partial"] is True
+    assert 0 < len(res["methods"]["nh-orca"]["trials"]) < 50

@@ -193,3 +193,27 @@ def test_ray_rollout_workers_train_and_resume_exactly(tmp_path: Path) -> None:
     assert a.iteration == b2.iteration >= 3
     sa, sb = a.model.state_dict(), b2.model.state_dict()
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
+
+
+def test_sigterm_leaves_the_last_checkpoint_and_metrics_intact(tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "t"
+    p = subprocess.Popen([sys.executable, "-m", "cacda_bench.train", "cacda-crl", "--budget", "10000000",
+                          "--t-max", "400", "--envs", "2", "--out", str(out), "--quiet",
+                          "--checkpoint-every-iter", "1"])
+    for _ in range(600):
+        if (out / "metrics.jsonl").exists() and (out / "metrics.jsonl").read_text().count("\n") >= 3:
+            break
+        time.sleep(0.1)
+    p.send_signal(signal.SIGTERM)
+    assert p.wait(timeout=120) == 0
+    ck = torch.load(out / CHECKPOINT, weights_only=False)
+    rows = (out / "metrics.jsonl").read_text().splitlines()
+    assert ck["iteration"] == len(rows) >= 3
+    t = Trainer(_cfg("cacda-crl", 10_000_000), out)
+    t.load(out / CHECKPOINT)  # resumable
+    assert t.iteration == ck["iteration"]
