@@ -52,6 +52,7 @@ class Tower(nn.Module):
             self.fc_lidar = nn.Linear(lidar_features_dim(), 256)
         self.fc = nn.Linear((256 if lidar else 0) + LOW_DIM, 128)
         self.head = nn.Linear(128, out)
+        self.low_scale: torch.Tensor
         self.register_buffer("low_scale", torch.tensor(LOW_SCALE), persistent=False)
 
     def forward(self, lidar: torch.Tensor | None, low: torch.Tensor) -> torch.Tensor:

@@ -6,7 +6,8 @@ Steps of the two action components through the full offboard path (MAVROS setpoi
 PX4 cascade, iris plant), from hover: vx 0 -> 1 m/s and wz 0 -> 0.5 rad/s, each from rest and
 each alone (and the speed step once more with the iris's rotor drag off, to separate the
 controller from the plant); the time constant is the time to 63.2 % of the final value
-(first-order fit), and a dead time is the time to 5 %. The trainer's default lag reads this file (cacda_bench.train.sim2d).
+(first-order fit), and a dead time is the time to 5 %. The trainer's default lag reads this
+file (cacda_bench.train.sim2d).
 """
 
 from __future__ import annotations
