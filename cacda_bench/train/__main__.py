@@ -34,6 +34,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint-every-iter", type=int, default=0)
     ap.add_argument("--t-max", type=int, default=8000, help="T_max of Algorithm 1 (Table 2: 8000)")
     ap.add_argument("--no-bf16", action="store_true", help="float32 updates")
+    ap.add_argument("--collisions-continue", action="store_true",
+                    help="a collision is penalized but does not end the UAV's episode (as on the bench)")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     if args.budget <= 0:
@@ -61,6 +63,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       checkpoint_every_s=60.0 * args.checkpoint_minutes,
                       checkpoint_every_iter=args.checkpoint_every_iter, backend=args.backend,
                       ray_workers=args.ray_workers, ray_address=args.address,
+                      collision_terminal=not args.collisions_continue,
                       ppo=PPOConfig(t_max=args.t_max, bf16=not args.no_bf16))
     if not args.resume and (out / CHECKPOINT).exists():
         raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "

@@ -34,8 +34,9 @@ class Collector:
             self.gen.set_state(d["gen"])
 
     @staticmethod
-    def _tensors(model: ActorCritic, obs: dict[str, np.ndarray], mask: np.ndarray
-                 ) -> tuple[torch.Tensor | None, torch.Tensor]:
+    def _tensors(
+        model: ActorCritic, obs: dict[str, np.ndarray], mask: np.ndarray
+    ) -> tuple[torch.Tensor | None, torch.Tensor]:
         dev = next(model.parameters()).device
         low = np.concatenate([obs["goal"][mask], obs["neighbor"][mask], obs["velocity"][mask]], axis=1)
         lidar = torch.from_numpy(obs["lidar"][mask]).to(dev) if model.has_lidar else None
@@ -46,12 +47,15 @@ class Collector:
         """Step the environments until >= t_max samples; returns numpy arrays and statistics."""
         sim = self.sim
         E, N = sim.E, sim.N
-        buf: dict[str, list[np.ndarray]] = {k: [] for k in (
-            "lidar", "low", "action", "reward", "value", "next_value", "terminal", "cut", "acted")}
+        buf: dict[str, list[np.ndarray]] = {
+            k: []
+            for k in ("lidar", "low", "action", "reward", "value", "next_value", "terminal", "cut", "acted")
+        }
         finished_returns: list[float] = []
         arrived = collided = truncated = 0
         terms_sum = np.zeros(3)
         n = 0
+        c0 = sim.collision_steps
         obs = sim.observation()
         while n < t_max:
             acted = sim.status == ACTIVE
@@ -86,8 +90,14 @@ class Collector:
                 buf["lidar"].append(obs["lidar"][acted])
             buf["low"].append(np.concatenate([obs["goal"], obs["neighbor"], obs["velocity"]], axis=2)[acted])
             buf["action"].append(action.cpu().numpy())
-            for k, v in (("reward", reward), ("value", value), ("next_value", next_value),
-                         ("terminal", terminal), ("cut", cut), ("acted", acted)):
+            for k, v in (
+                ("reward", reward),
+                ("value", value),
+                ("next_value", next_value),
+                ("terminal", terminal),
+                ("cut", cut),
+                ("acted", acted),
+            ):
                 buf[k].append(v)
             n += int(acted.sum())
             reset = np.nonzero(sim.finished())[0]
@@ -97,10 +107,13 @@ class Collector:
         # the last step's live agents are cut and bootstrapped
         buf["cut"][-1] = buf["cut"][-1] | ~buf["terminal"][-1]
         steps = len(buf["reward"])
-        grid = {k: np.stack(buf[k]).reshape(steps, -1)
-                for k in ("reward", "value", "next_value", "terminal", "cut", "acted")}
-        adv, ret = gae(grid["reward"], grid["value"], grid["next_value"], grid["terminal"], grid["cut"],
-                       gamma, lam)
+        grid = {
+            k: np.stack(buf[k]).reshape(steps, -1)
+            for k in ("reward", "value", "next_value", "terminal", "cut", "acted")
+        }
+        adv, ret = gae(
+            grid["reward"], grid["value"], grid["next_value"], grid["terminal"], grid["cut"], gamma, lam
+        )
         mask = grid["acted"]
         return {
             "lidar": np.concatenate(buf["lidar"]) if model.has_lidar else None,
@@ -108,18 +121,29 @@ class Collector:
             "action": np.concatenate(buf["action"]),
             "adv": adv[mask].astype(np.float32),
             "ret": ret[mask].astype(np.float32),
-            "n": n, "arrived": arrived, "collided": collided, "truncated": truncated,
-            "terms_sum": terms_sum, "returns": finished_returns,
+            "n": n,
+            "arrived": arrived,
+            "collided": collided,
+            "truncated": truncated,
+            "terms_sum": terms_sum,
+            "returns": finished_returns,
+            "collision_steps": sim.collision_steps - c0,
         }
 
 
 def merge(parts: list[dict[str, Any]], lidar: bool, device: str) -> tuple[Batch, dict[str, float]]:
     """One batch from collectors' parts (in worker order, so the result is deterministic)."""
+
     def cat(k: str) -> torch.Tensor:
         return torch.from_numpy(np.concatenate([p[k] for p in parts])).to(device)
 
-    batch = Batch(lidar=cat("lidar") if lidar else None, low=cat("low"), action=cat("action"),
-                  adv=cat("adv"), ret=cat("ret"))
+    batch = Batch(
+        lidar=cat("lidar") if lidar else None,
+        low=cat("low"),
+        action=cat("action"),
+        adv=cat("adv"),
+        ret=cat("ret"),
+    )
     n = sum(p["n"] for p in parts)
     arrived = sum(p["arrived"] for p in parts)
     collided = sum(p["collided"] for p in parts)
@@ -137,6 +161,7 @@ def merge(parts: list[dict[str, Any]], lidar: bool, device: str) -> tuple[Batch,
         "reward_goal": float(terms[0] / n),
         "reward_collision": float(terms[1] / n),
         "reward_angular": float(terms[2] / n),
+        "collision_steps_per_1000": 1000.0 * sum(p["collision_steps"] for p in parts) / n,
     }
     return batch, stats
 
@@ -149,8 +174,9 @@ class _RemoteCollector:
         self.collector = Collector(Sim2D(sim_cfg), torch.Generator().manual_seed(seed))
         self.model: ActorCritic | None = None
 
-    def collect(self, weights: dict[str, torch.Tensor], net: dict[str, Any], t_max: int, gamma: float,
-                lam: float) -> dict[str, Any]:
+    def collect(
+        self, weights: dict[str, torch.Tensor], net: dict[str, Any], t_max: int, gamma: float, lam: float
+    ) -> dict[str, Any]:
         if self.model is None or self.model.has_lidar != net["lidar"]:
             self.model = ActorCritic(lidar=net["lidar"], sigma=net["sigma"])
         self.model.load_state_dict(weights)
@@ -179,5 +205,7 @@ def start_workers(cfg: Any, sim_cfg: Sim2DConfig) -> list[Any]:
     ray.init(address=cfg.ray_address, ignore_reinit_error=True, log_to_driver=False)
     actor = ray.remote(_RemoteCollector)
     per = max(1, cfg.n_envs // cfg.ray_workers)
-    return [actor.remote(dataclasses.replace(sim_cfg, n_envs=per), cfg.seed * 1000 + w + 1, 1)
-            for w in range(cfg.ray_workers)]
+    return [
+        actor.remote(dataclasses.replace(sim_cfg, n_envs=per), cfg.seed * 1000 + w + 1, 1)
+        for w in range(cfg.ray_workers)
+    ]

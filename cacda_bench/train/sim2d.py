@@ -64,6 +64,9 @@ class Sim2DConfig:
     tau_v: float = field(default_factory=lambda: _measured_lags()[0])  # s
     tau_w: float = field(default_factory=lambda: _measured_lags()[1])  # s
     lidar: bool = True  # stage 1 of CRL runs without (the partial network sees none)
+    # False: an eq. 9 collision is penalized (R_c every step inside) but the UAV flies on, as on the
+    # bench; True (Long et al.): the collision ends the UAV's episode
+    collision_terminal: bool = True
     comm: bool = True  # PPO-NC has none: the neighbour observation reads (0, 0)
     reward: RewardConfig = field(default_factory=RewardConfig)
 
@@ -165,7 +168,7 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
           lidar: np.ndarray, do_lidar: bool, angles: np.ndarray, max_range: float,
           kind: np.ndarray, circ: np.ndarray, verts: np.ndarray, start: np.ndarray,
           bound: np.ndarray, dt: float, a_v: float, a_w: float, rew_cfg: np.ndarray,
-          terms: np.ndarray) -> None:
+          terms: np.ndarray, collision_terminal: bool) -> None:
     """One policy step of every environment (in parallel over environments)."""
     E, N = status.shape
     R_d, d_g, k_g, R_c, R_s, k_w, w_m, d_e = (rew_cfg[0], rew_cfg[1], rew_cfg[2], rew_cfg[3],
@@ -208,7 +211,8 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
             prev_dist[e, i] = dist
             prev_dn[e, i] = dn
             if dn <= 2.0 * R_s or obst[i] <= R_s:
-                status[e, i] = COLLIDED
+                if collision_terminal:
+                    status[e, i] = COLLIDED
             elif dist < d_g:
                 status[e, i] = ARRIVED
         for i in range(N):  # after every check, so both parties of a collision see it
@@ -268,6 +272,7 @@ class Sim2D:
         self.lidar = np.full((E, N, LIDAR_FRAMES, len(self.angles)), LIDAR_RANGE)
         self.terms = np.zeros((E, N, 3))
         self.episodes = 0  # finished UAV episodes (arrived, collided or truncated)
+        self.collision_steps = 0  # agent-steps that drew R_c
         for e in range(E):
             self.reset_env(e)
 
@@ -299,7 +304,8 @@ class Sim2D:
         _step(self.pos, self.yaw, self.vel, self.status, act, self.goals, self.prev_dist,
               self.prev_dn, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE, self.kind,
               self.circ, self.verts, self.start, self.bound, self.config.dt, self.a_v, self.a_w,
-              self.rew_cfg, self.terms)
+              self.rew_cfg, self.terms, self.config.collision_terminal)
+        self.collision_steps += int(np.sum(acted & (self.terms[:, :, 1] == self.rew_cfg[3])))
         self.t += 1
         self.episodes += int(np.sum(acted & (self.status != ACTIVE)))
         return acted

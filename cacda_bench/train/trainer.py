@@ -70,6 +70,7 @@ class TrainConfig:
     device: str = "cpu"
     checkpoint_every_s: float = 300.0
     checkpoint_every_iter: int = 0  # > 0: also every that many iterations (tests)
+    collision_terminal: bool = True  # see Sim2DConfig.collision_terminal
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -108,7 +109,7 @@ class Trainer:
     def _build_stage(self, fresh_model: bool) -> None:
         st = self.stages[self.stage_idx]
         sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs, max_steps=self.cfg.max_steps,
-                              lidar=st.lidar, comm=st.comm)
+                              lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal)
         self.sim = Sim2D(sim_cfg)
         self.collector = Collector(self.sim, self.gen)
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
