@@ -42,9 +42,24 @@ def sitl(request: pytest.FixtureRequest) -> Iterator[tuple[int, subprocess.Popen
     scene = getattr(request, "param", "hover")
     off = _free_offset()
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    p = subprocess.Popen([sys.executable, "-m", "cacda_bench.sitl", scene, "--speed", str(SPEED),
-                          "--port-offset", str(off), "--duration", "120"],
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "cacda_bench.sitl",
+            scene,
+            "--speed",
+            str(SPEED),
+            "--port-offset",
+            str(off),
+            "--duration",
+            "120",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        env=env,
+    )
     assert p.stdout is not None
     line = p.stdout.readline()
     assert "PX4 SITL ports" in line, line
@@ -70,8 +85,9 @@ class Client:
         next_sp = 0.0
         while time.monotonic() < end:
             if setpoint is not None and time.monotonic() >= next_sp:
-                self.m.mav.send(body_velocity_setpoint(setpoint[0], 0.0, setpoint[1], setpoint[2],
-                                                       target_system=self.tgt))
+                self.m.mav.send(
+                    body_velocity_setpoint(setpoint[0], 0.0, setpoint[1], setpoint[2], target_system=self.tgt)
+                )
                 next_sp = time.monotonic() + 0.05 / SPEED  # 20 Hz of sim time
             msg = self.m.recv_match(blocking=True, timeout=0.01)
             while msg is not None:
@@ -161,8 +177,41 @@ def test_port_in_use_is_a_clear_error() -> None:
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 14580 + off))
     try:
-        r = subprocess.run([sys.executable, "-m", "cacda_bench.sitl", "hover", "--port-offset", str(off),
-                            "--duration", "1"], capture_output=True, text=True, timeout=60)
+        r = subprocess.run(
+            [sys.executable, "-m", "cacda_bench.sitl", "hover", "--port-offset", str(off), "--duration", "1"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     finally:
         s.close()
     assert r.returncode == 2 and f"UDP port {14580 + off} is already in use" in r.stderr
+
+
+def test_parameters_list_read_and_set(sitl: tuple[int, subprocess.Popen]) -> None:
+    """What QGroundControl does first: list the parameters, then read and set one."""
+    import struct
+
+    off, _ = sitl
+    c = Client(14540 + off)
+    c.m.mav.param_request_list_send(c.tgt, 1)
+    values: dict[str, object] = {}
+    end = time.monotonic() + 5.0
+    while time.monotonic() < end:
+        msg = c.m.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
+        if msg is not None:
+            values[msg.param_id] = msg
+            if len(values) == msg.param_count:
+                break
+    assert "MC_ROLL_P" in values and len(values) == values["MC_ROLL_P"].param_count  # type: ignore[attr-defined]
+    assert values["MC_ROLL_P"].param_value == pytest.approx(6.5)  # type: ignore[attr-defined]
+    com = values["COM_OBL_RC_ACT"]
+    assert com.param_type == 6 and struct.unpack("<i", struct.pack("<f", com.param_value))[0] == 0  # type: ignore[attr-defined]
+    c.m.mav.param_set_send(c.tgt, 1, b"MPC_XY_VEL_MAX", 5.0, 9)
+    end = time.monotonic() + 3.0
+    while time.monotonic() < end:
+        msg = c.m.recv_match(type="PARAM_VALUE", blocking=True, timeout=0.2)
+        if msg is not None and msg.param_id == "MPC_XY_VEL_MAX":
+            assert msg.param_value == pytest.approx(5.0)
+            return
+    raise AssertionError("no PARAM_VALUE echo for PARAM_SET")

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import socket
+import struct
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ from pymavlink.dialects.v20 import common as mav
 from cacda_bench.errors import UserInputError
 from cacda_bench.px4 import layout
 from cacda_bench.px4.mathlib import euler_from_quat
+from cacda_bench.px4.params import PARAM_DEFS
 from cacda_bench.sim.commander import Commander, yaw_of
 from cacda_bench.sim.world import Sim
 
@@ -36,12 +38,29 @@ MAIN = {"MANUAL": 1, "ALTCTL": 2, "POSCTL": 3, "AUTO": 4, "OFFBOARD": 6}
 AUTO_SUB = {"AUTO.TAKEOFF": 2, "AUTO.LOITER": 3, "AUTO.LAND": 6}
 
 # onboard-mode stream rates, Hz (mavlink_main.cpp)
-STREAMS = {"HEARTBEAT": 1.0, "ATTITUDE": 100.0, "ATTITUDE_QUATERNION": 50.0,
-           "GLOBAL_POSITION_INT": 50.0, "LOCAL_POSITION_NED": 30.0, "ALTITUDE": 10.0,
-           "EXTENDED_SYS_STATE": 5.0, "SYS_STATUS": 5.0, "HOME_POSITION": 0.5}
-MSG_IDS = {"HEARTBEAT": 0, "SYS_STATUS": 1, "ATTITUDE": 30, "ATTITUDE_QUATERNION": 31,
-           "LOCAL_POSITION_NED": 32, "GLOBAL_POSITION_INT": 33, "ALTITUDE": 141,
-           "AUTOPILOT_VERSION": 148, "HOME_POSITION": 242, "EXTENDED_SYS_STATE": 245}
+STREAMS = {
+    "HEARTBEAT": 1.0,
+    "ATTITUDE": 100.0,
+    "ATTITUDE_QUATERNION": 50.0,
+    "GLOBAL_POSITION_INT": 50.0,
+    "LOCAL_POSITION_NED": 30.0,
+    "ALTITUDE": 10.0,
+    "EXTENDED_SYS_STATE": 5.0,
+    "SYS_STATUS": 5.0,
+    "HOME_POSITION": 0.5,
+}
+MSG_IDS = {
+    "HEARTBEAT": 0,
+    "SYS_STATUS": 1,
+    "ATTITUDE": 30,
+    "ATTITUDE_QUATERNION": 31,
+    "LOCAL_POSITION_NED": 32,
+    "GLOBAL_POSITION_INT": 33,
+    "ALTITUDE": 141,
+    "AUTOPILOT_VERSION": 148,
+    "HOME_POSITION": 242,
+    "EXTENDED_SYS_STATE": 245,
+}
 # SYS_STATUS sensor bits: gyro, accel, mag, abs pressure, GPS, angular rate, attitude,
 # xy position, z/altitude, motor outputs, AHRS, pre-arm check
 SENSORS = 1 | 2 | 4 | 8 | 32 | 1024 | 2048 | 4096 | 8192 | 32768 | (1 << 21) | (1 << 28)
@@ -70,8 +89,9 @@ def bind_udp(port: int) -> socket.socket:
         s.bind(("127.0.0.1", port))
     except OSError as exc:
         s.close()
-        raise UserInputError(f"UDP port {port} is already in use ({exc.strerror}); another SITL "
-                             "instance? choose --port-offset") from None
+        raise UserInputError(
+            f"UDP port {port} is already in use ({exc.strerror}); another SITL instance? choose --port-offset"
+        ) from None
     s.setblocking(False)
     return s
 
@@ -103,8 +123,10 @@ class VehicleEndpoint:
         i = self.index + self.port_offset
         self.sysid = self.index + 1
         self.out = mav.MAVLink(None, srcSystem=self.sysid, srcComponent=1)
-        self.links = [Link("onboard", bind_udp(OFFBOARD_BASE + i), ("127.0.0.1", OFFBOARD_REMOTE + i)),
-                      Link("gcs", bind_udp(GCS_BASE + i), ("127.0.0.1", GCS_REMOTE))]
+        self.links = [
+            Link("onboard", bind_udp(OFFBOARD_BASE + i), ("127.0.0.1", OFFBOARD_REMOTE + i)),
+            Link("gcs", bind_udp(GCS_BASE + i), ("127.0.0.1", GCS_REMOTE)),
+        ]
         self.boot = time.monotonic()
 
     def close(self) -> None:
@@ -159,6 +181,10 @@ class VehicleEndpoint:
         if kind == "COMMAND_LONG":
             if self._for_me(msg):
                 self._command(msg, link)
+            return
+        if kind in ("PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"):
+            if self._for_me(msg):
+                self._param(kind, msg, link)
             return
         if kind == "SET_MODE":
             if msg.target_system not in (0, self.sysid):
@@ -217,6 +243,48 @@ class VehicleEndpoint:
         self.stats["unsupported_command"] += 1
         self._ack(link, c, 3)  # MAV_RESULT_UNSUPPORTED
 
+    # ---------------------------------------------------------------------- parameters
+    def _param_value(self, index: int) -> Any:
+        d = PARAM_DEFS[index]
+        v = self.sim.params[d.name]
+        if (
+            d.integer
+        ):  # PX4 sends INT32 bytewise in the float field (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE)
+            value, ptype = struct.unpack("<f", struct.pack("<i", int(v)))[0], 6
+        else:
+            value, ptype = float(v), 9
+        return mav.MAVLink_param_value_message(d.name.encode(), value, ptype, len(PARAM_DEFS), index)
+
+    def _param(self, kind: str, msg: Any, link: Link) -> None:
+        names = [d.name for d in PARAM_DEFS]
+        if kind == "PARAM_REQUEST_LIST":
+            for k in range(len(PARAM_DEFS)):
+                self._send(link, self._param_value(k))
+            return
+        pid = msg.param_id.decode() if isinstance(msg.param_id, bytes) else str(msg.param_id)
+        pid = pid.rstrip("\x00")
+        if kind == "PARAM_REQUEST_READ":
+            k = msg.param_index if msg.param_index >= 0 else (names.index(pid) if pid in names else -1)
+            if 0 <= k < len(names):
+                self._send(link, self._param_value(k))
+            else:
+                self.stats["unknown_param"] += 1
+            return
+        if pid not in names:  # PARAM_SET of a parameter we do not have: PX4 answers nothing
+            self.stats["unknown_param"] += 1
+            return
+        d = PARAM_DEFS[names.index(pid)]
+        value = (
+            struct.unpack("<i", struct.pack("<f", msg.param_value))[0]
+            if d.integer and msg.param_type in (1, 2, 3, 4, 5, 6)
+            else float(msg.param_value)
+        )
+        try:
+            self.sim.set_params({pid: value})
+        except UserInputError:
+            self.stats["out_of_range"] += 1
+        self._send(link, self._param_value(names.index(pid)))  # the value in force
+
     def _rates(self) -> dict[str, float]:
         if not hasattr(self, "_rate_table"):
             self._rate_table = dict(STREAMS)
@@ -261,30 +329,38 @@ class VehicleEndpoint:
             return mav.MAVLink_heartbeat_message(2, 12, base, custom_mode(s.nav), status, 3)
         if name == "SYS_STATUS":
             health = SENSORS if s.landed or s.armed else SENSORS & ~PREARM
-            return mav.MAVLink_sys_status_message(SENSORS, SENSORS, health, 100, 16000, -1, 100, 0, 0,
-                                                  0, 0, 0, 0)
-        q = x[layout.X_Q:layout.X_Q + 4]
-        rates = x[layout.X_GYRO:layout.X_GYRO + 3]
+            return mav.MAVLink_sys_status_message(
+                SENSORS, SENSORS, health, 100, 16000, -1, 100, 0, 0, 0, 0, 0, 0
+            )
+        q = x[layout.X_Q : layout.X_Q + 4]
+        rates = x[layout.X_GYRO : layout.X_GYRO + 3]
         if name == "ATTITUDE":
             r, p, y = euler_from_quat(q)
             return mav.MAVLink_attitude_message(self._ms(), r, p, y, *rates)
         if name == "ATTITUDE_QUATERNION":
             return mav.MAVLink_attitude_quaternion_message(self._ms(), *q, *rates, [0, 0, 0, 0])
-        p_ned = x[layout.X_NED_POS:layout.X_NED_POS + 3]
-        v_ned = x[layout.X_NED_VEL:layout.X_NED_VEL + 3]
+        p_ned = x[layout.X_NED_POS : layout.X_NED_POS + 3]
+        v_ned = x[layout.X_NED_VEL : layout.X_NED_VEL + 3]
         if name == "LOCAL_POSITION_NED":
             return mav.MAVLink_local_position_ned_message(self._ms(), *p_ned, *v_ned)
         lat, lon = self._geodetic(p_ned)
         if name == "GLOBAL_POSITION_INT":
             hdg = int(math.degrees(yaw_of(self.sim, i)) % 360 * 100)
             return mav.MAVLink_global_position_int_message(
-                self._ms(), int(lat * 1e7), int(lon * 1e7), int((HOME_ALT - p_ned[2]) * 1000),
-                int((s.home[2] - p_ned[2]) * 1000), *(int(v * 100) for v in v_ned), hdg)
+                self._ms(),
+                int(lat * 1e7),
+                int(lon * 1e7),
+                int((HOME_ALT - p_ned[2]) * 1000),
+                int((s.home[2] - p_ned[2]) * 1000),
+                *(int(v * 100) for v in v_ned),
+                hdg,
+            )
         if name == "ALTITUDE":
             amsl = HOME_ALT - p_ned[2]
             rel = s.home[2] - p_ned[2]
-            return mav.MAVLink_altitude_message(self._ms() * 1000, amsl, amsl, -p_ned[2], rel, -p_ned[2],
-                                                -p_ned[2])
+            return mav.MAVLink_altitude_message(
+                self._ms() * 1000, amsl, amsl, -p_ned[2], rel, -p_ned[2], -p_ned[2]
+            )
         if name == "EXTENDED_SYS_STATE":
             return mav.MAVLink_extended_sys_state_message(0, self.commander.landed_state(i))
         if name == "HOME_POSITION":
@@ -300,11 +376,13 @@ class VehicleEndpoint:
         h = self.commander.v[self.index].home
         lat, lon = self._geodetic(np.asarray(h))
         alt_mm = int((HOME_ALT - h[2]) * 1000)
-        return mav.MAVLink_home_position_message(int(lat * 1e7), int(lon * 1e7), alt_mm,
-                                                 h[0], h[1], h[2], [1, 0, 0, 0], 0, 0, 0)
+        return mav.MAVLink_home_position_message(
+            int(lat * 1e7), int(lon * 1e7), alt_mm, h[0], h[1], h[2], [1, 0, 0, 0], 0, 0, 0
+        )
 
     def _autopilot_version(self) -> Any:
         caps = 1 | 2 | 4 | 8 | 16 | 32 | 64 | 128 | 256 | 1024 | 2048 | 4096 | 8192 | 16384 | 32768 | 65536
         flight_sw = (1 << 24) | (14 << 16) | (0 << 8) | 255  # v1.14.0 release
-        return mav.MAVLink_autopilot_version_message(caps, flight_sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
-                                                     0, 0, 1000 + self.sysid)
+        return mav.MAVLink_autopilot_version_message(
+            caps, flight_sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 1000 + self.sysid
+        )

@@ -328,6 +328,14 @@ class Sim:
         self.events.append(Event(self.time, uav, "mode", "OFFBOARD"))
         return True
 
+    def set_params(self, overrides: dict[str, float]) -> None:
+        """Change PX4 parameters in flight (validated as a .params file); the controllers' gains
+        and limits take them at the next step, as PX4's modules do on parameter_update."""
+        new = self.params.replace(**overrides)
+        C = build_config(new, self.vehicle, self.timing)
+        self.params = new
+        self.C[:] = C
+
     def mode(self, uav: int) -> str:
         return {MODE_DISARMED: "DISARMED", MODE_OFFBOARD: "OFFBOARD", MODE_HOLD: "HOLD",
                 layout.MODE_LAND: "LAND"}[float(self.X[uav, X_MODE])]
