@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import foxglove
+import foxglove.mcap
 import numpy as np
 import orjson
 from foxglove.channels import FrameTransformsChannel, LaserScanChannel, SceneUpdateChannel
@@ -88,7 +89,9 @@ class McapSink(BenchListener):
         self.path = path
         self.full_scans = full_scans
         self.ctx = foxglove.Context()
-        self.writer: Any = foxglove.open_mcap(str(path), context=self.ctx)
+        # LZ4 chunks: a third of zstd's CPU cost here for files about a third larger
+        opts = foxglove.mcap.MCAPWriteOptions(compression=foxglove.mcap.MCAPCompression.Lz4)
+        self.writer: Any = foxglove.open_mcap(str(path), context=self.ctx, writer_options=opts)
         self.failed: str | None = None
         self.tf = FrameTransformsChannel(topics.TF, context=self.ctx)
         self.scene = SceneUpdateChannel(topics.SCENE, context=self.ctx)
