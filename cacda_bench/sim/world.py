@@ -29,11 +29,11 @@ from cacda_bench.errors import SimulationUnstable
 from cacda_bench.frames import vec_enu_to_ned, yaw_enu_to_ned
 from cacda_bench.model.builder import GRAVITY, build_spec, uav_prefix
 from cacda_bench.model.scene import SceneSpec, load_scene
-from cacda_bench.model.vehicle import VehicleAsset, load_vehicle
-from cacda_bench.px4 import attitude_control, hover_thrust, layout, rate_control
+from cacda_bench.model.vehicle import load_vehicle
+from cacda_bench.px4 import hover_thrust, layout
 from cacda_bench.px4 import position_control as pc
-from cacda_bench.px4.allocation import allocation_from_params
-from cacda_bench.px4.cascade import biquad_coefficients, biquad_reset, read_estimates, step
+from cacda_bench.px4.cascade import biquad_reset, read_estimates, step
+from cacda_bench.px4.config import build_config
 from cacda_bench.px4.layout import (
     MODE_DISARMED,
     MODE_HOLD,
@@ -79,67 +79,6 @@ class Event:
     detail: str = ""
 
 
-def build_config(params: Px4Params, vehicle: VehicleAsset, timing: Timing) -> np.ndarray:
-    """The compiled cascade's configuration vector `C` (layout in px4.layout)."""
-    p = params
-    C = np.zeros(layout.C_SIZE)
-    C[layout.C_POS:layout.C_POS + pc.C_SIZE] = pc.make_config(
-        kp_pos=(p["MPC_XY_P"], p["MPC_XY_P"], p["MPC_Z_P"]),
-        kp_vel=(p["MPC_XY_VEL_P_ACC"], p["MPC_XY_VEL_P_ACC"], p["MPC_Z_VEL_P_ACC"]),
-        ki_vel=(p["MPC_XY_VEL_I_ACC"], p["MPC_XY_VEL_I_ACC"], p["MPC_Z_VEL_I_ACC"]),
-        kd_vel=(p["MPC_XY_VEL_D_ACC"], p["MPC_XY_VEL_D_ACC"], p["MPC_Z_VEL_D_ACC"]),
-        vel_horizontal=p["MPC_XY_VEL_MAX"],
-        vel_up=p["MPC_Z_VEL_MAX_UP"],  # offboard forces the Z limits (MulticopterPositionControl)
-        vel_down=p["MPC_Z_VEL_MAX_DN"],
-        thr_min=p["MPC_THR_MIN"],
-        thr_max=p["MPC_THR_MAX"],
-        thr_xy_margin=p["MPC_THR_XY_MARG"],
-        tilt_max=math.radians(p["MPC_TILTMAX_AIR"]),
-        hover_thrust=p["MPC_THR_HOVER"],
-    )
-    C[layout.C_ATT:layout.C_ATT + 4] = attitude_control.make_gains(
-        p["MC_ROLL_P"], p["MC_PITCH_P"], p["MC_YAW_P"], p["MC_YAW_WEIGHT"])
-    C[layout.C_RATE_LIM:layout.C_RATE_LIM + 3] = np.radians(
-        [p["MC_ROLLRATE_MAX"], p["MC_PITCHRATE_MAX"], p["MC_YAWRATE_MAX"]])
-    axes = ("ROLL", "PITCH", "YAW")
-    gains = rate_control.make_gains(
-        p=tuple(p[f"MC_{a}RATE_P"] for a in axes),  # type: ignore[arg-type]
-        i=tuple(p[f"MC_{a}RATE_I"] for a in axes),  # type: ignore[arg-type]
-        d=tuple(p[f"MC_{a}RATE_D"] for a in axes),  # type: ignore[arg-type]
-        ff=tuple(p[f"MC_{a}RATE_FF"] for a in axes),  # type: ignore[arg-type]
-        k=tuple(p[f"MC_{a}RATE_K"] for a in axes),  # type: ignore[arg-type]
-    )
-    C[layout.C_RATE_G:layout.C_RATE_G + 12] = gains.ravel()
-    C[layout.C_INT_LIM:layout.C_INT_LIM + 3] = [p["MC_RR_INT_LIM"], p["MC_PR_INT_LIM"],
-                                                p["MC_YR_INT_LIM"]]
-    alloc = allocation_from_params(p)
-    C[layout.C_MIX:layout.C_MIX + 24] = alloc.mix.ravel()
-    C[layout.C_ALLOC:layout.C_ALLOC + 24] = alloc.allocated_matrix.ravel()
-    rate_hz = 1.0 / (timing.physics_dt * timing.inner_div)
-    C[layout.C_GYRO_LPF:layout.C_GYRO_LPF + 5] = biquad_coefficients(rate_hz, p["IMU_GYRO_CUTOFF"])
-    C[layout.C_DGYRO_LPF:layout.C_DGYRO_LPF + 5] = biquad_coefficients(rate_hz, p["IMU_DGYRO_CUTOFF"])
-    C[layout.C_VELD_LP] = p["MPC_VELD_LP"]
-    C[layout.C_HTE_NOISE] = p["HTE_HT_NOISE"]
-    C[layout.C_HTE_GATE] = p["HTE_ACC_GATE"]
-    C[layout.C_HTE_VXY] = p["HTE_VXY_THR"]
-    C[layout.C_HTE_VZ] = p["HTE_VZ_THR"]
-    C[layout.C_USE_HTE] = p["MPC_USE_HTE"]
-    pl = vehicle.plant
-    C[layout.C_KF] = pl.motor_constant
-    C[layout.C_TAU_UP] = pl.time_constant_up
-    C[layout.C_TAU_DN] = pl.time_constant_down
-    C[layout.C_W_MAX] = pl.max_rot_velocity
-    C[layout.C_CMD_SCALE] = pl.input_scaling
-    C[layout.C_CMD_OFFSET] = pl.zero_position_armed
-    C[layout.C_DRAG] = pl.rotor_drag_coefficient
-    C[layout.C_ROLL_MOM] = pl.rolling_moment_coefficient
-    C[layout.C_ROTOR_POS:layout.C_ROTOR_POS + 12] = pl.rotor_positions.ravel()
-    C[layout.C_ROTOR_DIR:layout.C_ROTOR_DIR + 4] = pl.rotor_direction
-    C[layout.C_AXIAL_VMAX] = pl.axial_velocity_zero_thrust
-    C[layout.C_LAND_SPEED] = p["MPC_LAND_SPEED"]
-    return C
-
-
 class Sim:
     """Vehicles of one asset in a scene under the emulated PX4 cascade. See the module docstring.
 
@@ -175,7 +114,7 @@ class Sim:
         self.n = self.scene.n_uavs
         self.on_ground = on_ground
         self._index_model()
-        self.C = build_config(px4, self.vehicle, self.timing)
+        self.C = build_config(px4, self.vehicle, self._rate_hz())
         self.X = np.zeros((self.n, layout.X_SIZE))
         self.receivers = [OffboardReceiver(system_id=i + 1) for i in range(self.n)]
         self.events: list[Event] = []
@@ -328,11 +267,14 @@ class Sim:
         self.events.append(Event(self.time, uav, "mode", "OFFBOARD"))
         return True
 
+    def _rate_hz(self) -> float:
+        return 1.0 / (self.timing.physics_dt * self.timing.inner_div)
+
     def set_params(self, overrides: dict[str, float]) -> None:
         """Change PX4 parameters in flight (validated as a .params file); the controllers' gains
         and limits take them at the next step, as PX4's modules do on parameter_update."""
         new = self.params.replace(**overrides)
-        C = build_config(new, self.vehicle, self.timing)
+        C = build_config(new, self.vehicle, self._rate_hz())
         self.params = new
         self.C[:] = C
 
