@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cacda_bench.train.network import ActorCritic
+from cacda_bench.policies.network import ActorCritic
 from cacda_bench.train.ppo import PPOConfig, update
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
 from cacda_bench.train.trainer import TrainConfig, Trainer

@@ -12,9 +12,9 @@ import pytest
 import torch
 
 from cacda_bench.errors import UserInputError
+from cacda_bench.policies.network import ActorCritic, expand_partial
 from cacda_bench.sensors.lidar import DECIMATION, Lidar
 from cacda_bench.sim.world import Sim
-from cacda_bench.train.network import ActorCritic, expand_partial
 from cacda_bench.train.ppo import PPOConfig, adapt_beta, gae, kl_penalty_loss
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig, _squares, cast
 from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer, evaluate_policy

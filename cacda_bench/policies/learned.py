@@ -10,7 +10,7 @@ import numpy as np
 import torch
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.train.network import ARCH_VERSION, ActorCritic
+from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
 
 POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")

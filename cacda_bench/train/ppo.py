@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from cacda_bench.train.network import ActorCritic
+from cacda_bench.policies.network import ActorCritic
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from cacda_bench.train.network import ActorCritic
+from cacda_bench.policies.network import ActorCritic
 from cacda_bench.train.ppo import Batch, gae
 from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, Sim2D, Sim2DConfig
 

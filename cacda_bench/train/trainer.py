@@ -26,7 +26,7 @@ import numpy as np
 import torch
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.train.network import ARCH_VERSION, ActorCritic, expand_partial
+from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
 from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, Sim2D, Sim2DConfig
