@@ -82,6 +82,16 @@ class TrainConfig:
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
         d["sim2d"] = {"tau_v": lag.tau_v, "tau_w": lag.tau_w, "dt": lag.dt}
+        d["choices"] = {  # where the paper is silent (train/ppo.py, task/reward.py, policies/network.py)
+            "delta_dn": "decrease of the neighbour distance, d_n(t-1) - d_n(t): approach is penalized",
+            "xi_term": "subtracted (a penalty beyond 2 KL_target)",
+            "minibatch": self.ppo.minibatch,
+            "advantages": "normalized over the batch",
+            "critic_target": "discounted reward-to-go, bootstrapped with V at time caps and batch ends",
+            "sigma": self.sigma,
+            "episode_cap_steps": self.max_steps,
+            "input_scale": "goal / 10 m, neighbour / 5 m, velocity as is",
+        }
         return d
 
 
