@@ -146,7 +146,7 @@ def test_ctrl_c_writes_the_completed_trials_marked_partial(tmp_path: Path) -> No
     out = tmp_path / "p"
     p = subprocess.Popen([sys.executable, "-m", "cacda_bench.eval", "scene3", "--trials", "50", "--methods",
                           "nh-orca", "--workers", "1", "--quiet", "--out", str(out)])
-    time.sleep(12.0)
+    time.sleep(20.0)  # a scene-3 trial takes ~3 s: several are done, far from all 50
     p.send_signal(signal.SIGINT)
     assert p.wait(timeout=60) == 130
     res = json.loads((out / "results.json").read_text())
