@@ -198,9 +198,16 @@ def test_trial_metrics_report_non_arrivals() -> None:
 
 
 def test_full_scan_rate_hands_every_scan_to_listeners() -> None:
-    b = Bench("hover", BenchConfig(full_scan_rate=True))
+    from cacda_bench.sim.bench import BenchListener
+
     seen: list[float] = []
-    b.scan_listeners.append(lambda t, r: seen.append(t))
+
+    class Scans(BenchListener):
+        def on_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
+            seen.append(t)
+
+    b = Bench("hover", BenchConfig(full_scan_rate=True))
+    b.listeners.append(Scans())
     for _ in range(10):
         b.step(np.zeros((1, 2)))
     assert len(seen) == 40

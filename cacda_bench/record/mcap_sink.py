@@ -21,7 +21,6 @@ import orjson
 from foxglove.channels import FrameTransformsChannel, LaserScanChannel, SceneUpdateChannel
 from foxglove.messages import (
     Color,
-    CubePrimitive,
     CylinderPrimitive,
     FrameTransform,
     FrameTransforms,
@@ -366,5 +365,3 @@ def _footprint_primitives(shape: Any, height: float, color: Color, ident: Quater
         ]
     }
 
-
-__all__ = ["CubePrimitive", "McapSink"]

@@ -7,8 +7,8 @@ Within each policy period (0.1 s) the loop stops at every tick that something ha
   altitude read with §4.1's N(0, σ_h) noise, go out as MAVROS's body-frame setpoint;
 - monitor ticks (`monitor_hz`, 50 Hz): collision events, contacts, the recorded track;
 - LiDAR scans (every 25 ms, at the physics step nearest the scan time, like the real sensor's
-  asynchronous clock): with `full_scan_rate` every scan is cast (1025 beams, handed to scan
-  listeners such as recorders); otherwise only the scans the policy consumes (the one at each
+  asynchronous clock): with `full_scan_rate` every scan is cast (1025 beams, handed to the
+  listeners' `on_scan`, e.g. recorders); otherwise only the scans the policy consumes (the one at each
   policy time, 512 decimated beams), which are the same numbers;
 - communication broadcasts (`comm.rate_hz`).
 Arrival: within d_g = 0.5 m of the goal; an arrived UAV is sent zero velocity and hovers, and
@@ -18,7 +18,6 @@ keeps broadcasting.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,8 +34,6 @@ from cacda_bench.sim.collisions import CollisionMonitor
 from cacda_bench.sim.timing import Timing
 from cacda_bench.sim.world import Sim
 from cacda_bench.task.observation import LIDAR_FRAMES
-
-ScanListener = Callable[[float, np.ndarray], None]
 
 
 class BenchListener:
@@ -92,7 +89,6 @@ class Bench:
         self.monitor = CollisionMonitor(self.scene, cfg.r_s)
         self.goals = np.array([u.goal for u in self.scene.uavs])
         self.starts = np.array([u.start for u in self.scene.uavs])
-        self.scan_listeners: list[ScanListener] = []
         self.listeners: list[BenchListener] = []
         self._pids = [HeightPid(cfg.height_gains) for _ in range(self.n)]
         self.reset(0)
@@ -113,7 +109,6 @@ class Bench:
         self.track: list[np.ndarray] = []
         self.dyn_track: list[np.ndarray] = []
         self.track_times: list[float] = []
-        self._scan_index = 0
         self._last_policy_scan: tuple[int, np.ndarray] | None = None
         self._lidar_stack = np.empty((self.n, LIDAR_FRAMES, len(DECIMATION)), dtype=np.float32)
         self._measured = self.positioning.measure(self.sim.positions(), 0.0, self.rng)
@@ -123,7 +118,6 @@ class Bench:
         self._monitor(0.0)
         scan = self._policy_scan()
         self._lidar_stack[:] = scan[:, None, :]
-        self._scan_index = 1
         for listener in self.listeners:
             listener.on_policy_scan(self, 0.0, scan)
 
@@ -233,8 +227,6 @@ class Bench:
     def _full_scan(self, now: float) -> None:
         self._kinematics()
         readings = self.lidar.readings(self.lidar.raw(self.sim.data), self._scan_rng(now))
-        for listener in self.scan_listeners:
-            listener(now, readings)
         for bl in self.listeners:
             bl.on_scan(self, now, readings)
         if abs(now / self.config.timing.policy_dt - round(now / self.config.timing.policy_dt)) < 1e-9:
@@ -248,8 +240,6 @@ class Bench:
         now = self.sim.time
         if self.config.full_scan_rate and self.sim._k == 0:
             readings = self.lidar.readings(self.lidar.raw(self.sim.data), self._scan_rng(now))
-            for listener in self.scan_listeners:
-                listener(now, readings)
             for bl in self.listeners:
                 bl.on_scan(self, now, readings)
             return readings[:, DECIMATION]
