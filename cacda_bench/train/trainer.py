@@ -74,6 +74,7 @@ class TrainConfig:
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
+    eval_every: int = 5  # iterations between model-selection evaluations on the training scene; 0: off
     ppo: PPOConfig = field(default_factory=PPOConfig)
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
@@ -91,6 +92,11 @@ class TrainConfig:
             "sigma": self.sigma,
             "episode_cap_steps": self.max_steps,
             "input_scale": "goal / 10 m, neighbour / 5 m, velocity as is",
+            "model_selection": (f"every {self.eval_every} iterations, the actor is evaluated on the "
+                                "stage's own training scene (one episode per UAV with the mean action, "
+                                "two with sampled actions); the best score (arrivals minus collisions, "
+                                "later wins ties) of the stage is shipped, and CRL's stage 2 starts from "
+                                "stage 1's best. Scenes 1-3 are never used in training or selection."),
         }
         return d
 
@@ -112,6 +118,7 @@ class Trainer:
         self.stage_samples = 0
         self.beta = cfg.ppo.beta0
         self._episode_count = 0  # UAV episodes finished in earlier stages
+        self.best: dict[str, Any] | None = None  # the stage's best evaluated actor (model selection)
         self._build_stage(fresh_model=True)
         self._stop = False
 
@@ -131,6 +138,11 @@ class Trainer:
     def _next_stage(self) -> None:
         self._episode_count = self._episodes()
         partial = self.model
+        if self.best is not None:  # stage 1 peaks, then drifts: go on from its best evaluation
+            partial.actor.load_state_dict(self.best["actor"])
+            if "critic" in self.best:
+                partial.critic.load_state_dict(self.best["critic"])
+        self.best = None
         self.stage_idx += 1
         self.stage_samples = 0
         self.beta = self.cfg.ppo.beta0
@@ -193,6 +205,8 @@ class Trainer:
                        "stage_samples": self.stage_samples, "episodes_total": int(self._episodes()),
                        **stats, **ustats, "rollout_s": t1 - t0, "update_s": t2 - t1,
                        "samples_per_s": len(batch) / (t2 - t0)}
+                if self.cfg.eval_every and self.iteration % self.cfg.eval_every == 0:
+                    row.update(self._select(st))
                 with open(self.out / METRICS, "a") as f:
                     f.write(json.dumps(row) + "\n")
                 if progress:
@@ -203,10 +217,6 @@ class Trainer:
                     self.save()
                     last_ckpt = time.monotonic()
             self.save()
-            finished = self.stage_idx == len(self.stages) - 1 and \
-                self.stage_samples >= self.stages[-1].budget
-            if finished:
-                self._save_policy("policy.pt")
         finally:
             for s, h in old.items():
                 signal.signal(s, h)
@@ -245,12 +255,37 @@ class Trainer:
         torch.save(obj, tmp)
         os.replace(tmp, self.out / name)
 
+    @torch.no_grad()
+    def _select(self, st: StagePlan) -> dict[str, float]:
+        """Model selection on the stage's own training scene; keeps the best actor of the stage."""
+        self.model.eval()
+        det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=1,
+                              max_steps=self.cfg.max_steps, deterministic=True)
+        smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
+                              max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration)
+        self.model.train()
+        score = (det["success_rate"] - det["collision_rate"] + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
+        if self.best is None or score >= self.best["score"]:
+            self.best = {"score": score, "iteration": self.iteration, "samples": self.samples,
+                         "actor": {k: v.detach().clone() for k, v in self.model.actor.state_dict().items()},
+                         "critic": {k: v.detach().clone() for k, v in self.model.critic.state_dict().items()}}
+        return {"eval_success_mean_action": det["success_rate"], "eval_collision_mean_action": det["collision_rate"],
+                "eval_success_sampled": smp["success_rate"], "eval_collision_sampled": smp["collision_rate"],
+                "eval_score": score, "best_iteration": float(self.best["iteration"])}
+
     def _save_policy(self, name: str) -> None:
-        """The shipped policy: the actor (and critic for evaluation of values) in float32."""
-        self._atomic_save({"method": self.cfg.method, "stage": self.stages[self.stage_idx].name,
-                           "network": self.model.describe(), "comm": self.stages[self.stage_idx].comm,
-                           "actor": self.model.actor.state_dict(), "samples": self.samples,
-                           "iteration": self.iteration}, name)
+        """The shipped policy: the stage's best evaluated actor (the current one without
+        evaluations), float32, with how far the run had got."""
+        st = self.stages[self.stage_idx]
+        actor = self.best["actor"] if self.best is not None else self.model.actor.state_dict()
+        selected = ({"iteration": self.best["iteration"], "samples": self.best["samples"],
+                     "score": self.best["score"]} if self.best is not None
+                    else {"iteration": self.iteration, "samples": self.samples, "score": None})
+        self._atomic_save({"method": self.cfg.method, "stage": st.name,
+                           "network": self.model.describe(), "comm": st.comm,
+                           "actor": actor, "samples": self.samples, "iteration": self.iteration,
+                           "selected": selected, "stage_budget": st.budget,
+                           "finished": self.stage_samples >= st.budget}, name)
 
     def save(self) -> None:
         self._atomic_save({
@@ -262,8 +297,10 @@ class Trainer:
             "opt_v": self.opt_v.state_dict(), "collector": self._collector_states(),
             "episode_count": self._episode_count,
             "torch_rng": torch.get_rng_state(), "gen": self.gen.get_state(),
-            "np_rng": self.rng.bit_generator.state,
+            "np_rng": self.rng.bit_generator.state, "best": self.best,
         }, CHECKPOINT)
+        if self.stages[self.stage_idx].lidar:  # what the bench can fly, as far as the run has got
+            self._save_policy("policy.pt")
 
     def load(self, path: Path) -> None:
         try:
@@ -311,6 +348,7 @@ class Trainer:
         torch.set_rng_state(ck["torch_rng"])
         self.gen.set_state(ck["gen"])
         self.rng.bit_generator.state = ck["np_rng"]
+        self.best = ck.get("best")
         # metrics beyond the checkpoint belong to an interrupted iteration: drop them
         mpath = self.out / METRICS
         if mpath.exists():
@@ -330,10 +368,11 @@ def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, 
         obs = sim.observation()
         acted = sim.status == ACTIVE
         low = np.concatenate([obs["goal"][acted], obs["neighbor"][acted], obs["velocity"][acted]], axis=1)
-        lid = torch.from_numpy(obs["lidar"][acted]) if model.has_lidar else None
-        mean = model.mean(lid, torch.from_numpy(low))
+        dev = next(model.parameters()).device
+        lid = torch.from_numpy(obs["lidar"][acted]).to(dev) if model.has_lidar else None
+        mean = model.mean(lid, torch.from_numpy(low).to(dev)).cpu()
         if not deterministic:
-            mean = mean + model.sigma * torch.randn(mean.shape, generator=gen).to(mean.device)
+            mean = mean + model.sigma * torch.randn(mean.shape, generator=gen)
         act = np.zeros((sim.E, sim.N, 2))
         act[acted] = mean.numpy()
         sim.step(act)
