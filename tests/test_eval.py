@@ -152,3 +152,65 @@ def test_ctrl_c_writes_the_completed_trials_marked_partial(tmp_path: Path) -> No
     res = json.loads((out / "results.json").read_text())
     assert res["partial"] is True
     assert 0 < len(res["methods"]["nh-orca"]["trials"]) < 50
+
+
+def _policy(tmp: Path, name: str, **over) -> Path:
+    import torch
+
+    from cacda_bench.policies.network import ActorCritic
+
+    torch.manual_seed(0)
+    m = ActorCritic(lidar=True, sigma=0.3)
+    ck = {"method": name, "stage": "stage2", "network": m.describe(), "comm": name != "ppo-nc",
+          "actor": m.actor.state_dict(), "samples": 8000, "iteration": 1, "stage_budget": 16000,
+          "stage_samples": 8000, "finished": False, "selected": {"iteration": 1, "samples": 8000}} | over
+    path = tmp / f"{name}_{len(over)}.pt"
+    torch.save(ck, path)
+    return path
+
+
+@pytest.mark.parametrize(("over", "message"), [
+    ({"method": "ppo-nc"}, "a policy of method 'ppo-nc', not 'cacda-crl'"),
+    ({"stage": "stage1"}, "a stage1 policy"),
+    ({"samples": 0}, "untrained network"),
+    ({"network": {"arch_version": 1, "lidar": True, "sigma": 0.3}}, "is not the full network of version"),
+])
+def test_a_mismatched_policy_file_is_refused_naming_it(tmp_path: Path, over: dict, message: str,
+                                                       capsys: pytest.CaptureFixture) -> None:
+    f = _policy(tmp_path, "cacda-crl", **over)
+    assert main(["scene1", "--methods", "cacda-crl", "--policy", f"cacda-crl={f}", "--quiet",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert str(f) in err and message in err
+    assert not (tmp_path / "o" / "results.json").exists()
+
+
+@pytest.mark.parametrize("item", ["cacda-crl", "nh-orca=x.pt", "magic=x.pt", "cacda-crl="])
+def test_bad_policy_option(tmp_path: Path, item: str, capsys: pytest.CaptureFixture) -> None:
+    assert main(["scene1", "--policy", item, "--quiet", "--out", str(tmp_path / "o")]) == 2
+    assert f"--policy {item}: expected METHOD=FILE" in capsys.readouterr().err
+
+
+def test_unreadable_policy_file(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    f = tmp_path / "junk.pt"
+    f.write_bytes(b"not a torch file")
+    assert main(["scene1", "--methods", "ppo-nc", "--policy", f"ppo-nc={f}", "--quiet",
+                 "--out", str(tmp_path / "o")]) == 2
+    assert f"{f}: not a readable policy checkpoint" in capsys.readouterr().err
+
+
+def test_a_learned_policy_trial_records_which_network_flew(tmp_path: Path) -> None:
+    import hashlib
+
+    f = _policy(tmp_path, "ppo-nc")
+    out = tmp_path / "o"
+    assert main(["scene1", "--trials", "1", "--methods", "ppo-nc", "--policy", f"ppo-nc={f}",
+                 "--workers", "1", "--quiet", "--out", str(out)]) == 0
+    cfg = json.loads((out / "config.json").read_text())
+    info = cfg["policies"]["ppo-nc"]
+    assert info["sha256"] == hashlib.sha256(f.read_bytes()).hexdigest()
+    assert info["samples"] == 8000 and info["comm"] is False
+    md = (out / "results.md").read_text()
+    assert "training unfinished: 8,000 of its stage's 16,000 samples" in md
+    res = json.loads((out / "results.json").read_text())
+    assert len(res["methods"]["ppo-nc"]["trials"]) == 1

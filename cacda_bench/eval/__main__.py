@@ -35,6 +35,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--backend", choices=("local", "ray"), default="local")
     ap.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
+    ap.add_argument("--policy", action="append", default=[], metavar="METHOD=FILE",
+                    help="fly this policy file for a learned method "
+                    "(default: experiments/train/METHOD/policy.pt)")
     ap.add_argument("--check", type=Path, default=None)
     ap.add_argument("--log", default="", help="comma list of mcap, rerun: per-trial logs in OUT/logs/")
     ap.add_argument("--log-full-scans", action="store_true",
@@ -67,9 +70,22 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         if m not in ALL_METHODS:
             raise UserInputError(f"unknown method {m!r}; choose from {', '.join(ALL_METHODS)}")
     scene = load_scene(args.scene)
+    args.policy_paths = {}
+    for item in args.policy:
+        m, sep, f = item.partition("=")
+        if not sep or not f or m not in ALL_METHODS or m == "nh-orca":
+            raise UserInputError(f"--policy {item}: expected METHOD=FILE with METHOD one of "
+                                 f"{', '.join(x for x in ALL_METHODS if x != 'nh-orca')}")
+        args.policy_paths[m] = f
+    # forked workers must not inherit an OpenMP pool (they hang in it): torch on one thread
+    import torch
+
+    torch.set_num_threads(1)
+    args.policy_info = {}
     for m in args.methods:
-        if m != "nh-orca":
-            LearnedPolicy(m)  # a missing or mismatched checkpoint fails here, before any trial
+        if m != "nh-orca":  # a missing, untrained or mismatched policy fails here, before any trial
+            f = args.policy_paths.get(m)
+            args.policy_info[m] = LearnedPolicy(m, Path(f) if f else None).info
     bands = load_check(args.check) if args.check else None
     kinds = tuple(k for k in args.log.split(",") if k)
     for k in kinds:
@@ -107,9 +123,11 @@ def run(args: argparse.Namespace) -> int:
     cfg = BenchConfig()
     log_dir = str(out / "logs") if args.log_kinds else None
     specs = [TrialSpec(scene.id, m, args.seed + i, i, log_dir, args.log_kinds, args.rerun,
-                       args.log_full_scans) for m in args.methods for i in range(args.trials)]
+                       args.log_full_scans, args.policy_info.get(m, {}).get("path"))
+             for m in args.methods for i in range(args.trials)]
     write_json(out / "config.json", {"scene": scene.id, "trials": args.trials, "seed": args.seed,
-                                     "methods": args.methods, "bench": dataclasses.asdict(cfg),
+                                     "methods": args.methods, "policies": args.policy_info,
+                                     "bench": dataclasses.asdict(cfg),
                                      "command": " ".join(["python -m cacda_bench.eval", *sys.argv[1:]])})
     outcomes = {}
     partial = False
@@ -133,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
     per_method = {m: [dict(seed=args.seed + i, **_trial_row(outcomes[(m, i)]))
                       for i in range(args.trials) if (m, i) in outcomes] for m in args.methods}
     res = summarize(scene.id, args.trials, args.seed, per_method, partial)
+    res["policies"] = args.policy_info
     write_json(out / "results.json", res)
     (out / "results.md").write_text(table_md(res))
     write_json(out / "timing.json", {"wall_s": time.perf_counter() - t0, "workers": args.workers,

@@ -57,6 +57,17 @@ def table_md(res: dict[str, Any]) -> str:
     for m, r in res["methods"].items():
         cell = [f"{r[k]['mean']:.2f} ({r[k]['std']:.2f})" for k in ("anc", "time", "jerk")]
         lines.append(f"| {m} | {' | '.join(cell)} | {r['success_rate']:.2f} |")
+    pol = res.get("policies") or {}
+    if pol:
+        lines.append("")
+    for m, info in pol.items():
+        sel = info.get("selected") or {}
+        state = "training finished" if info.get("finished") else (
+            f"training unfinished: {info['stage_samples']:,} of its stage's {info['stage_budget']:,} samples"
+            if info.get("stage_budget") and info.get("stage_samples") is not None
+            else "training state not recorded")
+        lines.append(f"- {m}: `{info['path']}` (sha256 {info['sha256'][:12]}), {info['samples']:,} samples, "
+                     f"selected iteration {sel.get('iteration', info.get('iteration'))}; {state}")
     return "\n".join(lines) + "\n"
 
 

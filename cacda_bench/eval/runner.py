@@ -26,6 +26,7 @@ class TrialSpec:
     log: tuple[str, ...] = ()  # "mcap", "rerun"
     rerun_mode: str = "save"
     log_full_scans: bool = False  # every 25 ms scan (1025 beams) instead of the policy's 10 Hz
+    policy_path: str | None = None  # a learned method's policy file; None: the shipped one
 
 
 @dataclass
@@ -37,10 +38,10 @@ class TrialOutcome:
     events: list[dict]
 
 
-def make_policy(method: str, bench: Bench) -> NhOrcaPolicy | LearnedPolicy:
+def make_policy(method: str, bench: Bench, path: str | None = None) -> NhOrcaPolicy | LearnedPolicy:
     if method == "nh-orca":
         return NhOrcaPolicy(bench.scene, dt=bench.config.timing.policy_dt)
-    return LearnedPolicy(method)
+    return LearnedPolicy(method, Path(path) if path else None)
 
 
 def _sinks(spec: TrialSpec, bench: Bench) -> list:
@@ -69,7 +70,7 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None) -> TrialOutcom
     if spec.log and spec.log_full_scans:  # per-scan noise keeps the flight unchanged
         cfg = dataclasses.replace(cfg, full_scan_rate=True)
     bench = Bench(spec.scene, cfg)
-    policy = make_policy(spec.method, bench)
+    policy = make_policy(spec.method, bench, spec.policy_path)
     sinks = _sinks(spec, bench)
     bench.reset(spec.seed)
     sim = bench.sim

@@ -4,7 +4,9 @@ trainer checkpoint, fed eq. 5's observation at the policy period, its mean actio
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -42,11 +44,20 @@ class LearnedPolicy:
             raise UserInputError(f"{path}: network {net} is not the full network of version {ARCH_VERSION}")
         if ck.get("stage") != "stage2":
             raise UserInputError(f"{path}: a {ck.get('stage')} policy; the bench flies stage-2 policies")
+        if int(ck.get("samples", 0)) <= 0:
+            raise UserInputError(f"{path}: an untrained network (0 training samples); train it with "
+                                 f"`{train_cmd}`")
         self.comm = bool(ck.get("comm", True))
         self.model = ActorCritic(lidar=True, sigma=net["sigma"])
         self.model.actor.load_state_dict(ck["actor"])
         self.model.eval()
+        self.path = path
         self.samples = int(ck.get("samples", 0))
+        self.info: dict[str, Any] = {
+            "path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+            "samples": self.samples, "iteration": ck.get("iteration"), "selected": ck.get("selected"),
+            "finished": ck.get("finished"), "stage_budget": ck.get("stage_budget"),
+            "stage_samples": ck.get("stage_samples"), "comm": self.comm}
 
     @torch.no_grad()
     def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:

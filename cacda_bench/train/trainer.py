@@ -264,12 +264,14 @@ class Trainer:
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
                               max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration)
         self.model.train()
-        score = (det["success_rate"] - det["collision_rate"] + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
+        score = (det["success_rate"] - det["collision_rate"]
+                 + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
         if self.best is None or score >= self.best["score"]:
             self.best = {"score": score, "iteration": self.iteration, "samples": self.samples,
                          "actor": {k: v.detach().clone() for k, v in self.model.actor.state_dict().items()},
                          "critic": {k: v.detach().clone() for k, v in self.model.critic.state_dict().items()}}
-        return {"eval_success_mean_action": det["success_rate"], "eval_collision_mean_action": det["collision_rate"],
+        return {"eval_success_mean_action": det["success_rate"],
+                "eval_collision_mean_action": det["collision_rate"],
                 "eval_success_sampled": smp["success_rate"], "eval_collision_sampled": smp["collision_rate"],
                 "eval_score": score, "best_iteration": float(self.best["iteration"])}
 
@@ -285,6 +287,7 @@ class Trainer:
                            "network": self.model.describe(), "comm": st.comm,
                            "actor": actor, "samples": self.samples, "iteration": self.iteration,
                            "selected": selected, "stage_budget": st.budget,
+                           "stage_samples": self.stage_samples,
                            "finished": self.stage_samples >= st.budget}, name)
 
     def save(self) -> None:
