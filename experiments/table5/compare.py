@@ -1,0 +1,106 @@
+"""Side-by-side Table 5: the bench's results (experiments/table5/scene*/results.json, written by
+`bash experiments/table5/run.sh`) beside the paper's Table 5, and the issue's targets checked.
+
+    python experiments/table5/compare.py          -> experiments/table5/table5.md, targets.json
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+METHODS = ("nh-orca", "ppo-nc", "cacda-drl", "cacda-crl")
+NAMES = {"nh-orca": "NH-ORCA", "ppo-nc": "PPO-NC", "cacda-drl": "CACDA-DRL", "cacda-crl": "CACDA-CRL"}
+# The paper's Table 5: (mean, std) of ANC, Time (s), Jerk (m/s^3); NH-ORCA was not run in scene 3.
+PAPER = {
+    "scene1": {"nh-orca": ((0.00, 0), (16.98, 0.55), (5.58, 1.44)),
+               "ppo-nc": ((0.40, 0.8), (14.21, 0.52), (3.02, 0.93)),
+               "cacda-drl": ((0.00, 0), (15.58, 0.54), (3.76, 0.59)),
+               "cacda-crl": ((0.00, 0), (15.02, 0.21), (3.11, 0.52))},
+    "scene2": {"nh-orca": ((0.15, 0.48), (22.18, 0.66), (8.59, 1.96)),
+               "ppo-nc": ((1.30, 1.31), (19.45, 0.32), (2.37, 0.59)),
+               "cacda-drl": ((0.45, 0.80), (21.73, 1.19), (2.68, 0.61)),
+               "cacda-crl": ((0.00, 0.00), (21.22, 1.19), (2.09, 0.77))},
+    "scene3": {"nh-orca": None,
+               "ppo-nc": ((4.45, 1.36), (39.88, 0.99), (1.81, 0.32)),
+               "cacda-drl": ((0.85, 0.48), (40.52, 1.23), (1.42, 0.28)),
+               "cacda-crl": ((0.00, 0.00), (41.94, 0.69), (1.67, 0.40))},
+}
+
+
+def cell(mean: float, std: float) -> str:
+    return "–" if not math.isfinite(mean) else f"{mean:.2f} ({std:.2f})"
+
+
+def _yn(t: dict, k: str) -> str:
+    return "–" if k not in t else ("met" if t[k] else "NOT met")
+
+
+def main() -> int:
+    lines = ["# Table 5: the bench beside the paper", "",
+             "Regenerate: `bash experiments/table5/run.sh` (runs eval, then this script). Bench cells are",
+             "mean (std) over the trials; Time is the mean arrival time of the UAVs that arrived, so read it",
+             "with the arrival rate beside it. Paper cells are its Table 5 (Gazebo + PX4 SITL).", ""]
+    targets: dict[str, object] = {}
+    policies: dict[str, dict] = {}
+    for scene, paper in PAPER.items():
+        path = HERE / scene / "results.json"
+        if not path.exists():
+            lines += [f"## {scene}", "", f"not run: {path} is missing", ""]
+            continue
+        res = json.loads(path.read_text())
+        policies.update(res.get("policies") or {})
+        lines += [f"## {scene} ({res['trials']} trials per method, seed {res['seed']})", "",
+                  "| Method | ANC bench | ANC paper | Time bench (s) | Time paper | Jerk bench | Jerk paper "
+                  "| arrived | UAV–UAV | UAV–obstacle |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
+        for m in METHODS:
+            r = res["methods"].get(m)
+            p = paper[m]
+            pc = [cell(*v) for v in p] if p else ["not run"] * 3
+            if r is None:
+                lines.append(f"| {NAMES[m]} | – | {pc[0]} | – | {pc[1]} | – | {pc[2]} | – | – | – |")
+                continue
+            uu = sum(t["uav_uav"] for t in r["trials"]) / max(1, len(r["trials"]))
+            uo = sum(t["uav_obstacle"] for t in r["trials"]) / max(1, len(r["trials"]))
+            b = [cell(r[k]["mean"], r[k]["std"]) for k in ("anc", "time", "jerk")]
+            lines.append(f"| {NAMES[m]} | {b[0]} | {pc[0]} | {b[1]} | {pc[1]} | {b[2]} | {pc[2]} "
+                         f"| {100 * r['success_rate']:.0f} % | {uu:.2f} | {uo:.2f} |")
+        lines.append("")
+        crl = res["methods"].get("cacda-crl")
+        t: dict[str, object] = {}
+        if crl is not None:
+            t["crl_zero_anc"] = crl["anc"]["mean"] == 0.0
+            t["crl_all_arrive"] = crl["success_rate"] == 1.0
+            ref = paper["cacda-crl"][1][0]
+            t["crl_time_vs_paper"] = (crl["time"]["mean"] - ref) / ref
+            t["crl_time_within_15pct"] = abs(crl["time"]["mean"] - ref) <= 0.15 * ref
+        learned = {m: res["methods"][m]["anc"]["mean"] for m in ("ppo-nc", "cacda-drl", "cacda-crl")
+                   if m in res["methods"]}
+        if len(learned) == 3:
+            t["ppo_nc_most_collisions"] = learned["ppo-nc"] >= max(learned.values())
+        targets[scene] = t
+    lines += ["## Targets (issue 6)", "", "| scene | CRL ANC = 0 | CRL: every UAV arrives "
+              "| CRL time vs paper (within 15 %) | PPO-NC collides most |", "|---|---|---|---|---|"]
+    for scene, t in targets.items():
+        tv = t.get("crl_time_vs_paper")
+        tcell = "–" if tv is None or not math.isfinite(float(tv)) else \
+            f"{100 * float(tv):+.1f} % ({_yn(t, 'crl_time_within_15pct')})"
+        lines.append(f"| {scene} | {_yn(t, 'crl_zero_anc')} | {_yn(t, 'crl_all_arrive')} | {tcell} | "
+                     f"{_yn(t, 'ppo_nc_most_collisions')} |")
+    lines += ["", "## Policies flown", ""]
+    for m, info in policies.items():
+        sel = info.get("selected") or {}
+        lines.append(f"- {NAMES.get(m, m)}: `{Path(info['path']).name}` sha256 {info['sha256'][:12]}, "
+                     f"{info['samples']:,} training samples, selected iteration {sel.get('iteration')}, "
+                     f"training {'finished' if info.get('finished') else 'unfinished'}")
+    (HERE / "table5.md").write_text("\n".join(lines) + "\n")
+    (HERE / "targets.json").write_text(json.dumps(targets, indent=2) + "\n")
+    print((HERE / "table5.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
