@@ -18,6 +18,7 @@ rr = pytest.importorskip("rerun")
 from mcap.reader import make_reader  # noqa: E402
 from mcap.stream_reader import StreamReader  # noqa: E402
 from mcap_protobuf.decoder import DecoderFactory  # noqa: E402
+from mcap_ros1.decoder import DecoderFactory as Ros1DecoderFactory  # noqa: E402
 
 from cacda_bench.errors import UserInputError  # noqa: E402
 from cacda_bench.record import topics  # noqa: E402
@@ -53,15 +54,21 @@ def _json_ok(value: dict, schema: dict) -> bool:
 def test_every_channel_decodes_against_its_schema(logged) -> None:
     _, mcap, _ = logged
     with open(mcap, "rb") as f:
-        r = make_reader(f, decoder_factories=[DecoderFactory(), JsonDecoderFactory()])
+        r = make_reader(f, decoder_factories=[DecoderFactory(), Ros1DecoderFactory(), JsonDecoderFactory()])
         summary = r.get_summary()
         encodings = {
             (summary.schemas[c.schema_id].encoding, c.message_encoding) for c in summary.channels.values()
         }
-        assert encodings <= {("protobuf", "protobuf"), ("jsonschema", "json")}
-        for schema, channel, _msg, decoded in r.iter_decoded_messages():
+        assert encodings == {("protobuf", "protobuf"), ("jsonschema", "json"), ("ros1msg", "ros1")}
+        for schema, channel, msg, decoded in r.iter_decoded_messages():
             if channel.message_encoding == "json":
                 assert _json_ok(decoded, json.loads(schema.data)), channel.topic
+            elif channel.message_encoding == "ros1":
+                fields = [ln.split()[1] for ln in schema.data.decode().splitlines()
+                          if ln and not ln.startswith("#")]
+                assert fields[0] == "timestamp" and decoded.timestamp == round(msg.log_time / 1e3)
+                assert all(np.isfinite(getattr(decoded, k)) for k in fields[1:]), channel.topic
+                assert len(msg.data) == 8 + 4 * (len(fields) - 1)  # packed, no padding
             else:
                 assert schema.name.startswith("foxglove."), schema.name
     names = {summary.schemas[c.schema_id].name for c in summary.channels.values()}
@@ -155,10 +162,11 @@ def test_a_full_disk_stops_logging_and_keeps_the_trial(tmp_path: Path, caplog) -
             raise OSError(28, "No space left on device")
 
     sink.tf = FullDisk()  # type: ignore[assignment]
-    for _ in range(5):
+    steps = round(2 * sink.flush_s / 0.1)  # past the first block write
+    for _ in range(steps):
         b.step(np.zeros((6, 2)))
     assert sink.failed is not None and "No space left" in sink.failed
-    assert b.time == pytest.approx(0.5)  # the trial went on
+    assert b.time == pytest.approx(steps * 0.1)  # the trial went on
 
 
 def test_an_interrupted_trial_leaves_a_readable_mcap(tmp_path: Path) -> None:
@@ -197,3 +205,59 @@ def test_an_interrupted_trial_leaves_a_readable_mcap(tmp_path: Path) -> None:
         except Exception:  # the torn tail of the file
             pass
     assert n > 100
+
+
+def test_px4_topics_carry_the_cascade_state(tmp_path: Path) -> None:
+    """The last logged motor commands and local position equal the autopilot's state then."""
+    from cacda_bench.px4 import layout
+
+    b = Bench("scene1", BenchConfig())
+    sink = McapSink(tmp_path / "p.mcap")
+    b.listeners.append(sink)
+    b.reset(0)
+    for _ in range(10):
+        b.step(np.tile([0.6, 0.2], (6, 1)))
+    x = b.sim.X[2].copy()
+    sink.finish(b.time, {})
+    last: dict[str, object] = {}
+    with open(tmp_path / "p.mcap", "rb") as f:
+        r = make_reader(f, decoder_factories=[Ros1DecoderFactory()])
+        for _s, ch, msg, dec in r.iter_decoded_messages(topics=[topics.px4(2, "actuator_motors"),
+                                                                 topics.px4(2, "local_position")]):
+            assert msg.log_time <= round(b.time * 1e9)
+            last[ch.topic] = dec
+    motors = last[topics.px4(2, "actuator_motors")]
+    np.testing.assert_allclose([motors.m0, motors.m1, motors.m2, motors.m3],  # type: ignore[attr-defined]
+                               x[layout.X_U:layout.X_U + 4], rtol=1e-6)
+    lp = last[topics.px4(2, "local_position")]
+    np.testing.assert_allclose([lp.x, lp.y, lp.z], x[layout.X_NED_POS:layout.X_NED_POS + 3],  # type: ignore[attr-defined]
+                               rtol=1e-6, atol=1e-5)
+
+
+def test_rerun_lidar_hits_lie_at_the_readings_along_the_beams(tmp_path: Path) -> None:
+    """Each logged hit is the UAV's position plus the reading along its beam, rotated by the yaw."""
+    from cacda_bench.sensors.lidar import DECIMATION, beam_angles
+
+    b = Bench("scene2", BenchConfig())
+    rs = RerunSink(tmp_path / "h.rrd")
+    b.listeners.append(rs)
+    b.reset(0)
+    for _ in range(12):
+        b.step(np.tile([0.8, 0.4], (6, 1)))
+    ang = beam_angles()[DECIMATION]
+    for i in range(b.n):
+        pts, lengths = rs._scan_hits(i, b.config.lidar.max_range)
+        assert sum(lengths) == len(pts) and len(lengths) == len(rs._scan_t) == 13
+        start = 0
+        for k, n_hit in enumerate(lengths):
+            read, pose = rs._scan_read[k][i], rs._scan_pose[k][i]
+            hit = read < b.config.lidar.max_range
+            assert n_hit == hit.sum()
+            p = pts[start:start + n_hit]
+            start += n_hit
+            a = ang[hit] + pose[3]
+            want = np.c_[pose[0] + read[hit] * np.cos(a), pose[1] + read[hit] * np.sin(a),
+                         np.full(n_hit, pose[2])]
+            np.testing.assert_allclose(p, want, atol=1e-9)
+    assert sum(sum(rs._scan_hits(i, 5.0)[1]) for i in range(b.n)) > 0  # scene 2's UAVs see things
+    rs.finish(b)

@@ -1,5 +1,7 @@
 """A trial as an MCAP file Foxglove opens with no configuration (Foxglove SDK, protobuf
-schemas for frames, scans and the scene; JSON with JSON Schema for the rest).
+schemas for frames, scans and the scene; the autopilot topics as packed ULog-like structs, a
+uint64 timestamp then float32 fields, in the ros1msg encoding; JSON with JSON Schema for the
+setpoints, events and metrics).
 
 Frames: `world` (ENU, z up) with children `uav{i}` (FLU body) and `dynamic{k}`; scans are in the
 `uav{i}` frame with the ring's mount offset as their pose. The file is chunked; `close` writes
@@ -8,6 +10,7 @@ the summary, and an interrupted run leaves chunks the mcap reader recovers.
 
 from __future__ import annotations
 
+import gc
 import json
 import logging
 import math
@@ -84,9 +87,18 @@ PX4_FIELDS = {
 class McapSink(BenchListener):
     """Writes one trial to `path` (which must not exist)."""
 
-    def __init__(self, path: Path, full_scans: bool = False):
+    def __init__(self, path: Path, full_scans: bool = False, flush_s: float = 1.0):
         self.path = path
         self.full_scans = full_scans
+        # Hooks only keep the state; messages are written every `flush_s` of sim time (and at the
+        # end) in one tight loop, which costs about 0.6x writing them between physics steps. An
+        # interrupted trial loses at most the last `flush_s`.
+        self.flush_s = flush_s
+        self._ticks: list[tuple[float, np.ndarray, np.ndarray]] = []  # t, qpos, cascade states
+        self._sim: Any = None
+        self._scans_buf: list[tuple[float, np.ndarray, float, float]] = []
+        self._sp_buf: list[tuple[float, int, Any]] = []
+        self._flushed_t = 0.0
         self.ctx = foxglove.Context()
         # LZ4 chunks: a third of zstd's CPU cost here for files about a third larger
         opts = foxglove.mcap.MCAPWriteOptions(compression=foxglove.mcap.MCAPCompression.Lz4)
@@ -137,51 +149,116 @@ class McapSink(BenchListener):
             {
                 name: foxglove.Channel(
                     topics.px4(i, name),
-                    message_encoding="json",
+                    message_encoding="ros1",
                     context=self.ctx,
-                    schema=_json_schema(f"cacda.px4.{name}", fields),
+                    schema=foxglove.Schema(name=f"cacda_px4/{name}", encoding="ros1msg",
+                                           data=px4_msg_definition(name).encode()),
                 )
-                for name, fields in PX4_FIELDS.items()
+                for name in PX4_FIELDS
             }
             for i in range(n)
         ]
         self._mount = np.asarray(bench.lidar._origin_body)
+        self._uav_frames = [f"uav{i}" for i in range(n)]
+        self._dyn_frames = [f"dynamic{k}" for k in range(len(bench.scene.dynamic_obstacles))]
+        self._ident = Quaternion(x=0, y=0, z=0, w=1)
+        m = self._mount
+        self._scan_pose = Pose(position=Vector3(x=float(m[0]), y=float(m[1]), z=float(m[2])),
+                               orientation=self._ident)
         self._guard(lambda: self.scene.log(scene_update(bench), log_time=0))
 
     def on_monitor(self, bench: Bench, t: float) -> None:
+        if self.failed is not None or self.writer is None:
+            return
         sim = bench.sim
-        pos, q = sim.positions(), sim.data.qpos[sim._quat_idx]
+        self._sim = sim
+        self._ticks.append((t, sim.data.qpos.copy(), sim.X.copy()))
+        if t - self._flushed_t >= self.flush_s - 1e-9:
+            self.flush()
+            self._flushed_t = t
 
-        def write() -> None:
-            ts = _ts(t)
+    def flush(self) -> None:
+        """Write the kept state as messages, in time order per channel."""
+        if self.failed is not None or self.writer is None:
+            self._ticks, self._scans_buf, self._sp_buf = [], [], []
+            return
+        # the block makes tens of thousands of short-lived objects and no reference cycles: the
+        # cyclic collector, which would run many times over the trial's live objects, is paused
+        gc_was = gc.isenabled()
+        gc.disable()
+        try:
+            self._write_ticks()
+            self._write_scans()
+            for t, uav, msg in self._sp_buf:
+                rec = {k: float(getattr(msg, k)) for k in SETPOINT_FIELDS}
+                self.setpoints[uav].log(orjson.dumps(rec), log_time=_ns(t))
+        except OSError as exc:
+            self._fail(exc)
+        finally:
+            if gc_was:
+                gc.enable()
+        self._ticks, self._scans_buf, self._sp_buf = [], [], []
+
+    def _write_ticks(self) -> None:
+        if not self._ticks:
+            return
+        sim = self._sim
+        times = [k[0] for k in self._ticks]
+        Q = np.array([k[1] for k in self._ticks])  # (T, nq)
+        pos, quat = Q[:, sim._pos_idx].tolist(), Q[:, sim._quat_idx].tolist()
+        starts = np.array([d.start for d in sim.scene.dynamic_obstacles], dtype=float).reshape(-1, 2)
+        dyn = (starts[None] + Q[:, sim.dyn_qadr[:, None] + np.arange(2)]).tolist()
+        xs = np.array([k[2] for k in self._ticks])[:, :, _PX4_ALL]  # (T, n, ...)
+        due: dict[str, list[int]] = {name: [] for name in topics.ULOG_RATES_HZ}
+        for j, t in enumerate(times):  # PX4's logger intervals
+            for name, rate in topics.ULOG_RATES_HZ.items():
+                if t + 1e-9 >= self._next.get(name, 0.0):
+                    self._next[name] = self._next.get(name, 0.0) + 1.0 / rate
+                    due[name].append(j)
+        n = len(self.px4)
+        records: dict[str, dict[int, list[bytes]]] = {}
+        for name, js in due.items():
+            raw, size = px4_structs(xs[js], np.asarray(times)[js], name)
+            records[name] = {j: [raw[(r * n + i) * size:(r * n + i + 1) * size] for i in range(n)]
+                             for r, j in enumerate(js)}
+        ident, uav_frames, dyn_frames = self._ident, self._uav_frames, self._dyn_frames
+        for j, t in enumerate(times):
+            ts, ns = _ts(t), _ns(t)
             tfs = [
                 FrameTransform(
                     timestamp=ts,
                     parent_frame_id="world",
-                    child_frame_id=f"uav{i}",
-                    translation=Vector3(x=pos[i, 0], y=pos[i, 1], z=pos[i, 2]),
-                    rotation=Quaternion(x=q[i, 1], y=q[i, 2], z=q[i, 3], w=q[i, 0]),
+                    child_frame_id=child,
+                    translation=Vector3(x=p[0], y=p[1], z=p[2]),
+                    rotation=Quaternion(x=r[1], y=r[2], z=r[3], w=r[0]),
                 )
-                for i in range(bench.n)
+                for child, p, r in zip(uav_frames, pos[j], quat[j], strict=True)
             ]
             tfs += [
                 FrameTransform(
                     timestamp=ts,
                     parent_frame_id="world",
-                    child_frame_id=f"dynamic{k}",
+                    child_frame_id=child,
                     translation=Vector3(x=p[0], y=p[1], z=0.0),
-                    rotation=Quaternion(x=0, y=0, z=0, w=1),
+                    rotation=ident,
                 )
-                for k, p in enumerate(sim.dynamic_positions())
+                for child, p in zip(dyn_frames, dyn[j], strict=True)
             ]
-            self.tf.log(FrameTransforms(transforms=tfs), log_time=_ns(t))
-            for name, rate in topics.ULOG_RATES_HZ.items():
-                if t + 1e-9 >= self._next.get(name, 0.0):
-                    self._next[name] = self._next.get(name, 0.0) + 1.0 / rate
-                    for i in range(bench.n):
-                        self.px4[i][name].log(_json(px4_topic(sim.X[i], name)), log_time=_ns(t))
+            self.tf.log(FrameTransforms(transforms=tfs), log_time=ns)
+            for name, by_tick in records.items():
+                if j in by_tick:
+                    for chans, msg in zip(self.px4, by_tick[j], strict=True):
+                        chans[name].log(msg, log_time=ns)
 
-        self._guard(write)
+    def _write_scans(self) -> None:
+        for t, readings, half, gap in self._scans_buf:
+            ts, ns = _ts(t), _ns(t)
+            for i, ranges in enumerate(readings.tolist()):
+                self.scans[i].log(
+                    LaserScan(timestamp=ts, frame_id=self._uav_frames[i], pose=self._scan_pose,
+                              start_angle=-half, end_angle=half - gap, ranges=ranges, intensities=[]),
+                    log_time=ns,
+                )
 
     def on_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
         if self.full_scans:
@@ -192,34 +269,12 @@ class McapSink(BenchListener):
             self._scan(bench, t, readings, math.radians(FOV_DEG / 2.0), math.radians(FOV_DEG / 1024))
 
     def _scan(self, bench: Bench, t: float, readings: np.ndarray, half: float, gap: float = 0.0) -> None:
-        m = self._mount
-
-        def write() -> None:
-            for i in range(bench.n):
-                self.scans[i].log(
-                    LaserScan(
-                        timestamp=_ts(t),
-                        frame_id=f"uav{i}",
-                        pose=Pose(
-                            position=Vector3(x=m[0], y=m[1], z=m[2]),
-                            orientation=Quaternion(x=0, y=0, z=0, w=1),
-                        ),
-                        start_angle=-half,
-                        end_angle=half - gap,
-                        ranges=readings[i].astype(float).tolist(),
-                        intensities=[],
-                    ),
-                    log_time=_ns(t),
-                )
-
-        self._guard(write)
+        if self.failed is None and self.writer is not None:
+            self._scans_buf.append((t, readings.copy(), half, gap))
 
     def on_setpoint(self, bench: Bench, t: float, uav: int, msg: Any) -> None:
-        self._guard(
-            lambda: self.setpoints[uav].log(
-                _json({k: float(getattr(msg, k)) for k in SETPOINT_FIELDS}), log_time=_ns(t)
-            )
-        )
+        if self.failed is None and self.writer is not None:
+            self._sp_buf.append((t, uav, msg))  # a pymavlink message is not changed after sending
 
     def on_events(self, bench: Bench, events: list) -> None:
         for e in events:
@@ -231,11 +286,13 @@ class McapSink(BenchListener):
             )
 
     def finish(self, t: float, metrics: dict[str, Any]) -> None:
+        self.flush()
         clean = json.loads(json.dumps(metrics, default=float).replace("NaN", "null"))
         self._guard(lambda: self.metrics.log({"metrics": clean}, log_time=_ns(t)))
         self.close()
 
     def close(self) -> None:
+        self.flush()
         if self.writer is not None:
             try:
                 self.writer.close()
@@ -250,31 +307,61 @@ class McapSink(BenchListener):
         try:
             fn()
         except OSError as exc:
-            self.failed = f"{self.path}: logging stopped ({exc.strerror or exc}); results are kept"
-            log.error(self.failed)
+            self._fail(exc)
+
+    def _fail(self, exc: OSError) -> None:
+        self.failed = f"{self.path}: logging stopped ({exc.strerror or exc}); results are kept"
+        log.error(self.failed)
 
 
-def px4_topic(x: np.ndarray, name: str) -> dict[str, float]:
-    """PX4 uORB-like topics from a vehicle's cascade state (NED/FRD, as PX4 logs them)."""
+_PX4_COLUMNS = {  # cascade-state columns of each topic's fields (local_position's heading is computed)
+    "local_position": np.r_[layout.X_NED_POS : layout.X_NED_POS + 3, layout.X_NED_VEL : layout.X_NED_VEL + 3],
+    "attitude_setpoint": np.arange(layout.X_POS_OUT + 11, layout.X_POS_OUT + 16),
+    "rates_setpoint": np.arange(layout.X_RATE_SP, layout.X_RATE_SP + 3),
+    "actuator_motors": np.arange(layout.X_U, layout.X_U + 4),
+}
+_PX4_ALL = np.concatenate([*_PX4_COLUMNS.values(), np.arange(layout.X_Q, layout.X_Q + 4)])
+_PX4_AT: dict[str, np.ndarray] = {}  # each topic's columns within X[:, _PX4_ALL]
+_k = 0
+for _name, _cols in _PX4_COLUMNS.items():
+    _PX4_AT[_name] = np.arange(_k, _k + len(_cols))
+    _k += len(_cols)
+_Q_AT = np.arange(_k, _k + 4)
+
+
+PX4_DOC = {
+    "local_position": "vehicle_local_position (subset): m and m/s NED, heading rad",
+    "attitude_setpoint": "vehicle_attitude_setpoint (subset): q_d FRD -> NED, normalized thrust",
+    "rates_setpoint": "vehicle_rates_setpoint (subset): rad/s FRD",
+    "actuator_motors": "actuator_motors: normalized motor commands in [0, 1]",
+}
+
+
+def px4_msg_definition(name: str) -> str:
+    """The topic as a packed struct, ULog-style: uint64 timestamp (us) then float32 fields."""
+    return "\n".join([f"# PX4 {PX4_DOC[name]}", "uint64 timestamp  # us of sim time (PX4's hrt clock)",
+                      *[f"float32 {k}" for k in PX4_FIELDS[name]]]) + "\n"
+
+
+def _px4_dtype(name: str) -> np.dtype:
+    return np.dtype([("timestamp", "<u8"), *[(k, "<f4") for k in PX4_FIELDS[name]]])
+
+
+def px4_structs(xs: np.ndarray, times: np.ndarray, name: str) -> tuple[bytes, int]:
+    """Packed messages of every tick and vehicle from X[..., _PX4_ALL] of shape (T, n, ...):
+    one buffer (tick-major) and the size of one message."""
+    cols = xs[:, :, _PX4_AT[name]]
     if name == "local_position":
-        p, v = x[layout.X_NED_POS : layout.X_NED_POS + 3], x[layout.X_NED_VEL : layout.X_NED_VEL + 3]
-        qq = x[layout.X_Q : layout.X_Q + 4]
-        heading = math.atan2(2 * (qq[0] * qq[3] + qq[1] * qq[2]), 1 - 2 * (qq[2] ** 2 + qq[3] ** 2))
-        return {"x": p[0], "y": p[1], "z": p[2], "vx": v[0], "vy": v[1], "vz": v[2], "heading": heading}
-    if name == "attitude_setpoint":
-        o = layout.X_POS_OUT
-        return {
-            "q_d_w": x[o + 11],
-            "q_d_x": x[o + 12],
-            "q_d_y": x[o + 13],
-            "q_d_z": x[o + 14],
-            "thrust_body_z": x[o + 15],
-        }
-    if name == "rates_setpoint":
-        r = x[layout.X_RATE_SP : layout.X_RATE_SP + 3]
-        return {"roll": r[0], "pitch": r[1], "yaw": r[2]}
-    u = x[layout.X_U : layout.X_U + 4]
-    return {f"m{j}": float(u[j]) for j in range(4)}
+        qq = xs[:, :, _Q_AT]
+        heading = np.arctan2(2 * (qq[..., 0] * qq[..., 3] + qq[..., 1] * qq[..., 2]),
+                             1 - 2 * (qq[..., 2] ** 2 + qq[..., 3] ** 2))
+        cols = np.concatenate([cols, heading[..., None]], axis=2)
+    dt = _px4_dtype(name)
+    out = np.empty(cols.shape[:2], dtype=dt)
+    out["timestamp"] = np.round(np.asarray(times) * 1e6).astype(np.uint64)[:, None]
+    for k, field in enumerate(PX4_FIELDS[name]):
+        out[field] = cols[..., k]
+    return out.tobytes(), dt.itemsize
 
 
 def scene_update(bench: Bench) -> SceneUpdate:

@@ -14,6 +14,7 @@ from mcap.decoder import DecoderFactory as McapDecoderFactory
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
+from mcap_ros1.decoder import DecoderFactory as Ros1DecoderFactory
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.record import topics
@@ -29,7 +30,8 @@ class JsonDecoderFactory(McapDecoderFactory):
 
 def _messages(path: Path) -> Any:
     with open(path, "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory(), JsonDecoderFactory()])
+        factories = [DecoderFactory(), Ros1DecoderFactory(), JsonDecoderFactory()]
+        reader = make_reader(f, decoder_factories=factories)
         yield from reader.iter_decoded_messages(log_time_order=True)
 
 
@@ -73,13 +75,12 @@ def replay(mcap_path: Path, rrd_path: Path) -> dict[str, int]:
             elif "/px4/local_position" in topic:
                 d = decoded
                 name = topic.split("/")[1]
-                rec.log(f"plots/{name}/altitude", rr.Scalars(-d["z"]))
-                rec.log(f"plots/{name}/speed", rr.Scalars(math.hypot(d["vx"], d["vy"])))
+                rec.log(f"plots/{name}/altitude", rr.Scalars(-d.z))
+                rec.log(f"plots/{name}/speed", rr.Scalars(math.hypot(d.vx, d.vy)))
             elif "/px4/actuator_motors" in topic:
                 d = decoded
                 name = topic.split("/")[1]
-                for j in range(4):
-                    rec.log(f"plots/{name}/motors/m{j}", rr.Scalars(d[f"m{j}"]))
+                rec.log(f"plots/{name}/motors", rr.Scalars([d.m0, d.m1, d.m2, d.m3]))
             elif topic.endswith("/offboard/setpoint"):
                 d = decoded
                 rec.log(

@@ -4,8 +4,8 @@ Entities (timeline `sim_time`): `world/obstacles/*` and `world/dynamic{k}` (extr
 `world/goals`, `world/uav{i}` (its transform and hull), `world/lidar/uav{i}` (LiDAR hits, world
 frame), `world/collisions` (eq. 9 events), `world/trajectories/uav{i}` (the flown path coloured
 by time, at the end); `plots/uav{i}/speed` and `.../speed_setpoint`, `plots/uav{i}/altitude`,
-`plots/uav{i}/motors/m{j}`. Modes: `save` (write `.rrd`, headless), `spawn` (a live viewer),
-`serve` (gRPC + web viewer in a browser).
+`plots/uav{i}/motors` (four series, m0..m3). Modes: `save` (write `.rrd`, headless), `spawn` (a
+live viewer), `serve` (gRPC + web viewer in a browser).
 """
 
 from __future__ import annotations
@@ -80,8 +80,9 @@ class RerunSink(BenchListener):
         self._motors: list[np.ndarray] = []
         self._dyn: list[np.ndarray] = []
         self._sp: dict[int, list[tuple[float, float]]] = {}
-        self._scan_t: dict[int, list[float]] = {}
-        self._scan_pts: dict[int, list[np.ndarray]] = {}
+        self._scan_t: list[float] = []
+        self._scan_read: list[np.ndarray] = []  # (n, beams) readings of each logged scan
+        self._scan_pose: list[np.ndarray] = []  # (n, 4): x, y, z, yaw at that scan
         self.mode = mode
         self.path = path
         if mode == "save":
@@ -94,7 +95,6 @@ class RerunSink(BenchListener):
             rr.serve_web_viewer(connect_to=url)
         else:
             raise ValueError(f"rerun mode {mode!r}")
-        self._hits_dirs = None
 
     def _time(self, t: float) -> None:
         self.rec.set_time("sim_time", duration=t)
@@ -148,27 +148,31 @@ class RerunSink(BenchListener):
 
     def on_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
         if self.full_scans:
-            self._hits(bench, t, readings, self._dirs)
+            self._keep_scan(bench, t, readings)
 
     def on_policy_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
         if not self.full_scans:
-            self._hits(bench, t, readings, self._dirs[DECIMATION])
+            self._keep_scan(bench, t, readings)
 
-    def _hits(self, bench: Bench, t: float, readings: np.ndarray, dirs: np.ndarray) -> None:
-        """Buffered: the hits of every scan go out as one partitioned column per UAV at `finish`."""
+    def _keep_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
+        """Buffered: the readings and poses now; the hits of every scan go out at `finish` as one
+        partitioned column per UAV (`_scan_hits`)."""
         sim = bench.sim
-        pos, yaw = sim.positions(), sim.yaws()
-        for i in range(bench.n):
-            hit = readings[i] < bench.config.lidar.max_range
-            c, s = math.cos(yaw[i]), math.sin(yaw[i])
-            d = dirs[hit] * readings[i][hit, None]
-            world = np.c_[
-                pos[i, 0] + c * d[:, 0] - s * d[:, 1],
-                pos[i, 1] + s * d[:, 0] + c * d[:, 1],
-                np.full(len(d), pos[i, 2]),
-            ]
-            self._scan_t.setdefault(i, []).append(t)
-            self._scan_pts.setdefault(i, []).append(world)
+        self._scan_t.append(t)
+        self._scan_read.append(readings.copy())
+        self._scan_pose.append(np.c_[sim.positions(), sim.yaws()])
+
+    def _scan_hits(self, i: int, max_range: float) -> tuple[np.ndarray, list[int]]:
+        """World-frame hit points of UAV i over every kept scan, and the count per scan."""
+        read = np.asarray(self._scan_read)[:, i]  # (S, B)
+        pose = np.asarray(self._scan_pose)[:, i]  # (S, 4)
+        dirs = self._dirs if read.shape[1] == len(self._dirs) else self._dirs[DECIMATION]
+        hit = read < max_range
+        c, s = np.cos(pose[:, 3])[:, None], np.sin(pose[:, 3])[:, None]
+        dx, dy = dirs[None, :, 0] * read, dirs[None, :, 1] * read
+        world = np.stack([pose[:, None, 0] + c * dx - s * dy, pose[:, None, 1] + s * dx + c * dy,
+                          np.broadcast_to(pose[:, None, 2], read.shape)], axis=-1)
+        return world[hit], hit.sum(axis=1).tolist()
 
     def _flush_columns(self, bench: Bench) -> None:
         if not self._t:
@@ -192,12 +196,9 @@ class RerunSink(BenchListener):
             self.rec.send_columns(
                 f"plots/uav{i}/altitude", indexes=idx, columns=rr.Scalars.columns(scalars=pos[:, i, 2])
             )
-            for j in range(4):
-                self.rec.send_columns(
-                    f"plots/uav{i}/motors/m{j}",
-                    indexes=idx,
-                    columns=rr.Scalars.columns(scalars=motors[:, i, j]),
-                )
+            self.rec.send_columns(  # one entity, a series per motor (m0..m3)
+                f"plots/uav{i}/motors", indexes=idx, columns=rr.Scalars.columns(scalars=motors[:, i])
+            )
             if i in self._sp:
                 sp = np.asarray(self._sp[i])
                 self.rec.send_columns(
@@ -205,12 +206,12 @@ class RerunSink(BenchListener):
                     indexes=[rr.TimeColumn("sim_time", duration=sp[:, 0])],
                     columns=rr.Scalars.columns(scalars=sp[:, 1]),
                 )
-        for i, pts in self._scan_pts.items():
-            lengths = [len(p) for p in pts]
+        for i in range(bench.n if self._scan_t else 0):
+            pts, lengths = self._scan_hits(i, bench.config.lidar.max_range)
             self.rec.send_columns(
                 f"world/lidar/uav{i}",
-                indexes=[rr.TimeColumn("sim_time", duration=np.asarray(self._scan_t[i]))],
-                columns=rr.Points3D.columns(positions=np.concatenate(pts)).partition(lengths=lengths),
+                indexes=[rr.TimeColumn("sim_time", duration=np.asarray(self._scan_t))],
+                columns=rr.Points3D.columns(positions=pts).partition(lengths=lengths),
             )
         dyn = np.asarray(self._dyn)
         for k in range(dyn.shape[1] if dyn.ndim == 3 else 0):

@@ -1,12 +1,17 @@
-"""What logging costs: one NH-ORCA trial of scene 2 with no logs, MCAP, Rerun, and both.
+"""What logging costs: one trial of scene 2 with no logs, MCAP, Rerun, and both, per method.
 
-    python experiments/logging_cost/bench_logging.py      # writes experiments/logging_cost/results.{json,md}
+    python experiments/logging_cost/bench_logging.py [--repeats 9] [--methods nh-orca cacda-crl]
+        -> experiments/logging_cost/results.{json,md}
 
-Each configuration is timed --repeats times, interleaved, median wall time of `run_trial`
-(the same flight in every case: logging does not change it, see tests/test_eval.py). Logging
-at its default rates writes the scans the policy consumes (10 Hz, 512 beams), 50 Hz poses and the
-ULog-rate autopilot topics; `--log-full-scans` (the last row) adds every 25 ms scan (1025 beams),
-which also costs the casting of the scans the policy does not consume.
+Each configuration is timed --repeats times, interleaved (none, mcap, rerun, both, every scan,
+then again), as the wall time of `run_trial` (the same flight in every case: logging does not
+change it, see tests/test_eval.py). The figure is the median over repeats of each repeat's ratio
+to its own no-logging run, with the range beside it: this shared machine drifts by tens of
+percent between repeats, and a ratio within one repeat cancels most of that. Logging at its
+default rates writes the scans the policy consumes (10 Hz, 512 beams), 50 Hz poses and the
+autopilot topics at PX4's default logger rates; `--log-full-scans` (the last row) adds every
+25 ms scan (1025 beams), which also costs the casting of the scans the policy does not consume.
+NH-ORCA's trial is the cheapest (no network), so logging weighs most on it.
 """
 
 from __future__ import annotations
@@ -15,48 +20,76 @@ import argparse
 import json
 import os
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
 
+from cacda_bench.errors import UserInputError
 from cacda_bench.eval.runner import TrialSpec, run_trial
+from cacda_bench.policies.learned import LearnedPolicy
 from cacda_bench.sim.bench import BenchConfig
 
 OUT = Path(__file__).resolve().parent
+CASES = {"none": ((), False), "mcap": (("mcap",), False), "rerun": (("rerun",), False),
+         "mcap+rerun": (("mcap", "rerun"), False), "mcap+rerun, every scan": (("mcap", "rerun"), True)}
 
 
-def timed(log: tuple[str, ...], full_scans: bool) -> float:
+def timed(method: str, log: tuple[str, ...], full_scans: bool) -> float:
     with tempfile.TemporaryDirectory() as d:
-        spec = TrialSpec("scene2", "nh-orca", 0, 0, d if log else None, log, "save", full_scans)
+        spec = TrialSpec("scene2", method, 0, 0, d if log else None, log, "save", full_scans)
         t = time.perf_counter()
         run_trial(spec, BenchConfig(full_scan_rate=full_scans and not log))
         return time.perf_counter() - t
 
 
-def main() -> None:
+def measure(method: str, repeats: int) -> dict[str, dict[str, float]]:
+    timed(method, (), False)  # warm caches and compiled code
+    wall: dict[str, list[float]] = {k: [] for k in CASES}
+    for _ in range(repeats):
+        for k, (log, full) in CASES.items():
+            wall[k].append(timed(method, log, full))
+    out = {}
+    for k, v in wall.items():
+        ratios = [a / b for a, b in zip(v, wall["none"], strict=True)]
+        out[k] = {"median_s": statistics.median(v), "ratio_median": statistics.median(ratios),
+                  "ratio_min": min(ratios), "ratio_max": max(ratios)}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeats", type=int, default=5)
-    args = ap.parse_args()
-    cases = {"none": ((), False), "mcap": (("mcap",), False), "rerun": (("rerun",), False),
-             "mcap+rerun": (("mcap", "rerun"), False), "mcap+rerun, every scan": (("mcap", "rerun"), True)}
-    timed((), False)
-    res: dict[str, list[float]] = {k: [] for k in cases}
-    for _ in range(args.repeats):
-        for k, (log, full) in cases.items():
-            res[k].append(timed(log, full))
-    med = {k: statistics.median(v) for k, v in res.items()}
-    row = {k: {"median_s": v, "over_none": v / med["none"]} for k, v in med.items()}
-    meta = {"command": f"python experiments/logging_cost/bench_logging.py --repeats {args.repeats}",
-            "load_avg": os.getloadavg(), "statistic": f"median of {args.repeats} interleaved"}
-    (OUT / "results.json").write_text(json.dumps({"config": meta, "result": row}, indent=2) + "\n")
-    lines = ["# Logging cost, one NH-ORCA trial of scene 2", "",
-             f"Command: `{meta['command']}`; {meta['statistic']}; load average {meta['load_avg']}.", "",
-             "| logs | wall s | ÷ no logging |", "|---|---|---|"]
-    for k, v in row.items():
-        lines.append(f"| {k} | {v['median_s']:.2f} | {v['over_none']:.2f} |")
-    (OUT / "results.md").write_text("\n".join(lines) + "\n")
+    ap.add_argument("--repeats", type=int, default=9)
+    ap.add_argument("--methods", nargs="+", default=["nh-orca", "cacda-crl"])
+    args = ap.parse_args(argv)
+    try:
+        for m in args.methods:
+            if m != "nh-orca":
+                LearnedPolicy(m)
+    except UserInputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    res = {m: measure(m, args.repeats) for m in args.methods}
+    given = argv if argv is not None else sys.argv[1:]
+    cmd = "python experiments/logging_cost/bench_logging.py " + " ".join(given)
+    meta = {"command": cmd.strip(), "repeats": args.repeats, "load_avg_after": os.getloadavg(),
+            "statistic": "median over repeats of (wall time with logs / wall time without, same repeat)"}
+    (OUT / "results.json").write_text(json.dumps({"config": meta, "result": res}, indent=2) + "\n")
+    load = tuple(round(x, 2) for x in meta["load_avg_after"])
+    lines = ["# Logging cost, one trial of scene 2", "",
+             f"Command: `{meta['command']}`; {meta['statistic']}, {args.repeats} interleaved repeats; "
+             f"load average after {load}.", ""]
+    for m, row in res.items():
+        lines += [f"## {m} (no-logging trial: {row['none']['median_s']:.2f} s median)", "",
+                  "| logs | wall s (median) | ÷ no logging, median (range) |", "|---|---|---|"]
+        for k, v in row.items():
+            lines.append(f"| {k} | {v['median_s']:.2f} | {v['ratio_median']:.2f} "
+                         f"({v['ratio_min']:.2f}–{v['ratio_max']:.2f}) |")
+        lines.append("")
+    (OUT / "results.md").write_text("\n".join(lines))
     print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
