@@ -245,12 +245,13 @@ def test_rerun_lidar_hits_lie_at_the_readings_along_the_beams(tmp_path: Path) ->
     for _ in range(12):
         b.step(np.tile([0.8, 0.4], (6, 1)))
     ang = beam_angles()[DECIMATION]
+    hits = rs._scan_hits(b.config.lidar.max_range)
     for i in range(b.n):
-        pts, lengths = rs._scan_hits(i, b.config.lidar.max_range)
+        pts, lengths = hits[i]
         assert sum(lengths) == len(pts) and len(lengths) == len(rs._scan_t) == 13
         start = 0
         for k, n_hit in enumerate(lengths):
-            read, pose = rs._scan_read[k][i], rs._scan_pose[k][i]
+            read, pose = rs._scan_read[k][i], rs.scan_poses()[k, i]
             hit = read < b.config.lidar.max_range
             assert n_hit == hit.sum()
             p = pts[start:start + n_hit]
@@ -259,5 +260,5 @@ def test_rerun_lidar_hits_lie_at_the_readings_along_the_beams(tmp_path: Path) ->
             want = np.c_[pose[0] + read[hit] * np.cos(a), pose[1] + read[hit] * np.sin(a),
                          np.full(n_hit, pose[2])]
             np.testing.assert_allclose(p, want, atol=1e-9)
-    assert sum(sum(rs._scan_hits(i, 5.0)[1]) for i in range(b.n)) > 0  # scene 2's UAVs see things
+    assert sum(sum(lengths) for _, lengths in hits) > 0  # scene 2's UAVs see things
     rs.finish(b)

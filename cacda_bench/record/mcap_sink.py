@@ -100,8 +100,9 @@ class McapSink(BenchListener):
         self._sp_buf: list[tuple[float, int, Any]] = []
         self._flushed_t = 0.0
         self.ctx = foxglove.Context()
-        # LZ4 chunks: a third of zstd's CPU cost here for files about a third larger
-        opts = foxglove.mcap.MCAPWriteOptions(compression=foxglove.mcap.MCAPCompression.Lz4)
+        # zstd level 1 on this thread: as cheap as LZ4 here (measured) for files a fifth smaller
+        opts = foxglove.mcap.MCAPWriteOptions(compression=foxglove.mcap.MCAPCompression.Zstd,
+                                              compression_level=1, compression_threads=0)
         self.writer: Any = foxglove.open_mcap(str(path), context=self.ctx, writer_options=opts)
         self.failed: str | None = None
         self.tf = FrameTransformsChannel(topics.TF, context=self.ctx)

@@ -74,15 +74,14 @@ class RerunSink(BenchListener):
         self.rec = rr.RecordingStream("cacda_bench", recording_id=recording_id)
         self.full_scans = full_scans
         self._t: list[float] = []
-        self._pos: list[np.ndarray] = []
-        self._quat: list[np.ndarray] = []
-        self._vel: list[np.ndarray] = []
+        self._qpos: list[np.ndarray] = []  # the state at each monitor tick; read out at `finish`
+        self._qvel: list[np.ndarray] = []
         self._motors: list[np.ndarray] = []
-        self._dyn: list[np.ndarray] = []
+        self._sim: Any = None
         self._sp: dict[int, list[tuple[float, float]]] = {}
         self._scan_t: list[float] = []
         self._scan_read: list[np.ndarray] = []  # (n, beams) readings of each logged scan
-        self._scan_pose: list[np.ndarray] = []  # (n, 4): x, y, z, yaw at that scan
+        self._scan_qpos: list[np.ndarray] = []  # qpos at that scan
         self.mode = mode
         self.path = path
         if mode == "save":
@@ -136,12 +135,11 @@ class RerunSink(BenchListener):
     def on_monitor(self, bench: Bench, t: float) -> None:
         """Buffered: poses and time series go out as columns at `finish` (one call per entity)."""
         sim = bench.sim
+        self._sim = sim
         self._t.append(t)
-        self._pos.append(sim.positions().copy())
-        self._quat.append(sim.data.qpos[sim._quat_idx].copy())
-        self._vel.append(sim.velocities()[:, :2].copy())
+        self._qpos.append(sim.data.qpos.copy())
+        self._qvel.append(sim.data.qvel.copy())
         self._motors.append(sim.X[:, layout.X_U : layout.X_U + 4].copy())
-        self._dyn.append(sim.dynamic_positions())
 
     def on_setpoint(self, bench: Bench, t: float, uav: int, msg: Any) -> None:
         self._sp.setdefault(uav, []).append((t, math.hypot(msg.vx, msg.vy)))
@@ -160,27 +158,43 @@ class RerunSink(BenchListener):
         sim = bench.sim
         self._scan_t.append(t)
         self._scan_read.append(readings.copy())
-        self._scan_pose.append(np.c_[sim.positions(), sim.yaws()])
+        self._sim = sim
+        self._scan_qpos.append(sim.data.qpos.copy())
 
-    def _scan_hits(self, i: int, max_range: float) -> tuple[np.ndarray, list[int]]:
-        """World-frame hit points of UAV i over every kept scan, and the count per scan."""
-        read = np.asarray(self._scan_read)[:, i]  # (S, B)
-        pose = np.asarray(self._scan_pose)[:, i]  # (S, 4)
-        dirs = self._dirs if read.shape[1] == len(self._dirs) else self._dirs[DECIMATION]
+    def scan_poses(self) -> np.ndarray:
+        """(S, n, 4): x, y, z, yaw of every UAV at each kept scan."""
+        sim = self._sim
+        Q = np.asarray(self._scan_qpos)
+        q = Q[:, sim._quat_idx]
+        w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+        yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return np.concatenate([Q[:, sim._pos_idx], yaw[..., None]], axis=2)
+
+    def _scan_hits(self, max_range: float) -> list[tuple[np.ndarray, list[int]]]:
+        """Per UAV: world-frame hit points over every kept scan, and the count per scan."""
+        read = np.asarray(self._scan_read).transpose(1, 0, 2)  # (n, S, B)
+        pose = self.scan_poses()  # (S, n, 4)
+        dirs = self._dirs if read.shape[2] == len(self._dirs) else self._dirs[DECIMATION]
         hit = read < max_range
-        c, s = np.cos(pose[:, 3])[:, None], np.sin(pose[:, 3])[:, None]
-        dx, dy = dirs[None, :, 0] * read, dirs[None, :, 1] * read
-        world = np.stack([pose[:, None, 0] + c * dx - s * dy, pose[:, None, 1] + s * dx + c * dy,
-                          np.broadcast_to(pose[:, None, 2], read.shape)], axis=-1)
-        return world[hit], hit.sum(axis=1).tolist()
+        u, k, b = np.nonzero(hit)  # UAV-major, then scan, then beam
+        r = read[u, k, b]
+        c, s = np.cos(pose[..., 3])[k, u], np.sin(pose[..., 3])[k, u]
+        dx, dy = dirs[b, 0] * r, dirs[b, 1] * r
+        pts = np.stack([pose[k, u, 0] + c * dx - s * dy, pose[k, u, 1] + s * dx + c * dy, pose[k, u, 2]],
+                       axis=1)
+        counts = hit.sum(axis=2)  # (n, S)
+        ends = np.cumsum(counts.sum(axis=1))
+        return [(pts[e - int(counts[i].sum()):e], counts[i].tolist()) for i, e in enumerate(ends)]
 
     def _flush_columns(self, bench: Bench) -> None:
         if not self._t:
             return
         t = np.asarray(self._t)
         idx = [rr.TimeColumn("sim_time", duration=t)]
-        pos, quat = np.asarray(self._pos), np.asarray(self._quat)
-        vel, motors = np.asarray(self._vel), np.asarray(self._motors)
+        sim = self._sim
+        Q, V = np.asarray(self._qpos), np.asarray(self._qvel)
+        pos, quat = Q[:, sim._pos_idx], Q[:, sim._quat_idx]
+        vel, motors = V[:, sim._vel_idx][..., :2], np.asarray(self._motors)
         for i in range(bench.n):
             xyzw = np.c_[quat[:, i, 1:], quat[:, i, 0]]
             self.rec.send_columns(
@@ -206,14 +220,15 @@ class RerunSink(BenchListener):
                     indexes=[rr.TimeColumn("sim_time", duration=sp[:, 0])],
                     columns=rr.Scalars.columns(scalars=sp[:, 1]),
                 )
-        for i in range(bench.n if self._scan_t else 0):
-            pts, lengths = self._scan_hits(i, bench.config.lidar.max_range)
+        hits = self._scan_hits(bench.config.lidar.max_range) if self._scan_t else []
+        for i, (pts, lengths) in enumerate(hits):
             self.rec.send_columns(
                 f"world/lidar/uav{i}",
                 indexes=[rr.TimeColumn("sim_time", duration=np.asarray(self._scan_t))],
                 columns=rr.Points3D.columns(positions=pts).partition(lengths=lengths),
             )
-        dyn = np.asarray(self._dyn)
+        starts = np.array([d.start for d in bench.scene.dynamic_obstacles], dtype=float).reshape(-1, 2)
+        dyn = starts[None] + Q[:, sim.dyn_qadr[:, None] + np.arange(2)]
         for k in range(dyn.shape[1] if dyn.ndim == 3 else 0):
             tr = np.c_[dyn[:, k], np.zeros(len(dyn))]
             self.rec.send_columns(

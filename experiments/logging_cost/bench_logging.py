@@ -4,7 +4,8 @@
         -> experiments/logging_cost/results.{json,md}
 
 Each configuration is timed --repeats times, interleaved (none, mcap, rerun, both, every scan,
-then again), as the wall time of `run_trial` (the same flight in every case: logging does not
+then in reverse order), as the wall time and the process CPU time of `run_trial` (the same
+flight in every case: logging does not
 change it, see tests/test_eval.py). The figure is the median over repeats of each repeat's ratio
 to its own no-logging run, with the range beside it: this shared machine drifts by tens of
 percent between repeats, and a ratio within one repeat cancels most of that. Logging at its
@@ -35,25 +36,32 @@ CASES = {"none": ((), False), "mcap": (("mcap",), False), "rerun": (("rerun",), 
          "mcap+rerun": (("mcap", "rerun"), False), "mcap+rerun, every scan": (("mcap", "rerun"), True)}
 
 
-def timed(method: str, log: tuple[str, ...], full_scans: bool) -> float:
+def timed(method: str, log: tuple[str, ...], full_scans: bool) -> tuple[float, float]:
+    """Wall time and CPU time (all of the process's threads: the log writers' included)."""
     with tempfile.TemporaryDirectory() as d:
         spec = TrialSpec("scene2", method, 0, 0, d if log else None, log, "save", full_scans)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         run_trial(spec, BenchConfig(full_scan_rate=full_scans and not log))
-        return time.perf_counter() - t
+        return time.perf_counter() - t, time.process_time() - c
 
 
 def measure(method: str, repeats: int) -> dict[str, dict[str, float]]:
     timed(method, (), False)  # warm caches and compiled code
     wall: dict[str, list[float]] = {k: [] for k in CASES}
-    for _ in range(repeats):
-        for k, (log, full) in CASES.items():
-            wall[k].append(timed(method, log, full))
+    cpu: dict[str, list[float]] = {k: [] for k in CASES}
+    for r in range(repeats):
+        order = list(CASES) if r % 2 == 0 else list(CASES)[::-1]  # no case always runs first
+        for k in order:
+            w, c = timed(method, *CASES[k])
+            wall[k].append(w)
+            cpu[k].append(c)
     out = {}
-    for k, v in wall.items():
-        ratios = [a / b for a, b in zip(v, wall["none"], strict=True)]
-        out[k] = {"median_s": statistics.median(v), "ratio_median": statistics.median(ratios),
-                  "ratio_min": min(ratios), "ratio_max": max(ratios)}
+    for k in CASES:
+        ratios = [a / b for a, b in zip(wall[k], wall["none"], strict=True)]
+        cratios = [a / b for a, b in zip(cpu[k], cpu["none"], strict=True)]
+        out[k] = {"median_s": statistics.median(wall[k]), "ratio_median": statistics.median(ratios),
+                  "ratio_min": min(ratios), "ratio_max": max(ratios),
+                  "cpu_median_s": statistics.median(cpu[k]), "cpu_ratio_median": statistics.median(cratios)}
     return out
 
 
@@ -81,10 +89,12 @@ def main(argv: list[str] | None = None) -> int:
              f"load average after {load}.", ""]
     for m, row in res.items():
         lines += [f"## {m} (no-logging trial: {row['none']['median_s']:.2f} s median)", "",
-                  "| logs | wall s (median) | ÷ no logging, median (range) |", "|---|---|---|"]
+                  "| logs | wall s (median) | wall ÷ no logging, median (range) | CPU s (median) "
+                  "| CPU ÷ no logging, median |", "|---|---|---|---|---|"]
         for k, v in row.items():
             lines.append(f"| {k} | {v['median_s']:.2f} | {v['ratio_median']:.2f} "
-                         f"({v['ratio_min']:.2f}–{v['ratio_max']:.2f}) |")
+                         f"({v['ratio_min']:.2f}–{v['ratio_max']:.2f}) | {v['cpu_median_s']:.2f} "
+                         f"| {v['cpu_ratio_median']:.2f} |")
         lines.append("")
     (OUT / "results.md").write_text("\n".join(lines))
     print("\n".join(lines))
