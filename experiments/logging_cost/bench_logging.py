@@ -12,7 +12,8 @@ percent between repeats, and a ratio within one repeat cancels most of that. Log
 default rates writes the scans the policy consumes (10 Hz, 512 beams), 50 Hz poses and the
 autopilot topics at PX4's default logger rates; `--log-full-scans` (the last row) adds every
 25 ms scan (1025 beams), which also costs the casting of the scans the policy does not consume.
-NH-ORCA's trial is the cheapest (no network), so logging weighs most on it.
+NH-ORCA's trial is the cheapest (no network), so logging weighs most on it. Torch runs on one
+thread, as in eval's worker processes.
 """
 
 from __future__ import annotations
@@ -70,6 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=9)
     ap.add_argument("--methods", nargs="+", default=["nh-orca", "cacda-crl"])
     args = ap.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(1)  # as eval runs its trials (one thread per worker process)
     try:
         for m in args.methods:
             if m != "nh-orca":
