@@ -191,10 +191,11 @@ def test_an_interrupted_trial_leaves_a_readable_mcap(tmp_path: Path) -> None:
         ]
     )
     mcap = out / "logs" / "nh-orca_000.mcap"
-    for _ in range(600):
-        if mcap.exists() and mcap.stat().st_size > 2_000_000:
+    for _ in range(1200):
+        if mcap.exists() and mcap.stat().st_size > 500_000:
             break
         time.sleep(0.05)
+    assert p.poll() is None, "the trial ended before it could be interrupted"
     p.send_signal(signal.SIGKILL)
     p.wait()
     n = 0
