@@ -102,7 +102,7 @@ def test_poses_in_the_mcap_equal_the_sims(logged) -> None:
             got.append((msg.log_time / 1e9, tf.translation.x, tf.translation.y))
     got = np.array(got)
     assert got[:, 0] == pytest.approx(times, abs=1e-9)
-    assert np.array_equal(got[:, 1:], tracks[:, 3])
+    assert np.array_equal(got[:, 1:], tracks[:, 3, :2])
 
 
 def _entities(path: Path) -> dict[str, int]:

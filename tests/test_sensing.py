@@ -181,9 +181,20 @@ def test_obstacle_events_count_entries() -> None:
 
 def test_jerk_of_a_known_polynomial() -> None:
     t = np.arange(0.0, 5.0, 0.1)
-    xy = np.stack([0.3 * t**3 + t, -0.1 * t**3], axis=1)
-    j = jerk_series(xy, 10.0)
-    assert j == pytest.approx(np.full(len(t) - 3, math.hypot(1.8, 0.6)), rel=1e-8)
+    p = np.stack([0.3 * t**3 + t, -0.1 * t**3, 2.0 + 0.05 * t**3 - t**2], axis=1)
+    j = jerk_series(p, 10.0)  # d³/dt³ = (1.8, -0.6, 0.3), constant
+    assert j == pytest.approx(np.full(len(t) - 3, math.sqrt(1.8**2 + 0.6**2 + 0.3**2)), rel=1e-8)
+    assert jerk_series(p[:, :2], 10.0) == pytest.approx(np.full(len(t) - 3, math.hypot(1.8, 0.6)), rel=1e-8)
+
+
+def test_trial_jerk_is_3d_with_the_horizontal_beside() -> None:
+    rate = 50.0
+    t = np.arange(0.0, 6.0, 1 / rate)
+    one = np.stack([0.3 * t**3, 0 * t, 2.0 + 0.05 * t**3], axis=1)  # jerk (1.8, 0, 0.3)
+    m = trial_metrics(one[:, None], rate, np.array([np.nan]), np.array([[0.0, 0]]), np.array([[9.0, 0]]),
+                      0, 0, 0, np.inf)
+    assert m.jerk == pytest.approx(math.hypot(1.8, 0.3), rel=1e-6)
+    assert m.jerk_xy == pytest.approx(1.8, rel=1e-6)
 
 
 def test_trial_metrics_report_non_arrivals() -> None:

@@ -179,7 +179,7 @@ def _trial_row(o: TrialOutcome) -> dict:
     m = o.metrics
     return {"collisions": m["anc"], "uav_uav": m["uav_uav"], "uav_obstacle": m["uav_obstacle"],
             "contacts": m["contacts"], "arrival_times": list(m["arrival_times"]), "time": m["time"],
-            "jerk": m["jerk"], "success_rate": m["success_rate"], "anc": m["anc"],
+            "jerk": m["jerk"], "jerk_xy": m["jerk_xy"], "success_rate": m["success_rate"], "anc": m["anc"],
             "min_separation": m["min_separation"], "path_length_ratio": m["path_length_ratio"]}
 
 

@@ -1,14 +1,17 @@
 """Table 5's metrics and the field's usual companions, computed once for every method alike.
 
-Inputs are a trial's record: the UAVs' horizontal positions sampled at `rate_hz` (world ENU, m),
+Inputs are a trial's record: the UAVs' positions sampled at `rate_hz` (world ENU, m),
 their arrival times (NaN if never), the collision events, and the scene's start/goal.
 
 - ANC: eq. 9 collision events (UAV–UAV and UAV–obstacle) per trial;
 - Time: mean arrival time over the UAVs that arrived (arrival: within d_g = 0.5 m of the goal), s;
-- Jerk: mean magnitude of the flown trajectory's jerk, m/s³: positions resampled at 10 Hz (the
-  policy period; PX4's logged local position and MAVROS's pose are of that order), third-order
-  backward differences, averaged over each UAV's samples from start to arrival (or to the end);
-  exact for polynomials up to degree 3;
+- Jerk: mean magnitude of the flown 3-D trajectory's jerk, m/s³: positions resampled at 10 Hz
+  (the policy period; PX4's logged local position and MAVROS's pose are of that order), no other
+  filter, third-order backward differences, averaged over each UAV's samples from start to
+  arrival (or to the end); exact for polynomials up to degree 3. The paper's flights held their
+  altitude with a height PID fed N(0, 0.1 m) noise (§4.1), so the vertical jerk is part of the
+  flown trajectory's, and is what puts Table 5's values (1.4-8.6) at their scale; the horizontal
+  jerk alone is reported beside it as `jerk_xy`;
 - success rate: fraction of UAVs that arrived;
 - minimum separation: smallest UAV–UAV centre distance, m;
 - path-length ratio: flown path length ÷ straight start–goal distance, mean over arrived UAVs.
@@ -30,18 +33,19 @@ class TrialMetrics:
     uav_obstacle: int
     contacts: int
     time: float  # s, mean over arrived UAVs (NaN if none)
-    jerk: float  # m/s^3
+    jerk: float  # m/s^3, 3-D (Table 5's)
+    jerk_xy: float  # m/s^3, horizontal only
     success_rate: float
     min_separation: float  # m
     path_length_ratio: float
     arrival_times: tuple[float, ...]  # s per UAV, NaN = not arrived
 
 
-def jerk_series(xy: np.ndarray, rate_hz: float) -> np.ndarray:
-    """Jerk magnitudes (T−3,) of positions (T, 2) sampled at rate_hz, third backward differences."""
+def jerk_series(p: np.ndarray, rate_hz: float) -> np.ndarray:
+    """Jerk magnitudes (T−3,) of positions (T, d) sampled at rate_hz, third backward differences."""
     h = 1.0 / rate_hz
-    j = (xy[3:] - 3.0 * xy[2:-1] + 3.0 * xy[1:-2] - xy[:-3]) / h**3
-    return np.hypot(j[:, 0], j[:, 1])
+    j = (p[3:] - 3.0 * p[2:-1] + 3.0 * p[1:-2] - p[:-3]) / h**3
+    return np.linalg.norm(j, axis=1)
 
 
 def resample(track: np.ndarray, rate_hz: float, target_hz: float) -> np.ndarray:
@@ -55,10 +59,11 @@ def resample(track: np.ndarray, rate_hz: float, target_hz: float) -> np.ndarray:
 def trial_metrics(tracks: np.ndarray, rate_hz: float, arrival_times: np.ndarray,
                   starts: np.ndarray, goals: np.ndarray, uav_uav: int, uav_obstacle: int,
                   contacts: int, min_separation: float) -> TrialMetrics:
-    """tracks (T, n, 2) m at rate_hz from t = 0; arrival_times (n,) s or NaN."""
+    """tracks (T, n, 3) m at rate_hz from t = 0 (or (T, n, 2): no vertical jerk); arrival_times
+    (n,) s or NaN."""
     n = tracks.shape[1]
     arrived = np.isfinite(arrival_times)
-    jerks = []
+    jerks, jerks_xy = [], []
     ratios = []
     for i in range(n):
         end = len(tracks)
@@ -67,10 +72,12 @@ def trial_metrics(tracks: np.ndarray, rate_hz: float, arrival_times: np.ndarray,
         tr = resample(tracks[:end, i], rate_hz, JERK_RATE_HZ)
         if len(tr) >= 4:
             jerks.append(jerk_series(tr, JERK_RATE_HZ))
+            jerks_xy.append(jerk_series(tr[:, :2], JERK_RATE_HZ))
         if arrived[i]:
-            length = float(np.sum(np.hypot(*np.diff(tracks[:end, i], axis=0).T)))
+            length = float(np.sum(np.hypot(*np.diff(tracks[:end, i, :2], axis=0).T)))
             ratios.append(length / float(np.linalg.norm(goals[i] - starts[i])))
     jerk = float(np.mean(np.concatenate(jerks))) if jerks else float("nan")
+    jerk_xy = float(np.mean(np.concatenate(jerks_xy))) if jerks_xy else float("nan")
     return TrialMetrics(
         anc=uav_uav + uav_obstacle,
         uav_uav=uav_uav,
@@ -78,6 +85,7 @@ def trial_metrics(tracks: np.ndarray, rate_hz: float, arrival_times: np.ndarray,
         contacts=contacts,
         time=float(np.mean(arrival_times[arrived])) if arrived.any() else float("nan"),
         jerk=jerk,
+        jerk_xy=jerk_xy,
         success_rate=float(np.mean(arrived)),
         min_separation=float(min_separation),
         path_length_ratio=float(np.mean(ratios)) if ratios else float("nan"),

@@ -44,6 +44,7 @@ def summarize(scene: str, trials: int, seed: int, per_method: dict[str, list[dic
             "anc": _stat([r["anc"] for r in rows]),
             "time": _stat([r["time"] for r in rows]),
             "jerk": _stat([r["jerk"] for r in rows]),
+            "jerk_xy": _stat([r.get("jerk_xy", float("nan")) for r in rows]),
             "success_rate": float(np.mean([r["success_rate"] for r in rows])) if rows else float("nan"),
             "trials": rows,
         }
@@ -53,10 +54,12 @@ def summarize(scene: str, trials: int, seed: int, per_method: dict[str, list[dic
 def table_md(res: dict[str, Any]) -> str:
     lines = [f"# {res['scene']}: {res['trials']} trials per method, seed {res['seed']}"
              + (" (PARTIAL: interrupted)" if res.get("partial") else ""), "",
-             "| Method | ANC | Time (s) | Jerk (m/s³) | success rate |", "|---|---|---|---|---|"]
+             "| Method | ANC | Time (s) | Jerk (m/s³) | success rate | horizontal jerk (m/s³) |",
+             "|---|---|---|---|---|---|"]
     for m, r in res["methods"].items():
         cell = [f"{r[k]['mean']:.2f} ({r[k]['std']:.2f})" for k in ("anc", "time", "jerk")]
-        lines.append(f"| {m} | {' | '.join(cell)} | {r['success_rate']:.2f} |")
+        xy = r.get("jerk_xy", {"mean": float("nan"), "std": float("nan")})
+        lines.append(f"| {m} | {' | '.join(cell)} | {r['success_rate']:.2f} | {xy['mean']:.2f} ({xy['std']:.2f}) |")
     pol = res.get("policies") or {}
     if pol:
         lines.append("")

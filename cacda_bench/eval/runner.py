@@ -100,7 +100,7 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None) -> TrialOutcom
             sink.finish(bench.time, dataclasses.asdict(m))
         else:
             sink.finish(bench)
-    return TrialOutcome(spec, dataclasses.asdict(m), tracks[::step], dyn, events)
+    return TrialOutcome(spec, dataclasses.asdict(m), tracks[::step, :, :2], dyn, events)
 
 
 def _dyn_velocities(bench: Bench) -> np.ndarray:

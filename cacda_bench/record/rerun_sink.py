@@ -250,7 +250,7 @@ class RerunSink(BenchListener):
         times, tracks = bench.tracks()
         tmax = max(float(times[-1]), 1e-9) if len(times) else 1.0
         for i in range(bench.n):
-            strip = np.c_[tracks[:, i], np.full(len(tracks), bench.scene.altitude)]
+            strip = tracks[:, i]  # as flown, altitude included
             f = times / tmax
             colors = np.c_[255 * f, 80 + 0 * f, 255 * (1 - f)].astype(np.uint8)
             segs = np.stack([strip[:-1], strip[1:]], axis=1)

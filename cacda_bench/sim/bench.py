@@ -204,7 +204,7 @@ class Bench:
             listener.on_monitor(self, now)
             if new:
                 listener.on_events(self, new)
-        self.track.append(xy.copy())
+        self.track.append(self.sim.positions().copy())
         self.dyn_track.append(self.sim.dynamic_positions())
         self.track_times.append(now)
         d = np.hypot(*(xy - self.goals).T)
@@ -263,5 +263,5 @@ class Bench:
         }
 
     def tracks(self) -> tuple[np.ndarray, np.ndarray]:
-        """(T,) s and (T, n, 2) m ENU: the monitor-rate record since reset."""
+        """(T,) s and (T, n, 3) m ENU: the monitor-rate record of positions since reset."""
         return np.array(self.track_times), np.array(self.track)
