@@ -59,7 +59,8 @@ def table_md(res: dict[str, Any]) -> str:
     for m, r in res["methods"].items():
         cell = [f"{r[k]['mean']:.2f} ({r[k]['std']:.2f})" for k in ("anc", "time", "jerk")]
         xy = r.get("jerk_xy", {"mean": float("nan"), "std": float("nan")})
-        lines.append(f"| {m} | {' | '.join(cell)} | {r['success_rate']:.2f} | {xy['mean']:.2f} ({xy['std']:.2f}) |")
+        lines.append(f"| {m} | {' | '.join(cell)} | {r['success_rate']:.2f} "
+                     f"| {xy['mean']:.2f} ({xy['std']:.2f}) |")
     pol = res.get("policies") or {}
     if pol:
         lines.append("")
