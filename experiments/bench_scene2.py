@@ -5,8 +5,8 @@
 Timed in the same run, interleaved, medians of `--repeats` (each over `--seconds` of sim time,
 UAVs flying [0.8 m/s, 0.2 rad/s] so the LiDAR sees obstacles and each other):
 - bare physics: `mj_step` of the same model with the hover thrust held in ctrl;
-- bare ray casting: the 6 x 1025 beams of one scan by `mj_multiRay` (the batched path), times
-  40 scans per sim second;
+- bare ray casting: the 6 x 1025 beams of one scan, times 40 scans per sim second, by the
+  compiled caster the bench uses (`sensors/raycast.py`) and by MuJoCo's batched `mj_multiRay`;
 - bench, LiDAR at scan rate: `Bench(full_scan_rate=True)`: every 25 ms scan cast (1025 beams);
 - bench, policy scans: `Bench()` default: only the scans the policy consumes (10 Hz, 512 beams).
 """
@@ -53,12 +53,13 @@ def bare_physics(b: Bench, seconds: float) -> float:
     return time.perf_counter() - t
 
 
-def bare_rays(b: Bench, seconds: float) -> float:
+def bare_rays(b: Bench, seconds: float, multiray: bool = False) -> float:
     mujoco.mj_kinematics(b.sim.model, b.sim.data)
     scans = round(seconds / b.config.lidar.scan_period)
+    cast = b.lidar.raw_multiray if multiray else b.lidar.raw
     t = time.perf_counter()
     for _ in range(scans):
-        b.lidar.raw(b.sim.data)
+        cast(b.sim.data)
     return time.perf_counter() - t
 
 
@@ -72,11 +73,16 @@ def main() -> None:
     policy = Bench("scene2")
     run_bench(full, 1.0)
     run_bench(policy, 1.0)
-    res: dict[str, list[float]] = {"bare_physics": [], "bare_rays": [], "full_scan_rate": [],
-                                   "policy_scans": []}
+    # the bare rays are cast at one pose 5 s into the flight, where the rings see obstacles and
+    # each other
+    rays = Bench("scene2")
+    run_bench(rays, 5.0)
+    res: dict[str, list[float]] = {"bare_physics": [], "bare_rays": [], "bare_rays_multiray": [],
+                                   "full_scan_rate": [], "policy_scans": []}
     for _ in range(args.repeats):
         res["bare_physics"].append(bare_physics(policy, args.seconds))
-        res["bare_rays"].append(bare_rays(policy, args.seconds))
+        res["bare_rays"].append(bare_rays(rays, args.seconds))
+        res["bare_rays_multiray"].append(bare_rays(rays, args.seconds, multiray=True))
         res["full_scan_rate"].append(run_bench(full, args.seconds))
         res["policy_scans"].append(run_bench(policy, args.seconds))
     med = {k: statistics.median(v) for k, v in res.items()}
@@ -110,7 +116,8 @@ def main() -> None:
         "|---|---|---|",
     ]
     names = {"bare_physics": "bare mj_step (same model)",
-             "bare_rays": "bare ray casting, 40 scans x 6 x 1025 beams",
+             "bare_rays": "bare ray casting, 40 scans x 6 x 1025 beams (compiled caster, as the bench)",
+             "bare_rays_multiray": "bare ray casting, the same by mj_multiRay",
              "full_scan_rate": "bench, LiDAR at scan rate (40 Hz, 1025 beams)",
              "policy_scans": "bench, policy scans only (10 Hz, 512 beams)"}
     for k, name in names.items():

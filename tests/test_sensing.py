@@ -85,6 +85,44 @@ def test_batched_path_equals_the_rangefinders(name: str) -> None:
         assert np.sum(within(rf) > 0) == np.sum(within(got) > 0)
 
 
+def _hard_poses(sim: Sim, rng: np.random.Generator) -> None:
+    """Every UAV near an obstacle or another UAV (touching included), tilted up to 0.6 rad,
+    at 0.2-3 m above the ground, at a random heading."""
+    centres = [np.asarray(o.shape.center if hasattr(o.shape, "center") else np.mean(o.shape.vertices, axis=0))
+               for o in sim.scene.obstacles] + [np.asarray(u.start) for u in sim.scene.uavs]
+    for i in range(sim.n):
+        c = centres[rng.integers(len(centres))]
+        a, r = rng.uniform(-math.pi, math.pi), rng.uniform(0.2, 3.0)
+        roll, pitch, yaw = rng.uniform(-0.6, 0.6), rng.uniform(-0.6, 0.6), rng.uniform(-math.pi, math.pi)
+        q = np.empty(4)
+        mujoco.mju_euler2Quat(q, np.array([roll, pitch, yaw]), "xyz")
+        qa = sim.I[i, 0]
+        sim.data.qpos[qa:qa + 3] = (c[0] + r * math.cos(a), c[1] + r * math.sin(a), rng.uniform(0.2, 3.0))
+        sim.data.qpos[qa + 3:qa + 7] = q
+
+
+@pytest.mark.parametrize("name", available_scenes())
+def test_compiled_caster_equals_the_rangefinders_at_hard_poses(name: str) -> None:
+    """Tilted rings (the ground in view), rings against obstacles and hulls, geoms behind the
+    ring, and the decimated beams: the compiled caster reads what the rangefinders read."""
+    ref, fast = Sim(name, rangefinders=True), Sim(name)
+    lr, lf = Lidar(ref.model, ref.vehicle, ref.n), Lidar(fast.model, fast.vehicle, fast.n)
+    rng = np.random.default_rng(7)
+    seen = 0
+    for _ in range(5):
+        _hard_poses(fast, rng)
+        ref.data.qpos[:] = fast.data.qpos
+        mujoco.mj_kinematics(fast.model, fast.data)
+        want = lr.rangefinders(ref.data)
+        want = np.where((want < 0) | (want > 5.0), -1.0, want)
+        assert lf.raw(fast.data) == pytest.approx(want, abs=1e-9)
+        assert lf.raw(fast.data, DECIMATION) == pytest.approx(want[:, DECIMATION], abs=1e-9)
+        assert lf.raw(fast.data) == pytest.approx(
+            np.where((r := lf.raw_multiray(fast.data)) > 5.0, -1.0, r), abs=1e-9)
+        seen += int(np.sum(want > 0))
+    assert seen > 1000  # the poses do see obstacles, hulls and the ground
+
+
 def test_downsampling_is_decimation() -> None:
     assert len(DECIMATION) == 512 and DECIMATION[-1] == RAW_BEAMS - 3
     assert policy_beam_angles()[0] == pytest.approx(-math.radians(135))

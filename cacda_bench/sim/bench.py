@@ -219,14 +219,13 @@ class Bench:
         # after mj_step the poses are those before the step; scans need the current ones
         mujoco.mj_kinematics(self.sim.model, self.sim.data)
 
-    def _scan_rng(self, now: float) -> np.random.Generator:
+    def _scan_key(self, now: float) -> tuple[int, int]:
         """The noise of scan j depends on (seed, j) alone, whichever scans are cast."""
-        j = round(now / self.config.lidar.scan_period)
-        return np.random.default_rng((self.seed, 0x5CA7, j))
+        return self.seed, round(now / self.config.lidar.scan_period)
 
     def _full_scan(self, now: float) -> None:
         self._kinematics()
-        readings = self.lidar.readings(self.lidar.raw(self.sim.data), self._scan_rng(now))
+        readings = self.lidar.readings(self.lidar.raw(self.sim.data), self._scan_key(now))
         for bl in self.listeners:
             bl.on_scan(self, now, readings)
         if abs(now / self.config.timing.policy_dt - round(now / self.config.timing.policy_dt)) < 1e-9:
@@ -239,11 +238,11 @@ class Bench:
         self._kinematics()
         now = self.sim.time
         if self.config.full_scan_rate and self.sim._k == 0:
-            readings = self.lidar.readings(self.lidar.raw(self.sim.data), self._scan_rng(now))
+            readings = self.lidar.readings(self.lidar.raw(self.sim.data), self._scan_key(now))
             for bl in self.listeners:
                 bl.on_scan(self, now, readings)
             return readings[:, DECIMATION]
-        return self.lidar.readings(self.lidar.raw(self.sim.data, DECIMATION), self._scan_rng(now),
+        return self.lidar.readings(self.lidar.raw(self.sim.data, DECIMATION), self._scan_key(now),
                                    DECIMATION)
 
     # ------------------------------------------------------------------------- observation

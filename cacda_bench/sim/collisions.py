@@ -14,9 +14,29 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from cacda_bench.model.geometry import FootprintSet
 from cacda_bench.model.scene import SceneSpec
+
+
+@njit(cache=True)
+def _pair_distances(xy: np.ndarray, limit: float, was_in: np.ndarray, d: np.ndarray) -> tuple[float, bool]:
+    """Horizontal UAV–UAV centre distances into d (inf on the diagonal); the smallest, and
+    whether any pair came within `limit` that was not within it before."""
+    n = xy.shape[0]
+    best = np.inf
+    entered = False
+    for i in range(n):
+        d[i, i] = np.inf
+        for j in range(i + 1, n):
+            v = np.hypot(xy[i, 0] - xy[j, 0], xy[i, 1] - xy[j, 1])
+            d[i, j] = v
+            d[j, i] = v
+            best = min(best, v)
+            if v <= limit and not was_in[i, j]:
+                entered = True
+    return best, entered
 
 
 @dataclass(frozen=True)
@@ -43,6 +63,7 @@ class CollisionMonitor:
     def reset(self) -> None:
         self.events: list[CollisionEvent] = []
         self._in_uu = np.zeros((self.n, self.n), dtype=bool)
+        self._d = np.empty((self.n, self.n))
         self._in_uo = np.zeros((self.n, self.n_obs), dtype=bool)
         self._in_contact = np.zeros((self.n, 2), dtype=bool)
         self.min_separation = np.inf  # m, UAV–UAV centre distance
@@ -57,24 +78,29 @@ class CollisionMonitor:
                contact_uav: np.ndarray, contact_world: np.ndarray) -> list[CollisionEvent]:
         """Check the state at time t; returns (and keeps) the new events."""
         new: list[CollisionEvent] = []
-        d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
-        np.fill_diagonal(d, np.inf)
-        self.min_separation = min(self.min_separation, float(d.min()) if self.n > 1 else np.inf)
-        inside = d <= 2.0 * self.r_s
-        for i, j in zip(*np.nonzero(np.triu(inside & ~self._in_uu)), strict=True):
-            new.append(CollisionEvent(t, "uav_uav", int(i), int(j), float(d[i, j])))
-        self._in_uu = inside
+        xy = np.ascontiguousarray(xy, dtype=float)
+        d = self._d if self._d.shape == (self.n, self.n) else np.empty((self.n, self.n))
+        self._d = d
+        sep, entered = _pair_distances(xy, 2.0 * self.r_s, self._in_uu, d)
+        self.min_separation = min(self.min_separation, sep)
+        if entered:
+            inside = d <= 2.0 * self.r_s
+            for i, j in zip(*np.nonzero(np.triu(inside & ~self._in_uu)), strict=True):
+                new.append(CollisionEvent(t, "uav_uav", int(i), int(j), float(d[i, j])))
+        np.less_equal(d, 2.0 * self.r_s, out=self._in_uu)
         if self.n_obs:
             od = self.obstacle_distances(xy, dyn_xy)
             self.min_obstacle_distance = min(self.min_obstacle_distance, float(od.min()))
             inside_o = od <= self.r_s
-            for i, k in zip(*np.nonzero(inside_o & ~self._in_uo), strict=True):
-                new.append(CollisionEvent(t, "uav_obstacle", int(i), int(k), float(od[i, k])))
+            if np.any(inside_o & ~self._in_uo):
+                for i, k in zip(*np.nonzero(inside_o & ~self._in_uo), strict=True):
+                    new.append(CollisionEvent(t, "uav_obstacle", int(i), int(k), float(od[i, k])))
             self._in_uo = inside_o
-        contacts = np.stack([contact_uav, contact_world], axis=1)
-        for i, c in zip(*np.nonzero(contacts & ~self._in_contact), strict=True):
-            new.append(CollisionEvent(t, "contact_uav" if c == 0 else "contact_world", int(i), -1, 0.0))
-        self._in_contact = contacts
+        if contact_uav.any() or contact_world.any() or self._in_contact.any():
+            contacts = np.stack([contact_uav, contact_world], axis=1)
+            for i, c in zip(*np.nonzero(contacts & ~self._in_contact), strict=True):
+                new.append(CollisionEvent(t, "contact_uav" if c == 0 else "contact_world", int(i), -1, 0.0))
+            self._in_contact = contacts
         self.events.extend(new)
         return new
 

@@ -340,11 +340,16 @@ class Sim:
 
         MuJoCo resets the data after a bad qpos/qvel/qacc and restarts its clock, so the time of
         the failure is recovered from our own step count."""
+        d = self.data
+        # fast path: no new warning and a finite state (a sum is finite iff every term is, short
+        # of an overflow, which the slow path below tells apart)
+        if not np.any(d.warning.number > self._warnings) and np.isfinite(
+                d.qpos.sum() + d.qvel.sum() + self.X[:, X_U:X_U + 8].sum()):  # commands, rotor speeds
+            return
         counts = self._warning_counts()
         new = np.flatnonzero(counts > self._warnings)
-        d = self.data
         if new.size == 0 and np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() \
-                and np.isfinite(self.X[:, X_U:X_U + 8]).all():  # commands, rotor speeds
+                and np.isfinite(self.X[:, X_U:X_U + 8]).all():
             return
         bad_uav = -1
         for i in range(self.n):
