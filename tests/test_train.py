@@ -12,6 +12,7 @@ import pytest
 import torch
 
 from cacda_bench.errors import UserInputError
+from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.network import ActorCritic, expand_partial
 from cacda_bench.sensors.lidar import DECIMATION, Lidar
 from cacda_bench.sim.world import Sim
@@ -211,7 +212,7 @@ def test_sigterm_leaves_the_last_checkpoint_and_metrics_intact(tmp_path: Path) -
         time.sleep(0.1)
     p.send_signal(signal.SIGTERM)
     assert p.wait(timeout=120) == 0
-    ck = torch.load(out / CHECKPOINT, weights_only=False)
+    ck = read_checkpoint(out / CHECKPOINT)
     rows = (out / "metrics.jsonl").read_text().splitlines()
     assert ck["iteration"] == len(rows) >= 3
     t = Trainer(_cfg("cacda-crl", 10_000_000), out)

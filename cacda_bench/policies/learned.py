@@ -12,6 +12,7 @@ import numpy as np
 import torch
 
 from cacda_bench.errors import UserInputError
+from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
 
 POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
@@ -32,7 +33,7 @@ class LearnedPolicy:
         if not path.is_file():
             raise UserInputError(f"{method}: no trained policy at {path}; train it with `{train_cmd}`")
         try:
-            ck = torch.load(path, weights_only=False, map_location="cpu")
+            ck = read_checkpoint(path)
         except Exception as exc:
             raise UserInputError(f"{path}: not a readable policy checkpoint ({exc})") from None
         if not isinstance(ck, dict) or "actor" not in ck or "network" not in ck:

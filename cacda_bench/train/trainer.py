@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-import os
 import signal
 import time
 from collections.abc import Callable
@@ -26,6 +25,7 @@ import numpy as np
 import torch
 
 from cacda_bench.errors import UserInputError
+from cacda_bench.policies.files import read_checkpoint, write_compressed
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
@@ -251,9 +251,7 @@ class Trainer:
             self.collector.load_state_dict(states[0])
 
     def _atomic_save(self, obj: dict[str, Any], name: str) -> None:
-        tmp = self.out / (name + ".tmp")
-        torch.save(obj, tmp)
-        os.replace(tmp, self.out / name)
+        write_compressed(obj, self.out / name)
 
     @torch.no_grad()
     def _select(self, st: StagePlan) -> dict[str, float]:
@@ -268,8 +266,10 @@ class Trainer:
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
         if self.best is None or score >= self.best["score"]:
             self.best = {"score": score, "iteration": self.iteration, "samples": self.samples,
-                         "actor": {k: v.detach().clone() for k, v in self.model.actor.state_dict().items()},
-                         "critic": {k: v.detach().clone() for k, v in self.model.critic.state_dict().items()}}
+                         "actor": {k: v.detach().clone() for k, v in self.model.actor.state_dict().items()}}
+            if self.stage_idx + 1 < len(self.stages):  # the next stage starts from it: keep its critic
+                critic = self.model.critic.state_dict()
+                self.best["critic"] = {k: v.detach().clone() for k, v in critic.items()}
         return {"eval_success_mean_action": det["success_rate"],
                 "eval_collision_mean_action": det["collision_rate"],
                 "eval_success_sampled": smp["success_rate"], "eval_collision_sampled": smp["collision_rate"],
@@ -307,7 +307,7 @@ class Trainer:
 
     def load(self, path: Path) -> None:
         try:
-            ck = torch.load(path, weights_only=False)
+            ck = read_checkpoint(path)
         except FileNotFoundError:
             raise UserInputError(f"{path}: no checkpoint to resume from") from None
         except Exception as exc:  # truncated or not a torch file
