@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import math
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -25,7 +27,7 @@ from cacda_bench.record import topics  # noqa: E402
 from cacda_bench.record.mcap_sink import McapSink  # noqa: E402
 from cacda_bench.record.replay import JsonDecoderFactory, replay  # noqa: E402
 from cacda_bench.record.rerun_sink import RerunSink  # noqa: E402
-from cacda_bench.sim.bench import Bench, BenchConfig  # noqa: E402
+from cacda_bench.sim.bench import Bench, BenchConfig, BenchListener  # noqa: E402
 
 SECONDS = 3.0
 
@@ -99,10 +101,16 @@ def test_poses_in_the_mcap_equal_the_sims(logged) -> None:
         ):
             assert len(dec.transforms) == b.n + len(b.scene.dynamic_obstacles)
             tf = next(x for x in dec.transforms if x.child_frame_id == "uav3")
-            got.append((msg.log_time / 1e9, tf.translation.x, tf.translation.y))
+            assert tf.parent_frame_id == "world"
+            stamp = tf.timestamp.seconds + tf.timestamp.nanos / 1e9
+            assert stamp == pytest.approx(msg.log_time / 1e9, abs=1e-9)
+            got.append((msg.log_time / 1e9, tf.translation.x, tf.translation.y, tf.translation.z,
+                        tf.rotation.w, tf.rotation.x, tf.rotation.y, tf.rotation.z))
     got = np.array(got)
     assert got[:, 0] == pytest.approx(times, abs=1e-9)
-    assert np.array_equal(got[:, 1:], tracks[:, 3, :2])
+    assert np.array_equal(got[:, 1:4], tracks[:, 3])
+    q = b.sim.data.qpos[b.sim._quat_idx][3]  # the last pose: the sim's quaternion (w, x, y, z)
+    assert np.array_equal(got[-1, 4:], q)
 
 
 def _entities(path: Path) -> dict[str, int]:
@@ -161,7 +169,7 @@ def test_a_full_disk_stops_logging_and_keeps_the_trial(tmp_path: Path, caplog) -
         def log(self, *a: object, **k: object) -> None:
             raise OSError(28, "No space left on device")
 
-    sink.tf = FullDisk()  # type: ignore[assignment]
+    sink.tf = SimpleNamespace(base=FullDisk())  # the channel's writer
     steps = round(2 * sink.flush_s / 0.1)  # past the first block write
     for _ in range(steps):
         b.step(np.zeros((6, 2)))
@@ -206,6 +214,33 @@ def test_an_interrupted_trial_leaves_a_readable_mcap(tmp_path: Path) -> None:
         except Exception:  # the torn tail of the file
             pass
     assert n > 100
+
+
+def test_scans_in_the_mcap_equal_the_readings(tmp_path: Path) -> None:
+    """Every LaserScan decodes with Foxglove's schema to the scan the bench handed out."""
+    b = Bench("scene2", BenchConfig())
+    sink = McapSink(tmp_path / "s.mcap")
+    seen: list[np.ndarray] = []
+
+    class Keep(BenchListener):
+        def on_policy_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
+            seen.append(readings[1].astype(float))
+
+    b.listeners += [sink, Keep()]
+    b.reset(0)
+    for _ in range(15):
+        b.step(np.tile([0.7, 0.3], (6, 1)))
+    sink.finish(b.time, {})
+    got = []
+    with open(tmp_path / "s.mcap", "rb") as f:
+        for _s, _c, msg, dec in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+                topics=[topics.scan(1)]):
+            assert dec.frame_id == "uav1" and dec.pose.position.z == pytest.approx(b.lidar._origin_body[2])
+            assert dec.start_angle == pytest.approx(-math.radians(135))
+            assert dec.timestamp.seconds + dec.timestamp.nanos / 1e9 == pytest.approx(msg.log_time / 1e9)
+            got.append(np.array(dec.ranges))
+    assert len(got) == len(seen) == 16
+    assert all(np.array_equal(a, c) for a, c in zip(got, seen, strict=True))
 
 
 def test_px4_topics_carry_the_cascade_state(tmp_path: Path) -> None:

@@ -14,6 +14,7 @@ import gc
 import json
 import logging
 import math
+import struct
 from pathlib import Path
 from typing import Any
 
@@ -21,11 +22,10 @@ import foxglove
 import foxglove.mcap
 import numpy as np
 import orjson
-from foxglove.channels import FrameTransformsChannel, LaserScanChannel, SceneUpdateChannel
+from foxglove.channels import SceneUpdateChannel
 from foxglove.messages import (
     Color,
     CylinderPrimitive,
-    FrameTransform,
     FrameTransforms,
     LaserScan,
     Point3,
@@ -60,6 +60,59 @@ def _json(d: dict[str, Any]) -> bytes:
 
 def _ns(t: float) -> int:
     return round(t * 1e9)
+
+
+# --- protobuf wire format for the two hot messages (foxglove.FrameTransforms, foxglove.LaserScan)
+def _varint(v: int) -> bytes:
+    if v < 0x80:
+        return _BYTE[v]
+    out = bytearray()
+    while True:
+        b = v & 0x7F
+        v >>= 7
+        if v:
+            out.append(b | 0x80)
+        else:
+            out.append(b)
+            return bytes(out)
+
+
+_BYTE = [bytes((i,)) for i in range(256)]
+
+
+def _ts_field(t: float) -> bytes:
+    """Field 1 (timestamp) of FrameTransform and LaserScan: Timestamp {sec = 1, nsec = 2}."""
+    ts = _ts(t)
+    body = (b"\x08" + _varint(ts.sec) if ts.sec else b"") + (b"\x10" + _varint(ts.nsec) if ts.nsec else b"")
+    return b"\x0a" + _varint(len(body)) + body
+
+
+def _frame_head(child: str) -> bytes:
+    """FrameTransform fields 2 and 3: parent "world", the child frame."""
+    c = child.encode()
+    return b"\x12\x05world\x1a" + _varint(len(c)) + c
+
+
+# translation (4): Vector3 {x = 1, y = 2, z = 3}; rotation (5): Quaternion {x, y, z, w = 1..4}
+_POSE = struct.Struct("<BBBdBdBdBBBdBdBdBd")
+
+
+def _frame(ts: bytes, head: bytes, x: float, y: float, z: float, qx: float, qy: float, qz: float,
+           qw: float) -> bytes:
+    """One `transforms` entry (field 1) of FrameTransforms."""
+    ft = ts + head + _POSE.pack(0x22, 27, 0x09, x, 0x11, y, 0x19, z, 0x2A, 36, 0x09, qx, 0x11, qy, 0x19, qz,
+                                0x21, qw)
+    n = len(ft)
+    return (_BYTE[n] if n < 0x80 else _varint(n)).join((b"\x0a", ft))
+
+
+def _scan_head(frame: str, pose: Pose, half: float, gap: float) -> bytes:
+    """A LaserScan's frame, pose and angles as the SDK encodes them (no timestamp, no ranges)."""
+    enc = LaserScan(timestamp=Timestamp(sec=0, nsec=0), frame_id=frame, pose=pose, start_angle=-half,
+                    end_angle=half - gap, ranges=[], intensities=[]).encode()
+    if enc.startswith(b"\x0a\x00"):  # the empty timestamp: ours goes first instead
+        enc = enc[2:]
+    return enc
 
 
 def _json_schema(name: str, props: dict[str, str]) -> foxglove.Schema:
@@ -105,7 +158,11 @@ class McapSink(BenchListener):
                                               compression_level=1, compression_threads=0)
         self.writer: Any = foxglove.open_mcap(str(path), context=self.ctx, writer_options=opts)
         self.failed: str | None = None
-        self.tf = FrameTransformsChannel(topics.TF, context=self.ctx)
+        # frames and scans: Foxglove's protobuf schemas, the bytes built by `_frame_transforms` and
+        # `_laser_scan` (the SDK's message objects cost most of the logging time; tests decode
+        # the bytes with the protobuf decoder and compare with the sim)
+        self.tf: Any = foxglove.Channel(topics.TF, message_encoding="protobuf", context=self.ctx,
+                                        schema=FrameTransforms.get_schema())
         self.scene = SceneUpdateChannel(topics.SCENE, context=self.ctx)
         self.events = foxglove.Channel(
             topics.EVENTS,
@@ -128,7 +185,7 @@ class McapSink(BenchListener):
             context=self.ctx,
             schema=_json_schema("cacda.TrialMetrics", {"metrics": "object"}),
         )
-        self.scans: list[LaserScanChannel] = []
+        self.scans: list[Any] = []
         self.setpoints: list[foxglove.Channel] = []
         self.px4: list[dict[str, foxglove.Channel]] = []
         self._next: dict[str, float] = {}
@@ -136,7 +193,8 @@ class McapSink(BenchListener):
     # ---------------------------------------------------------------------------- hooks
     def on_start(self, bench: Bench) -> None:
         n = bench.n
-        self.scans = [LaserScanChannel(topics.scan(i), context=self.ctx) for i in range(n)]
+        self.scans = [foxglove.Channel(topics.scan(i), message_encoding="protobuf", context=self.ctx,
+                                       schema=LaserScan.get_schema()) for i in range(n)]
         self.setpoints = [
             foxglove.Channel(
                 topics.setpoint(i),
@@ -166,6 +224,8 @@ class McapSink(BenchListener):
         m = self._mount
         self._scan_pose = Pose(position=Vector3(x=float(m[0]), y=float(m[1]), z=float(m[2])),
                                orientation=self._ident)
+        self._frame_heads = [_frame_head(f) for f in self._uav_frames + self._dyn_frames]
+        self._scan_heads: dict[tuple[float, float], list[bytes]] = {}
         self._guard(lambda: self.scene.log(scene_update(bench), log_time=0))
 
     def on_monitor(self, bench: Bench, t: float) -> None:
@@ -216,50 +276,40 @@ class McapSink(BenchListener):
                 if t + 1e-9 >= self._next.get(name, 0.0):
                     self._next[name] = self._next.get(name, 0.0) + 1.0 / rate
                     due[name].append(j)
-        n = len(self.px4)
-        records: dict[str, dict[int, list[bytes]]] = {}
-        for name, js in due.items():
-            raw, size = px4_structs(xs[js], np.asarray(times)[js], name)
-            records[name] = {j: [raw[(r * n + i) * size:(r * n + i + 1) * size] for i in range(n)]
-                             for r, j in enumerate(js)}
-        ident, uav_frames, dyn_frames = self._ident, self._uav_frames, self._dyn_frames
+        ns = [_ns(t) for t in times]
+        frames = self._frame_heads
+        n = len(self._uav_frames)
+        tf = self.tf.base
         for j, t in enumerate(times):
-            ts, ns = _ts(t), _ns(t)
-            tfs = [
-                FrameTransform(
-                    timestamp=ts,
-                    parent_frame_id="world",
-                    child_frame_id=child,
-                    translation=Vector3(x=p[0], y=p[1], z=p[2]),
-                    rotation=Quaternion(x=r[1], y=r[2], z=r[3], w=r[0]),
-                )
-                for child, p, r in zip(uav_frames, pos[j], quat[j], strict=True)
-            ]
-            tfs += [
-                FrameTransform(
-                    timestamp=ts,
-                    parent_frame_id="world",
-                    child_frame_id=child,
-                    translation=Vector3(x=p[0], y=p[1], z=0.0),
-                    rotation=ident,
-                )
-                for child, p in zip(dyn_frames, dyn[j], strict=True)
-            ]
-            self.tf.log(FrameTransforms(transforms=tfs), log_time=ns)
-            for name, by_tick in records.items():
-                if j in by_tick:
-                    for chans, msg in zip(self.px4, by_tick[j], strict=True):
-                        chans[name].log(msg, log_time=ns)
+            ts = _ts_field(t)
+            parts = [_frame(ts, frames[i], p[0], p[1], p[2], r[1], r[2], r[3], r[0])
+                     for i, (p, r) in enumerate(zip(pos[j], quat[j], strict=True))]
+            parts += [_frame(ts, frames[n + i], p[0], p[1], 0.0, 0.0, 0.0, 0.0, 1.0)
+                      for i, p in enumerate(dyn[j])]
+            tf.log(b"".join(parts), ns[j], None)
+        # the autopilot topics, channel by channel (each channel's messages in time order)
+        for name, js in due.items():
+            if not js:
+                continue
+            raw, size = px4_structs(xs[js], np.asarray(times)[js], name)
+            view = memoryview(raw)
+            for i in range(n):
+                log = self.px4[i][name].base.log
+                for r, j in enumerate(js):
+                    a = (r * n + i) * size
+                    log(bytes(view[a:a + size]), ns[j], None)
 
     def _write_scans(self) -> None:
         for t, readings, half, gap in self._scans_buf:
-            ts, ns = _ts(t), _ns(t)
-            for i, ranges in enumerate(readings.tolist()):
-                self.scans[i].log(
-                    LaserScan(timestamp=ts, frame_id=self._uav_frames[i], pose=self._scan_pose,
-                              start_angle=-half, end_angle=half - gap, ranges=ranges, intensities=[]),
-                    log_time=ns,
-                )
+            ts, ns = _ts_field(t), _ns(t)
+            head = self._scan_heads.get((half, gap))
+            if head is None:
+                head = self._scan_heads[(half, gap)] = [
+                    _scan_head(frame, self._scan_pose, half, gap) for frame in self._uav_frames]
+            body = readings.astype("<f8")
+            tag = b"\x32" + _varint(8 * body.shape[1])  # ranges: packed repeated double
+            for i in range(len(head)):
+                self.scans[i].base.log(ts + head[i] + tag + body[i].tobytes(), ns, None)
 
     def on_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
         if self.full_scans:

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from numba import njit
 
 from cacda_bench.model.geometry import Circle
 from cacda_bench.px4 import layout
@@ -65,6 +66,25 @@ def prism_mesh(shape: Any, height: float, segments: int = 24) -> tuple[np.ndarra
     for a_ in range(1, n - 1):
         tris += [(n, n + a_, n + a_ + 1), (0, a_ + 1, a_)]
     return verts, np.array(tris)
+
+
+@njit(cache=True)
+def _hit_points(read: np.ndarray, pose: np.ndarray, dirs: np.ndarray, max_range: float,
+                out: np.ndarray) -> None:
+    """Hits of readings (S, n, B) from poses (S, n, [x, y, z, yaw]) into out, UAV-major, then
+    scan, then beam: the reading along the beam, rotated by the yaw."""
+    k = 0
+    for i in range(read.shape[1]):
+        for s in range(read.shape[0]):
+            c, sn = np.cos(pose[s, i, 3]), np.sin(pose[s, i, 3])
+            for b in range(read.shape[2]):
+                r = read[s, i, b]
+                if r < max_range:
+                    dx, dy = dirs[b, 0] * r, dirs[b, 1] * r
+                    out[k, 0] = pose[s, i, 0] + c * dx - sn * dy
+                    out[k, 1] = pose[s, i, 1] + sn * dx + c * dy
+                    out[k, 2] = pose[s, i, 2]
+                    k += 1
 
 
 class RerunSink(BenchListener):
@@ -172,17 +192,12 @@ class RerunSink(BenchListener):
 
     def _scan_hits(self, max_range: float) -> list[tuple[np.ndarray, list[int]]]:
         """Per UAV: world-frame hit points over every kept scan, and the count per scan."""
-        read = np.asarray(self._scan_read).transpose(1, 0, 2)  # (n, S, B)
+        read = np.asarray(self._scan_read, dtype=np.float32)  # (S, n, B)
         pose = self.scan_poses()  # (S, n, 4)
         dirs = self._dirs if read.shape[2] == len(self._dirs) else self._dirs[DECIMATION]
-        hit = read < max_range
-        u, k, b = np.nonzero(hit)  # UAV-major, then scan, then beam
-        r = read[u, k, b]
-        c, s = np.cos(pose[..., 3])[k, u], np.sin(pose[..., 3])[k, u]
-        dx, dy = dirs[b, 0] * r, dirs[b, 1] * r
-        pts = np.stack([pose[k, u, 0] + c * dx - s * dy, pose[k, u, 1] + s * dx + c * dy, pose[k, u, 2]],
-                       axis=1)
-        counts = hit.sum(axis=2)  # (n, S)
+        counts = (read < max_range).sum(axis=2).T  # (n, S)
+        pts = np.empty((int(counts.sum()), 3))
+        _hit_points(read, pose, np.ascontiguousarray(dirs[:, :2]), max_range, pts)
         ends = np.cumsum(counts.sum(axis=1))
         return [(pts[e - int(counts[i].sum()):e], counts[i].tolist()) for i, e in enumerate(ends)]
 
@@ -248,6 +263,8 @@ class RerunSink(BenchListener):
     def finish(self, bench: Bench) -> None:
         self._flush_columns(bench)
         times, tracks = bench.tracks()
+        step = max(1, round(bench.config.monitor_hz / 10.0))  # the paths at 10 Hz
+        times, tracks = times[::step], tracks[::step]
         tmax = max(float(times[-1]), 1e-9) if len(times) else 1.0
         for i in range(bench.n):
             strip = tracks[:, i]  # as flown, altitude included
