@@ -1,0 +1,50 @@
+"""Fig. 4 from the shipped runs: training reward against episodes, CRL's two stages beside DRL
+(and PPO-NC), and the paper's comparison of final average rewards.
+
+    python experiments/train/fig4.py [--last 20]  -> experiments/train/fig4.png, fig4.json
+
+"Final average reward": the mean episode return over the last --last iterations of the last
+stage of each run (the paper reports CACDA-CRL's final average reward 44.9 % above CACDA-DRL's).
+Runs are compared at the samples each has reached; fig4.json records them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from cacda_bench.train.curves import load_metrics, plot_runs
+
+HERE = Path(__file__).resolve().parent
+RUNS = {"CACDA-CRL": "cacda-crl", "CACDA-DRL": "cacda-drl", "PPO-NC": "ppo-nc"}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--last", type=int, default=20)
+    args = ap.parse_args(argv)
+    runs = {k: HERE / v / "metrics.jsonl" for k, v in RUNS.items() if (HERE / v / "metrics.jsonl").exists()}
+    plot_runs(runs, HERE / "fig4.png")
+    out: dict[str, dict] = {}
+    for name, path in runs.items():
+        rows = load_metrics(path)
+        last_stage = rows[-1]["stage"]
+        tail = [r["episode_return_mean"] for r in rows if r["stage"] == last_stage
+                and math.isfinite(r["episode_return_mean"])][-args.last:]
+        out[name] = {"final_average_reward": float(np.mean(tail)) if tail else float("nan"),
+                     "samples": rows[-1]["samples_total"], "episodes": rows[-1]["episodes_total"],
+                     "stage": last_stage, "iterations": len(rows)}
+    if "CACDA-CRL" in out and "CACDA-DRL" in out:
+        a, b = out["CACDA-CRL"]["final_average_reward"], out["CACDA-DRL"]["final_average_reward"]
+        out["crl_over_drl_percent"] = {"ours": 100 * (a - b) / abs(b), "paper": 44.9}
+    (HERE / "fig4.json").write_text(json.dumps(out, indent=2) + "\n")
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
