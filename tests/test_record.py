@@ -216,9 +216,18 @@ def test_an_interrupted_trial_leaves_a_readable_mcap(tmp_path: Path) -> None:
     assert n > 100
 
 
+def _fly(scene: str, listeners: list, steps: int, action: tuple[float, float]) -> Bench:
+    """A default bench of `scene` with `listeners`, flown `steps` policy steps at `action`."""
+    b = Bench(scene, BenchConfig())
+    b.listeners += listeners
+    b.reset(0)
+    for _ in range(steps):
+        b.step(np.tile(action, (b.n, 1)))
+    return b
+
+
 def test_scans_in_the_mcap_equal_the_readings(tmp_path: Path) -> None:
     """Every LaserScan decodes with Foxglove's schema to the scan the bench handed out."""
-    b = Bench("scene2", BenchConfig())
     sink = McapSink(tmp_path / "s.mcap")
     seen: list[np.ndarray] = []
 
@@ -226,10 +235,7 @@ def test_scans_in_the_mcap_equal_the_readings(tmp_path: Path) -> None:
         def on_policy_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
             seen.append(readings[1].astype(float))
 
-    b.listeners += [sink, Keep()]
-    b.reset(0)
-    for _ in range(15):
-        b.step(np.tile([0.7, 0.3], (6, 1)))
+    b = _fly("scene2", [sink, Keep()], 15, (0.7, 0.3))
     sink.finish(b.time, {})
     got = []
     with open(tmp_path / "s.mcap", "rb") as f:
@@ -247,12 +253,8 @@ def test_px4_topics_carry_the_cascade_state(tmp_path: Path) -> None:
     """The last logged motor commands and local position equal the autopilot's state then."""
     from cacda_bench.px4 import layout
 
-    b = Bench("scene1", BenchConfig())
     sink = McapSink(tmp_path / "p.mcap")
-    b.listeners.append(sink)
-    b.reset(0)
-    for _ in range(10):
-        b.step(np.tile([0.6, 0.2], (6, 1)))
+    b = _fly("scene1", [sink], 10, (0.6, 0.2))
     x = b.sim.X[2].copy()
     sink.finish(b.time, {})
     last: dict[str, object] = {}
@@ -274,12 +276,8 @@ def test_rerun_lidar_hits_lie_at_the_readings_along_the_beams(tmp_path: Path) ->
     """Each logged hit is the UAV's position plus the reading along its beam, rotated by the yaw."""
     from cacda_bench.sensors.lidar import DECIMATION, beam_angles
 
-    b = Bench("scene2", BenchConfig())
     rs = RerunSink(tmp_path / "h.rrd")
-    b.listeners.append(rs)
-    b.reset(0)
-    for _ in range(12):
-        b.step(np.tile([0.8, 0.4], (6, 1)))
+    b = _fly("scene2", [rs], 12, (0.8, 0.4))
     ang = beam_angles()[DECIMATION]
     hits = rs._scan_hits(b.config.lidar.max_range)
     for i in range(b.n):
