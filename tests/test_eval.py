@@ -214,3 +214,17 @@ def test_a_learned_policy_trial_records_which_network_flew(tmp_path: Path) -> No
     assert "training unfinished: 8,000 of its stage's 16,000 samples" in md
     res = json.loads((out / "results.json").read_text())
     assert len(res["methods"]["ppo-nc"]["trials"]) == 1
+
+
+def test_the_main_job_flies_every_shipped_policy(tmp_path: Path) -> None:
+    """README's main job (`eval scene2`, all four methods) runs on the policies in the repo."""
+    from cacda_bench.eval.runner import ALL_METHODS
+    from cacda_bench.policies.learned import default_checkpoint
+
+    out = tmp_path / "main"
+    assert main(["scene2", "--trials", "1", "--quiet", "--out", str(out)]) == 0
+    res = json.loads((out / "results.json").read_text())
+    assert set(res["methods"]) == set(ALL_METHODS)
+    for m, info in res["policies"].items():
+        assert Path(info["path"]) == default_checkpoint(m) and info["samples"] > 0
+        assert len(res["methods"][m]["trials"]) == 1
