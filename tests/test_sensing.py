@@ -260,3 +260,25 @@ def test_full_scan_rate_hands_every_scan_to_listeners() -> None:
     for _ in range(10):
         b.step(np.zeros((1, 2)))
     assert len(seen) == 40
+
+
+def test_beam_noise_is_a_function_of_seed_scan_uav_and_beam() -> None:
+    """N(0, 20 mm) on hits, misses read 5 m; a decimated scan reads the full scan's beams; the
+    same (seed, scan) gives the same noise, another scan or seed independent noise."""
+    sim = Sim("scene2")
+    lidar = Lidar(sim.model, sim.vehicle, sim.n)
+    rng = np.random.default_rng(0)
+    raw = rng.uniform(0.5, 4.5, (sim.n, RAW_BEAMS))
+    raw[:, ::7] = -1.0  # misses
+    a = lidar.readings(raw, (3, 17)).astype(float)
+    hit = raw >= 0
+    e = (a - raw)[hit]
+    assert abs(e.mean()) < 0.001 and abs(e.std() - 0.02) < 0.001
+    assert np.all(a[~hit] == 5.0)
+    decimated = lidar.readings(raw[:, DECIMATION], (3, 17), DECIMATION)
+    assert np.array_equal(decimated, a[:, DECIMATION].astype(np.float32))
+    assert np.array_equal(lidar.readings(raw, (3, 17)), a.astype(np.float32))
+    for other in ((3, 18), (4, 17)):
+        e2 = (lidar.readings(raw, other).astype(float) - raw)[hit]
+        assert abs(np.corrcoef(e, e2)[0, 1]) < 0.05
+    assert np.array_equal(lidar.readings(raw, None), np.where(hit, raw, 5.0).astype(np.float32))
