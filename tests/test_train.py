@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shutil
@@ -150,16 +151,22 @@ def test_smoke_run_writes_its_files_and_the_value_loss_falls(tmp_path: Path) -> 
 
 
 def test_resume_continues_exactly(tmp_path: Path) -> None:
-    a = Trainer(_cfg(), tmp_path / "a")
+    cfg = dataclasses.replace(_cfg(budget=4000), eval_every=2)  # selections in both stages
+    a = Trainer(cfg, tmp_path / "a")
     a.run()
-    b = Trainer(_cfg(), tmp_path / "b")
-    b.run(max_iterations=a.iteration // 2 + 1)  # stops inside stage 2 of the curriculum
-    b2 = Trainer(_cfg(), tmp_path / "b")
+    b = Trainer(cfg, tmp_path / "b")
+    b.run(max_iterations=a.iteration // 2 + 2)  # stops inside stage 2 of the curriculum
+    assert b.stage_idx == 1 and b.best is not None
+    b2 = Trainer(cfg, tmp_path / "b")
     b2.load(tmp_path / "b" / CHECKPOINT)
+    assert b2.best is not None and b2.best["iteration"] == b.best["iteration"]  # its actor from policy.pt
     b2.run()
     assert (a.iteration, a.samples) == (b2.iteration, b2.samples)
     sa, sb = a.model.state_dict(), b2.model.state_dict()
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    pa, pb = read_checkpoint(tmp_path / "a" / "policy.pt"), read_checkpoint(tmp_path / "b" / "policy.pt")
+    assert pa["selected"] == pb["selected"]
+    assert all(torch.equal(pa["actor"][k], pb["actor"][k]) for k in pa["actor"])
     assert (tmp_path / "a" / "metrics.jsonl").read_text().count("\n") == \
         (tmp_path / "b" / "metrics.jsonl").read_text().count("\n")
 

@@ -291,6 +291,14 @@ class Trainer:
                            "finished": self.stage_samples >= st.budget}, name)
 
     def save(self) -> None:
+        best = self.best
+        if self.stages[self.stage_idx].lidar:
+            # what the bench can fly, as far as the run has got; written first, and the selected
+            # actor lives there only (the checkpoint keeps its score and iteration)
+            self._save_policy("policy.pt")
+            if best is not None:
+                best = {k: v for k, v in best.items() if k not in ("actor", "critic")}
+                best["actor_in"] = "policy.pt"
         self._atomic_save({
             "method": self.cfg.method, "config": self.cfg.to_json(self.stages),
             "network": self.model.describe(),
@@ -300,10 +308,24 @@ class Trainer:
             "opt_v": self.opt_v.state_dict(), "collector": self._collector_states(),
             "episode_count": self._episode_count,
             "torch_rng": torch.get_rng_state(), "gen": self.gen.get_state(),
-            "np_rng": self.rng.bit_generator.state, "best": self.best,
+            "np_rng": self.rng.bit_generator.state, "best": best,
         }, CHECKPOINT)
-        if self.stages[self.stage_idx].lidar:  # what the bench can fly, as far as the run has got
-            self._save_policy("policy.pt")
+
+    def _load_best(self, best: dict[str, Any] | None, path: Path) -> dict[str, Any] | None:
+        """The checkpoint's selected actor, from `policy.pt` where `save` left it there."""
+        if best is None or "actor_in" not in best:
+            return best
+        policy = path.parent / best["actor_in"]
+        try:
+            pol = read_checkpoint(policy)
+        except (OSError, EOFError, RuntimeError) as exc:
+            raise UserInputError(f"{policy}: the run's selected actor is unreadable ({exc})") from None
+        if pol.get("selected", {}).get("iteration") != best["iteration"]:
+            # only after a crash between the two writes: selection starts again from here
+            log.warning("%s: selected iteration %s, the checkpoint's %s; model selection restarts",
+                        policy, pol.get("selected", {}).get("iteration"), best["iteration"])
+            return None
+        return {k: v for k, v in best.items() if k != "actor_in"} | {"actor": pol["actor"]}
 
     def load(self, path: Path) -> None:
         try:
@@ -351,7 +373,7 @@ class Trainer:
         torch.set_rng_state(ck["torch_rng"])
         self.gen.set_state(ck["gen"])
         self.rng.bit_generator.state = ck["np_rng"]
-        self.best = ck.get("best")
+        self.best = self._load_best(ck.get("best"), path)
         # metrics beyond the checkpoint belong to an interrupted iteration: drop them
         mpath = self.out / METRICS
         if mpath.exists():
