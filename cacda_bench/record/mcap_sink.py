@@ -53,11 +53,6 @@ def _ts(t: float) -> Timestamp:
     return Timestamp(sec=int(sec), nsec=round((t - sec) * 1e9) % 1_000_000_000)
 
 
-def _json(d: dict[str, Any]) -> bytes:
-    """JSON bytes of a flat record (orjson: the Python json module costs most of a log call)."""
-    return orjson.dumps(d, option=orjson.OPT_SERIALIZE_NUMPY)
-
-
 def _ns(t: float) -> int:
     return round(t * 1e9)
 

@@ -160,8 +160,9 @@ class Lidar:
         N(0, noise_std) on hits, clipped to [0, max range].
 
         The noise of beam k of UAV i in scan j of a trial with seed s is a function of
-        (s, j, i, k) alone (`beam_noise`), so a decimated scan reads exactly the decimated beams
-        of the full one and casting extra scans changes no other scan. `key` = (s, j); None:
+        (s, j, i, k) alone (`_normal`: splitmix64 of the key, Box–Muller), so a decimated scan
+        reads exactly the decimated beams of the full one and casting extra scans changes no
+        other scan. `key` = (s, j); None:
         no noise."""
         idx = np.arange(raw.shape[1], dtype=np.int64) if beams is None else np.asarray(beams, dtype=np.int64)
         sigma = self.config.noise_std if key is not None else 0.0
@@ -195,12 +196,6 @@ def _normal(base: np.uint64, uav: int, beam: int) -> float:
     u1 = (float(np.int64(h >> np.uint64(11))) + 1.0) * (1.0 / 9007199254740992.0)  # (0, 1]
     u2 = float(np.int64(h2 >> np.uint64(11))) * (1.0 / 9007199254740992.0)  # [0, 1)
     return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
-
-
-@njit(cache=True)
-def beam_noise(seed: np.uint64, scan: np.uint64, uav: int, beam: int) -> float:
-    """A standard normal value of (seed, scan, uav, beam): splitmix64 of the key, Box–Muller."""
-    return _normal(_scan_base(seed, scan), uav, beam)
 
 
 @njit(cache=True)

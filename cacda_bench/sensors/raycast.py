@@ -439,11 +439,3 @@ class RingCaster:
                    self.gbody, self.gvisible, self.grbound, self.gaabb, data.geom_xpos, data.geom_xmat,
                    data.xpos, data.xmat,
                    self.vert, self.face, self.gmesh, out)
-
-    def cast(self, data: mujoco.MjData, origin: np.ndarray, R: np.ndarray, dirs_body: np.ndarray,
-             theta0: float, dtheta: float, planar: bool, exclude: int, max_range: float,
-             out: np.ndarray) -> None:
-        """One ring at `origin` with body rotation R (tests, single rings)."""
-        cast_ring(origin, R, dirs_body, theta0, dtheta, planar, exclude, max_range, self.gtype,
-                  self.gsize, self.gbody, self.gvisible, self.grbound, self.gaabb, data.geom_xpos,
-                  data.geom_xmat, self.vert, self.face, self.gmesh, out)
