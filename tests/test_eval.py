@@ -228,3 +228,5 @@ def test_the_main_job_flies_every_shipped_policy(tmp_path: Path) -> None:
     for m, info in res["policies"].items():
         assert Path(info["path"]) == default_checkpoint(m) and info["samples"] > 0
         assert len(res["methods"][m]["trials"]) == 1
+        # results.md names the file as the repository holds it, not this machine's absolute path
+        assert f"`experiments/train/{m}/{default_checkpoint(m).name}`" in (out / "results.md").read_text()

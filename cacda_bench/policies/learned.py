@@ -20,7 +20,10 @@ METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
 
 
 def default_checkpoint(method: str) -> Path:
-    return POLICY_DIR / method / "policy.pt"
+    """The run's post-hoc selection (`python -m cacda_bench.train.select`) where there is one,
+    else the trainer's in-loop selection."""
+    run = POLICY_DIR / method
+    return run / "selected.pt" if (run / "selected.pt").is_file() else run / "policy.pt"
 
 
 class LearnedPolicy:

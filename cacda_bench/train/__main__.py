@@ -38,6 +38,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="a collision is penalized but does not end the UAV's episode (as on the bench)")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
+    ap.add_argument("--snapshots", action="store_true",
+                    help="keep every evaluated LiDAR actor in OUT/snapshots (for cacda_bench.train.select)")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     if args.budget <= 0:
@@ -66,6 +68,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       checkpoint_every_iter=args.checkpoint_every_iter, backend=args.backend,
                       ray_workers=args.ray_workers, ray_address=args.address,
                       collision_terminal=not args.collisions_continue, eval_every=args.eval_every,
+                      snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=not args.no_bf16))
     if not args.resume and (out / CHECKPOINT).exists():
         raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "

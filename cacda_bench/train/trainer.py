@@ -35,6 +35,8 @@ log = logging.getLogger(__name__)
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
 CHECKPOINT = "checkpoint.pt"
 METRICS = "metrics.jsonl"
+SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
+SELECTED = "selected.pt"  # train/select.py's choice among the snapshots; stale once the run goes on
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,7 @@ class TrainConfig:
     ray_workers: int = 2
     ray_address: str | None = None
     eval_every: int = 5  # iterations between model-selection evaluations on the training scene; 0: off
+    snapshots: bool = False  # also keep every evaluated LiDAR actor in OUT/snapshots (train/select.py)
     ppo: PPOConfig = field(default_factory=PPOConfig)
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
@@ -251,6 +254,7 @@ class Trainer:
             self.collector.load_state_dict(states[0])
 
     def _atomic_save(self, obj: dict[str, Any], name: str) -> None:
+        (self.out / name).parent.mkdir(parents=True, exist_ok=True)
         write_compressed(obj, self.out / name)
 
     @torch.no_grad()
@@ -264,6 +268,10 @@ class Trainer:
         self.model.train()
         score = (det["success_rate"] - det["collision_rate"]
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
+        if self.cfg.snapshots and st.lidar:
+            actor = self.model.actor.state_dict()
+            self._save_policy(f"{SNAPSHOTS}/iter{self.iteration:05d}.pt", actor,
+                              {"iteration": self.iteration, "samples": self.samples, "score": score})
         if self.best is None or score >= self.best["score"]:
             self.best = {"score": score, "iteration": self.iteration, "samples": self.samples,
                          "actor": {k: v.detach().clone() for k, v in self.model.actor.state_dict().items()}}
@@ -275,14 +283,16 @@ class Trainer:
                 "eval_success_sampled": smp["success_rate"], "eval_collision_sampled": smp["collision_rate"],
                 "eval_score": score, "best_iteration": float(self.best["iteration"])}
 
-    def _save_policy(self, name: str) -> None:
+    def _save_policy(self, name: str, actor: dict[str, torch.Tensor] | None = None,
+                     selected: dict[str, Any] | None = None) -> None:
         """The shipped policy: the stage's best evaluated actor (the current one without
-        evaluations), float32, with how far the run had got."""
+        evaluations), float32, with how far the run had got; or `actor` as `selected` (snapshots)."""
         st = self.stages[self.stage_idx]
-        actor = self.best["actor"] if self.best is not None else self.model.actor.state_dict()
-        selected = ({"iteration": self.best["iteration"], "samples": self.best["samples"],
-                     "score": self.best["score"]} if self.best is not None
-                    else {"iteration": self.iteration, "samples": self.samples, "score": None})
+        if actor is None:
+            actor = self.best["actor"] if self.best is not None else self.model.actor.state_dict()
+            selected = ({"iteration": self.best["iteration"], "samples": self.best["samples"],
+                         "score": self.best["score"]} if self.best is not None
+                        else {"iteration": self.iteration, "samples": self.samples, "score": None})
         self._atomic_save({"method": self.cfg.method, "stage": st.name,
                            "network": self.model.describe(), "comm": st.comm,
                            "actor": actor, "samples": self.samples, "iteration": self.iteration,
@@ -291,6 +301,7 @@ class Trainer:
                            "finished": self.stage_samples >= st.budget}, name)
 
     def save(self) -> None:
+        (self.out / SELECTED).unlink(missing_ok=True)  # chosen among fewer iterations than now exist
         best = self.best
         if self.stages[self.stage_idx].lidar:
             # what the bench can fly, as far as the run has got; written first, and the selected

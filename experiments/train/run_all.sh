@@ -16,6 +16,6 @@ for m in $METHODS; do
   resume=""
   [ -f "$out/checkpoint.pt" ] && resume="--resume"
   nohup nice -n 10 python -m cacda_bench.train "$m" --budget "$BUDGET" --out "$out" --threads 1 \
-    --checkpoint-minutes 5 --quiet $resume > "$out/train.log" 2>&1 &
+    --checkpoint-minutes 5 --snapshots --quiet $resume > "$out/train.log" 2>&1 &
   echo "$m: pid $! -> $out (log: $out/train.log)"
 done

@@ -1,0 +1,146 @@
+"""Model selection after training, on the training scenes only, with more episodes than the
+trainer's in-loop selection.
+
+The trainer keeps every evaluated stage-2 actor in `RUN/snapshots/` (`--snapshots`); this flies
+each of them, and the in-loop selected `policy.pt`, in the 2-D simulator on the given training
+scenes (default both of Table 3's: stage 1's open crossing and stage 2's obstacle field, for every
+method alike), one mean-action episode and `--sampled` sampled-action episodes per UAV and scene
+(the `--top` snapshots by the in-loop score only, as each costs ~20 s of a core),
+and writes `RUN/selected.pt` (the best by arrivals minus collisions, summed over the scenes; the
+mean action and the sampled ones weigh equally; later wins ties) with `RUN/selection.json` (every
+candidate's rates). The bench's evaluation scenes 1-3 are never flown here.
+
+    python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
+        [--scenes stage1 stage2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.policies.files import read_checkpoint, write_compressed
+from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
+from cacda_bench.train.trainer import SELECTED, evaluate_policy
+
+SELECTION = "selection.json"
+TRAINING_SCENES = ("stage1", "stage2")
+
+
+def candidates(run: Path, top: int = 0) -> list[Path]:
+    """The run's snapshots (the `top` best by the trainer's in-loop score when `top` > 0), oldest
+    first, and its in-loop selected policy."""
+    snaps = sorted((run / "snapshots").glob("iter*.pt"))
+    if top > 0 and len(snaps) > top:
+        scores = {}
+        metrics = run / "metrics.jsonl"
+        if metrics.is_file():
+            for line in metrics.read_text().splitlines():
+                r = json.loads(line)
+                if "eval_score" in r:
+                    scores[int(r["iteration"])] = float(r["eval_score"])
+        ranked = sorted(snaps, key=lambda p: (scores.get(int(p.stem[4:]), -1e9), p.stem), reverse=True)
+        snaps = sorted(ranked[:top])
+    policy = run / "policy.pt"
+    return snaps + ([policy] if policy.is_file() else [])
+
+
+def _load(path: Path) -> tuple[dict[str, Any], ActorCritic]:
+    try:
+        ck = read_checkpoint(path)
+    except Exception as exc:
+        raise UserInputError(f"{path}: not a readable policy file ({exc})") from None
+    if not isinstance(ck, dict) or "actor" not in ck or ck.get("stage") != "stage2":
+        raise UserInputError(f"{path}: not a stage-2 policy file")
+    net = ck["network"]
+    if net.get("arch_version") != ARCH_VERSION:
+        raise UserInputError(f"{path}: network version {net.get('arch_version')}, not {ARCH_VERSION}")
+    model = ActorCritic(lidar=True, sigma=net["sigma"])
+    model.actor.load_state_dict(ck["actor"])
+    model.eval()
+    return ck, model
+
+
+def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
+                    max_steps: int) -> dict[str, Any]:
+    out: dict[str, Any] = {"score": 0.0}
+    for scene in scenes:
+        det = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=1, max_steps=max_steps,
+                              deterministic=True)
+        smp = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=sampled, max_steps=max_steps,
+                              deterministic=False, seed=1) if sampled else None
+        s = det["success_rate"] - det["collision_rate"]
+        if smp is not None:
+            s = (s + smp["success_rate"] - smp["collision_rate"]) / 2
+        out[scene] = {"mean_action": det, "sampled": smp, "score": s}
+        out["score"] += s
+    return out
+
+
+def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 2, top: int = 8,
+           max_steps: int = 1000, log: Any = print) -> dict[str, Any]:
+    for s in scenes:
+        if not s.startswith("stage"):
+            raise UserInputError(f"--scenes {s}: selection uses training scenes only (stage1, stage2)")
+    paths = candidates(run, top)
+    if not paths:
+        raise UserInputError(f"{run}: no snapshots and no policy.pt to select from")
+    rows, best = [], None
+    for p in paths:
+        ck, model = _load(p)
+        with torch.no_grad():
+            r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps)
+        row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
+               "samples": ck["selected"]["samples"], **r}
+        rows.append(row)
+        log(f"{row['file']}: iteration {row['iteration']}, score {row['score']:+.3f} "
+            + " ".join(f"{s} {r[s]['score']:+.2f}" for s in scenes))
+        if best is None or row["score"] > best[0]["score"] or (
+                row["score"] == best[0]["score"] and row["iteration"] >= best[0]["iteration"]):
+            best = (row, p)
+    assert best is not None
+    # the run's state as policy.pt records it (how far it got), with the chosen actor
+    chosen = read_checkpoint(best[1])
+    state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
+    how = {"by": "train.select", "scenes": list(scenes)}
+    write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
+    result = {"scenes": list(scenes), "sampled_envs": sampled, "top": top, "max_steps": max_steps,
+              "selected": best[0]["file"], "selected_iteration": best[0]["iteration"],
+              "candidates": rows}
+    (run / SELECTION).write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m cacda_bench.train.select", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("run", type=Path, help="a training run folder (experiments/train/METHOD)")
+    ap.add_argument("--scenes", nargs="+", default=list(TRAINING_SCENES))
+    ap.add_argument("--sampled", type=int, default=2, help="sampled-action environments per scene")
+    ap.add_argument("--top", type=int, default=8,
+                    help="fly only the snapshots with the best in-loop scores (0: all)")
+    ap.add_argument("--max-steps", type=int, default=1000)
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    try:
+        if not args.run.is_dir():
+            raise UserInputError(f"{args.run}: no such run folder")
+        if args.sampled < 0 or args.top < 0:
+            raise UserInputError(f"--sampled and --top must be >= 0, got {args.sampled}, {args.top}")
+        r = select(args.run, tuple(args.scenes), args.sampled, args.top, args.max_steps)
+    except UserInputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"selected {r['selected']} (iteration {r['selected_iteration']}) -> {args.run / SELECTED}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,81 @@
+"""Post-hoc model selection: snapshots kept by the trainer, flown on the training scenes only."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+import torch
+
+from cacda_bench.policies.files import read_checkpoint
+from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.select import main, select
+from cacda_bench.train.trainer import SELECTED, SNAPSHOTS, TrainConfig, Trainer
+
+
+def _cfg(budget: int = 4000) -> TrainConfig:
+    return TrainConfig(method="cacda-crl", budget=budget, n_envs=2, checkpoint_every_iter=1, eval_every=2,
+                       max_steps=60, snapshots=True, ppo=PPOConfig(t_max=400, epochs_pi=2, epochs_v=2))
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("sel") / "run"
+    Trainer(_cfg(), out).run()
+    return out
+
+
+def test_the_trainer_keeps_each_evaluated_stage2_actor(run: Path) -> None:
+    rows = [json.loads(r) for r in (run / "metrics.jsonl").read_text().splitlines()]
+    evaluated = [r["iteration"] for r in rows if "eval_score" in r and r["stage"] == "stage2"]
+    snaps = sorted(p.name for p in (run / SNAPSHOTS).glob("*.pt"))
+    assert evaluated and snaps == [f"iter{i:05d}.pt" for i in evaluated]  # stage 1's are not kept
+    last = read_checkpoint(run / SNAPSHOTS / snaps[-1])
+    assert last["selected"]["iteration"] == evaluated[-1] and last["stage"] == "stage2"
+
+
+def test_selection_picks_the_best_candidate_on_the_training_scenes(run: Path) -> None:
+    r = select(run, ("stage1", "stage2"), sampled=1, top=2, max_steps=60, log=lambda s: None)
+    files = [c["file"] for c in r["candidates"]]
+    assert files[-1] == "policy.pt" and len(files) == 3  # the 2 best in-loop snapshots + policy.pt
+    for c in r["candidates"]:
+        assert c["score"] == pytest.approx(c["stage1"]["score"] + c["stage2"]["score"])
+    best = max(c["score"] for c in r["candidates"])
+    chosen = next(c for c in r["candidates"] if c["file"] == r["selected"])
+    assert chosen["score"] == best
+    sel, src = read_checkpoint(run / SELECTED), read_checkpoint(run / r["selected"])
+    assert all(torch.equal(sel["actor"][k], src["actor"][k]) for k in src["actor"])
+    pol = read_checkpoint(run / "policy.pt")
+    assert sel["samples"] == pol["samples"] and sel["finished"] == pol["finished"]  # the run's state
+    assert sel["selected"]["iteration"] == chosen["iteration"] and sel["selected"]["by"] == "train.select"
+    assert json.loads((run / "selection.json").read_text())["selected"] == r["selected"]
+
+
+def test_selection_refuses_evaluation_scenes_and_missing_runs(run: Path, tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture) -> None:
+    assert main([str(run), "--scenes", "scene1"]) == 2
+    assert "training scenes only" in capsys.readouterr().err
+    assert main([str(tmp_path / "nope")]) == 2
+    assert "no such run folder" in capsys.readouterr().err
+    (tmp_path / "empty").mkdir()
+    assert main([str(tmp_path / "empty")]) == 2
+    assert "no snapshots and no policy.pt" in capsys.readouterr().err
+
+
+def test_the_eval_flies_the_selection_and_a_resumed_run_drops_it(run: Path, tmp_path: Path,
+                                                                 monkeypatch) -> None:
+    import cacda_bench.policies.learned as learned
+
+    monkeypatch.setattr(learned, "POLICY_DIR", tmp_path)
+    shutil.copytree(run, tmp_path / "cacda-crl")
+    (tmp_path / "cacda-crl" / SELECTED).unlink(missing_ok=True)
+    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl" / "policy.pt"
+    select(tmp_path / "cacda-crl", ("stage1",), sampled=0, top=1, max_steps=30, log=lambda s: None)
+    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl" / SELECTED
+    t = Trainer(_cfg(budget=4400), tmp_path / "cacda-crl")  # the run goes on: its selection is stale
+    t.load(tmp_path / "cacda-crl" / "checkpoint.pt")
+    t.run(max_iterations=1)
+    assert not (tmp_path / "cacda-crl" / SELECTED).exists()
+    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl" / "policy.pt"
