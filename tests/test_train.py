@@ -139,7 +139,7 @@ def test_smoke_run_writes_its_files_and_the_value_loss_falls(tmp_path: Path) -> 
 
     out = tmp_path / "run"
     rc = main(["cacda-drl", "--budget", "1600", "--t-max", "400", "--envs", "2", "--out", str(out),
-               "--quiet", "--checkpoint-every-iter", "1"])
+               "--quiet", "--checkpoint-every-iter", "1", "--precision", "fp32"])
     assert rc == 0
     for f in ("config.json", "metrics.jsonl", "checkpoint.pt", "policy.pt", "curve.png"):
         assert (out / f).is_file(), f
@@ -148,6 +148,7 @@ def test_smoke_run_writes_its_files_and_the_value_loss_falls(tmp_path: Path) -> 
     assert all(r["v_loss"] < r["v_loss_first_epoch"] for r in rows)
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["ppo"]["t_max"] == 400 and cfg["sim2d"]["tau_v"] > 0
+    assert cfg["ppo"]["bf16"] is False  # the precision asked for is the one recorded
 
 
 def test_resume_continues_exactly(tmp_path: Path) -> None:

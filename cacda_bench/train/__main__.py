@@ -33,7 +33,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--checkpoint-minutes", type=float, default=5.0)
     ap.add_argument("--checkpoint-every-iter", type=int, default=0)
     ap.add_argument("--t-max", type=int, default=8000, help="T_max of Algorithm 1 (Table 2: 8000)")
-    ap.add_argument("--no-bf16", action="store_true", help="float32 updates")
+    ap.add_argument("--precision", choices=("auto", "bf16", "fp32"), default="auto",
+                    help="the update's passes; auto: bfloat16 where the device has it natively (CUDA, "
+                         "AVX512-BF16/AMX CPUs), else float32")
     ap.add_argument("--collisions-continue", action="store_true",
                     help="a collision is penalized but does not end the UAV's episode (as on the bench)")
     ap.add_argument("--eval-every", type=int, default=5,
@@ -57,7 +59,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
     import torch
 
     from cacda_bench.train.curves import plot_runs
-    from cacda_bench.train.ppo import PPOConfig
+    from cacda_bench.train.ppo import PPOConfig, fast_bf16
     from cacda_bench.train.trainer import CHECKPOINT, METRICS, TrainConfig, Trainer
 
     if args.device.startswith("cuda") and not torch.cuda.is_available():
@@ -69,7 +71,8 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       ray_workers=args.ray_workers, ray_address=args.address,
                       collision_terminal=not args.collisions_continue, eval_every=args.eval_every,
                       snapshots=args.snapshots,
-                      ppo=PPOConfig(t_max=args.t_max, bf16=not args.no_bf16))
+                      ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (
+                          args.precision == "auto" and fast_bf16(args.device))))
     if not args.resume and (out / CHECKPOINT).exists():
         raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "
                              "another --out")

@@ -20,6 +20,7 @@ Our choices where the paper is silent (saved in every run's config):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -45,7 +46,7 @@ class PPOConfig:
     beta_low: float = 0.5
     alpha: float = 1.5
     minibatch: int = 1024
-    bf16: bool = True  # autocast the update's passes to bfloat16 on CPUs that have it
+    bf16: bool = True  # autocast the update's passes to bfloat16 (the CLI: where fast_bf16)
 
 
 def gae(rewards: np.ndarray, values: np.ndarray, next_values: np.ndarray, terminal: np.ndarray,
@@ -101,6 +102,19 @@ def adapt_beta(kl: float, beta: float, cfg: PPOConfig) -> float:
     if kl < cfg.beta_low * cfg.kl_target:
         return beta / cfg.alpha
     return beta
+
+
+def fast_bf16(device: str) -> bool:
+    """Whether bfloat16 passes are faster than float32 here: on CUDA, and on CPUs with bfloat16
+    instructions (AVX512-BF16 or AMX); elsewhere oneDNN emulates them, 1.8x slower than float32
+    for this network (measured on an AVX-512 Xeon without them)."""
+    if device.startswith("cuda"):
+        return True
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return False
+    return "avx512_bf16" in flags or "amx_bf16" in flags
 
 
 def _autocast(enabled: bool, device: str) -> torch.autocast:
