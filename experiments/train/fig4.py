@@ -5,7 +5,9 @@
 
 "Final average reward": the mean episode return over the last --last iterations of the last
 stage of each run (the paper reports CACDA-CRL's final average reward 44.9 % above CACDA-DRL's).
-Runs are compared at the samples each has reached; fig4.json records them.
+Runs are compared at the samples each has reached and, since those differ, at the samples all
+have reached (`at_common_samples`: the last --last iterations up to the smallest run's samples);
+fig4.json records both.
 """
 
 from __future__ import annotations
@@ -30,17 +32,26 @@ def main(argv: list[str] | None = None) -> int:
     runs = {k: HERE / v / "metrics.jsonl" for k, v in RUNS.items() if (HERE / v / "metrics.jsonl").exists()}
     plot_runs(runs, HERE / "fig4.png")
     out: dict[str, dict] = {}
-    for name, path in runs.items():
-        rows = load_metrics(path)
-        last_stage = rows[-1]["stage"]
-        tail = [r["episode_return_mean"] for r in rows if r["stage"] == last_stage
+    metrics = {name: load_metrics(path) for name, path in runs.items()}
+    common = min(rows[-1]["samples_total"] for rows in metrics.values()) if metrics else 0
+
+    def final(rows: list[dict], upto: float) -> float:
+        rows = [r for r in rows if r["samples_total"] <= upto]
+        tail = [r["episode_return_mean"] for r in rows if r["stage"] == rows[-1]["stage"]
                 and math.isfinite(r["episode_return_mean"])][-args.last:]
-        out[name] = {"final_average_reward": float(np.mean(tail)) if tail else float("nan"),
+        return float(np.mean(tail)) if tail else float("nan")
+
+    for name, rows in metrics.items():
+        out[name] = {"final_average_reward": final(rows, math.inf),
                      "samples": rows[-1]["samples_total"], "episodes": rows[-1]["episodes_total"],
-                     "stage": last_stage, "iterations": len(rows)}
+                     "stage": rows[-1]["stage"], "iterations": len(rows),
+                     "at_common_samples": {"samples": common, "final_average_reward": final(rows, common)}}
     if "CACDA-CRL" in out and "CACDA-DRL" in out:
         a, b = out["CACDA-CRL"]["final_average_reward"], out["CACDA-DRL"]["final_average_reward"]
-        out["crl_over_drl_percent"] = {"ours": 100 * (a - b) / abs(b), "paper": 44.9}
+        ca = out["CACDA-CRL"]["at_common_samples"]["final_average_reward"]
+        cb = out["CACDA-DRL"]["at_common_samples"]["final_average_reward"]
+        out["crl_over_drl_percent"] = {"ours": 100 * (a - b) / abs(b), "paper": 44.9,
+                                       "ours_at_common_samples": 100 * (ca - cb) / abs(cb)}
     (HERE / "fig4.json").write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))
     return 0
