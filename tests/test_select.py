@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 import torch
 
-from cacda_bench.policies.files import read_checkpoint
+from cacda_bench.policies.files import SELECTED, read_checkpoint
 from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.select import main, select
-from cacda_bench.train.trainer import SELECTED, SNAPSHOTS, TrainConfig, Trainer
+from cacda_bench.train.trainer import SNAPSHOTS, TrainConfig, Trainer
 
 
 def _cfg(budget: int = 4000) -> TrainConfig:

@@ -12,6 +12,7 @@ from typing import Any
 import torch
 
 MAGIC = b"CACDA-ZLIB1\n"  # zlib-compressed torch.save bytes follow (lossless: exact resume)
+SELECTED = "selected.pt"  # train/select.py's choice among a run's snapshots; eval flies it first
 
 
 def write_compressed(obj: dict[str, Any], path: Path) -> None:

@@ -12,7 +12,7 @@ import numpy as np
 import torch
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint
+from cacda_bench.policies.files import SELECTED, read_checkpoint
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
 
 POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
@@ -23,7 +23,38 @@ def default_checkpoint(method: str) -> Path:
     """The run's post-hoc selection (`python -m cacda_bench.train.select`) where there is one,
     else the trainer's in-loop selection."""
     run = POLICY_DIR / method
-    return run / "selected.pt" if (run / "selected.pt").is_file() else run / "policy.pt"
+    return run / SELECTED if (run / SELECTED).is_file() else run / "policy.pt"
+
+
+def load_policy(path: Path, method: str | None = None,
+                train_cmd: str | None = None) -> tuple[dict[str, Any], ActorCritic]:
+    """A shipped stage-2 policy file's record and its actor, refused (UserInputError naming the
+    file) when it is not one: unreadable, another `method` (when given), another architecture or
+    version, a stage-1 network, or untrained."""
+    train_cmd = train_cmd or f"python -m cacda_bench.train {method or 'METHOD'} --out {path.parent}"
+    if not path.is_file():
+        raise UserInputError(f"{method or 'policy'}: no trained policy at {path}; "
+                             f"train it with `{train_cmd}`")
+    try:
+        ck = read_checkpoint(path)
+    except Exception as exc:
+        raise UserInputError(f"{path}: not a readable policy checkpoint ({exc})") from None
+    if not isinstance(ck, dict) or "actor" not in ck or "network" not in ck:
+        raise UserInputError(f"{path}: not a cacda_bench policy checkpoint")
+    if method is not None and ck.get("method") != method:
+        raise UserInputError(f"{path}: a policy of method {ck.get('method')!r}, not {method!r}")
+    net = ck["network"]
+    if net.get("arch_version") != ARCH_VERSION or not net.get("lidar"):
+        raise UserInputError(f"{path}: network {net} is not the full network of version {ARCH_VERSION}")
+    if ck.get("stage") != "stage2":
+        raise UserInputError(f"{path}: a {ck.get('stage')} policy; the bench flies stage-2 policies")
+    if int(ck.get("samples", 0)) <= 0:
+        raise UserInputError(f"{path}: an untrained network (0 training samples); train it with "
+                             f"`{train_cmd}`")
+    model = ActorCritic(lidar=True, sigma=net["sigma"])
+    model.actor.load_state_dict(ck["actor"])
+    model.eval()
+    return ck, model
 
 
 class LearnedPolicy:
@@ -32,29 +63,8 @@ class LearnedPolicy:
             raise UserInputError(f"unknown learned method {method!r}; choose one of {', '.join(METHODS)}")
         self.name = method
         path = path or default_checkpoint(method)
-        train_cmd = f"python -m cacda_bench.train {method} --out {path.parent}"
-        if not path.is_file():
-            raise UserInputError(f"{method}: no trained policy at {path}; train it with `{train_cmd}`")
-        try:
-            ck = read_checkpoint(path)
-        except Exception as exc:
-            raise UserInputError(f"{path}: not a readable policy checkpoint ({exc})") from None
-        if not isinstance(ck, dict) or "actor" not in ck or "network" not in ck:
-            raise UserInputError(f"{path}: not a cacda_bench policy checkpoint")
-        if ck.get("method") != method:
-            raise UserInputError(f"{path}: a policy of method {ck.get('method')!r}, not {method!r}")
-        net = ck["network"]
-        if net.get("arch_version") != ARCH_VERSION or not net.get("lidar"):
-            raise UserInputError(f"{path}: network {net} is not the full network of version {ARCH_VERSION}")
-        if ck.get("stage") != "stage2":
-            raise UserInputError(f"{path}: a {ck.get('stage')} policy; the bench flies stage-2 policies")
-        if int(ck.get("samples", 0)) <= 0:
-            raise UserInputError(f"{path}: an untrained network (0 training samples); train it with "
-                                 f"`{train_cmd}`")
+        ck, self.model = load_policy(path, method)
         self.comm = bool(ck.get("comm", True))
-        self.model = ActorCritic(lidar=True, sigma=net["sigma"])
-        self.model.actor.load_state_dict(ck["actor"])
-        self.model.eval()
         self.path = path
         self.samples = int(ck.get("samples", 0))
         self.info: dict[str, Any] = {

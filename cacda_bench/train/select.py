@@ -25,9 +25,10 @@ from typing import Any
 import torch
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint, write_compressed
-from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
-from cacda_bench.train.trainer import SELECTED, evaluate_policy
+from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
+from cacda_bench.policies.learned import load_policy
+from cacda_bench.policies.network import ActorCritic
+from cacda_bench.train.trainer import evaluate_policy
 
 SELECTION = "selection.json"
 TRAINING_SCENES = ("stage1", "stage2")
@@ -49,22 +50,6 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
         snaps = sorted(ranked[:top])
     policy = run / "policy.pt"
     return snaps + ([policy] if policy.is_file() else [])
-
-
-def _load(path: Path) -> tuple[dict[str, Any], ActorCritic]:
-    try:
-        ck = read_checkpoint(path)
-    except Exception as exc:
-        raise UserInputError(f"{path}: not a readable policy file ({exc})") from None
-    if not isinstance(ck, dict) or "actor" not in ck or ck.get("stage") != "stage2":
-        raise UserInputError(f"{path}: not a stage-2 policy file")
-    net = ck["network"]
-    if net.get("arch_version") != ARCH_VERSION:
-        raise UserInputError(f"{path}: network version {net.get('arch_version')}, not {ARCH_VERSION}")
-    model = ActorCritic(lidar=True, sigma=net["sigma"])
-    model.actor.load_state_dict(ck["actor"])
-    model.eval()
-    return ck, model
 
 
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
@@ -93,7 +78,7 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
         raise UserInputError(f"{run}: no snapshots and no policy.pt to select from")
     rows, best = [], None
     for p in paths:
-        ck, model = _load(p)
+        ck, model = load_policy(p)
         with torch.no_grad():
             r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps)
         row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint, write_compressed
+from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
@@ -36,7 +36,6 @@ METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
 CHECKPOINT = "checkpoint.pt"
 METRICS = "metrics.jsonl"
 SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
-SELECTED = "selected.pt"  # train/select.py's choice among the snapshots; stale once the run goes on
 
 
 @dataclass(frozen=True)
