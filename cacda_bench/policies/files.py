@@ -1,5 +1,8 @@
-"""Policy and checkpoint files: torch bytes, zlib-compressed (lossless, so resume stays exact;
-about 0.75x the size of the plain file for these networks and their optimizer states)."""
+"""Policy and checkpoint files: torch bytes, byte-shuffled and zlib-compressed (lossless, so
+resume stays exact). The shuffle stores byte k of every 4-byte word together, so the float32
+tensors' exponent bytes sit side by side and compress: 0.67x the plain file against 0.74x for
+zlib alone, measured on cacda-drl's stage-2 checkpoint at 2.01 M samples (networks and their Adam
+moments, 27.4 MB plain)."""
 
 from __future__ import annotations
 
@@ -9,24 +12,39 @@ import zlib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
-MAGIC = b"CACDA-ZLIB1\n"  # zlib-compressed torch.save bytes follow (lossless: exact resume)
+MAGIC_ZLIB = b"CACDA-ZLIB1\n"  # zlib-compressed torch.save bytes follow (files before session 5)
+MAGIC = b"CACDA-ZLIB2\n"  # the plain length (8 bytes, little-endian), then zlib of the 4 byte planes
 SELECTED = "selected.pt"  # train/select.py's choice among a run's snapshots; eval flies it first
 
 
+def _planes(data: bytes) -> bytes:
+    words = np.frombuffer(data + bytes(-len(data) % 4), np.uint8).reshape(-1, 4)
+    return words.T.tobytes()
+
+
+def _unplanes(planes: bytes, n: int) -> bytes:
+    return np.frombuffer(planes, np.uint8).reshape(4, -1).T.tobytes()[:n]
+
+
 def write_compressed(obj: dict[str, Any], path: Path) -> None:
-    """Atomically write `obj` as zlib-compressed torch bytes (about 0.75x the size here)."""
+    """Atomically write `obj` as byte-shuffled, zlib-compressed torch bytes."""
     buf = io.BytesIO()
     torch.save(obj, buf)
+    data = buf.getvalue()
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(MAGIC + zlib.compress(buf.getvalue(), 1))
+    tmp.write_bytes(MAGIC + len(data).to_bytes(8, "little") + zlib.compress(_planes(data), 1))
     os.replace(tmp, path)
 
 
 def read_checkpoint(path: Path) -> Any:
-    """A file written by `write_compressed` or a plain `torch.save` file."""
+    """A file written by `write_compressed` (either version) or a plain `torch.save` file."""
     data = Path(path).read_bytes()
     if data.startswith(MAGIC):
-        data = zlib.decompress(data[len(MAGIC):])
+        head = len(MAGIC) + 8
+        data = _unplanes(zlib.decompress(data[head:]), int.from_bytes(data[len(MAGIC):head], "little"))
+    elif data.startswith(MAGIC_ZLIB):
+        data = zlib.decompress(data[len(MAGIC_ZLIB):])
     return torch.load(io.BytesIO(data), weights_only=False, map_location="cpu")
