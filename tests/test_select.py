@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from cacda_bench.policies.files import SELECTED, read_checkpoint
+from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.select import main, select
 from cacda_bench.train.trainer import SNAPSHOTS, TrainConfig, Trainer
@@ -62,6 +62,20 @@ def test_selection_refuses_evaluation_scenes_and_missing_runs(run: Path, tmp_pat
     (tmp_path / "empty").mkdir()
     assert main([str(tmp_path / "empty")]) == 2
     assert "no snapshots and no policy.pt" in capsys.readouterr().err
+
+
+def test_selection_refuses_a_mismatched_snapshot_by_name(run: Path, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture) -> None:
+    bad_run = tmp_path / "bad"
+    shutil.copytree(run, bad_run)
+    snap = sorted((bad_run / SNAPSHOTS).glob("*.pt"))[0]
+    ck = read_checkpoint(snap)
+    write_compressed(ck | {"network": ck["network"] | {"arch_version": 1}}, snap)
+    (bad_run / SELECTED).unlink(missing_ok=True)
+    assert main([str(bad_run), "--top", "0", "--sampled", "0", "--max-steps", "10"]) == 2
+    err = capsys.readouterr().err
+    assert str(snap) in err and "not the full network of version" in err
+    assert not (bad_run / SELECTED).exists()  # nothing selected from a refused candidate set
 
 
 def test_the_eval_flies_the_selection_and_a_resumed_run_drops_it(run: Path, tmp_path: Path,
