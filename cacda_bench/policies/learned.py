@@ -26,12 +26,11 @@ def default_checkpoint(method: str) -> Path:
     return run / SELECTED if (run / SELECTED).is_file() else run / "policy.pt"
 
 
-def load_policy(path: Path, method: str | None = None,
-                train_cmd: str | None = None) -> tuple[dict[str, Any], ActorCritic]:
+def load_policy(path: Path, method: str | None = None) -> tuple[dict[str, Any], ActorCritic]:
     """A shipped stage-2 policy file's record and its actor, refused (UserInputError naming the
     file) when it is not one: unreadable, another `method` (when given), another architecture or
     version, a stage-1 network, or untrained."""
-    train_cmd = train_cmd or f"python -m cacda_bench.train {method or 'METHOD'} --out {path.parent}"
+    train_cmd = f"python -m cacda_bench.train {method or 'METHOD'} --out {path.parent}"
     if not path.is_file():
         raise UserInputError(f"{method or 'policy'}: no trained policy at {path}; "
                              f"train it with `{train_cmd}`")

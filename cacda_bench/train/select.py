@@ -88,10 +88,10 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
             + " ".join(f"{s} {r[s]['score']:+.2f}" for s in scenes))
         if best is None or row["score"] > best[0]["score"] or (
                 row["score"] == best[0]["score"] and row["iteration"] >= best[0]["iteration"]):
-            best = (row, p)
+            best = (row, ck)
     assert best is not None
     # the run's state as policy.pt records it (how far it got), with the chosen actor
-    chosen = read_checkpoint(best[1])
+    chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
     how = {"by": "train.select", "scenes": list(scenes)}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)

@@ -17,13 +17,14 @@ import json
 import os
 import statistics
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
 from torch.nn import functional as F  # noqa: N812  (torch's own spelling)
 from torch.profiler import ProfilerActivity, profile
 
-from cacda_bench.policies.network import ActorCritic
+from cacda_bench.policies.network import ActorCritic, Tower
 
 HERE = Path(__file__).resolve().parent
 
@@ -37,7 +38,8 @@ def taps(x: torch.Tensor, k: int, n: int) -> torch.Tensor:
     return torch.cat([eo[:, j // 2: j // 2 + n, j % 2] for j in range(k)], dim=2)
 
 
-def gemm_features(t: torch.nn.Module, x: torch.Tensor) -> torch.Tensor:
+def gemm_features(t: Tower, x: torch.Tensor) -> torch.Tensor:
+    assert t.conv1.bias is not None and t.conv2.bias is not None
     b = x.shape[0]
     n1 = (x.shape[2] + 2 - 5) // 2 + 1
     p = taps(F.pad(x, (1, 1)).transpose(1, 2), 5, n1).reshape(b * n1, -1)
@@ -50,7 +52,7 @@ def gemm_features(t: torch.nn.Module, x: torch.Tensor) -> torch.Tensor:
     return h2.transpose(1, 2).reshape(b, -1)
 
 
-def conv_features(t: torch.nn.Module, x: torch.Tensor) -> torch.Tensor:
+def conv_features(t: Tower, x: torch.Tensor) -> torch.Tensor:
     return torch.relu(t.conv2(torch.relu(t.conv1(x)))).flatten(1)
 
 
@@ -81,7 +83,7 @@ def main() -> None:
             shares[kind] += ev.self_cpu_time_total
     total = sum(shares.values())
 
-    def feats_step(f) -> None:  # type: ignore[no-untyped-def]
+    def feats_step(f: Callable[[Tower, torch.Tensor], torch.Tensor]) -> None:
         torch.relu(tower.fc_lidar(f(tower, x))).sum().backward()
 
     times: dict[str, list[float]] = {"nn.Conv1d": [], "im2col GEMM": []}
