@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
 import math
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -180,6 +182,10 @@ def test_resume_refuses_bad_checkpoints(tmp_path: Path) -> None:
     other = Trainer(_cfg("ppo-nc"), tmp_path / "x")
     with pytest.raises(UserInputError, match="method 'cacda-crl', not 'ppo-nc'"):
         other.load(tmp_path / "x" / CHECKPOINT)
+    lagged = Trainer(dataclasses.replace(_cfg(), motion="world_lag"), tmp_path / "x")
+    with pytest.raises(UserInputError, match=r"x/checkpoint.pt: --motion world_lag differs from the run's "
+                                             r"unicycle; .*last stage"):  # CRL is in stage 1 of 2
+        lagged.load(tmp_path / "x" / CHECKPOINT)
     broken = tmp_path / "broken.pt"
     broken.write_bytes((tmp_path / "x" / CHECKPOINT).read_bytes()[:1000])
     with pytest.raises(UserInputError, match="not a readable checkpoint"):
@@ -226,3 +232,100 @@ def test_sigterm_leaves_the_last_checkpoint_and_metrics_intact(tmp_path: Path) -
     t = Trainer(_cfg("cacda-crl", 10_000_000), out)
     t.load(out / CHECKPOINT)  # resumable
     assert t.iteration == ck["iteration"]
+
+
+def _load_experiment(rel: str) -> Any:
+    path = Path(__file__).resolve().parents[1] / "experiments" / rel
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _one_uav(motion: str) -> Sim2D:
+    sim = Sim2D(Sim2DConfig(scene="stage1", n_envs=1, lidar=False, motion=motion))
+    sim.pos[0] = sim.starts + 1000.0 * np.arange(sim.N)[:, None]  # far apart: no collisions
+    return sim
+
+
+def test_world_lag_motion_equals_the_unicycle_in_straight_flight_and_slides_outward_in_turns() -> None:
+    uni, lag = _one_uav("unicycle"), _one_uav("world_lag")
+    straight = np.zeros((1, uni.N, 2))
+    straight[..., 0] = 0.8
+    for _ in range(30):
+        uni.step(straight)
+        lag.step(straight)
+    np.testing.assert_allclose(lag.pos, uni.pos, atol=1e-9)
+    np.testing.assert_allclose(lag.vel, uni.vel, atol=1e-9)
+    turn = straight.copy()
+    turn[..., 1] = 0.8  # rad/s, to the left
+    for _ in range(40):  # 4 s: past the lags' transients
+        uni.step(turn)
+        lag.step(turn)
+
+    def slip(sim: Sim2D) -> np.ndarray:  # course minus heading (after the step's yaw update)
+        course = np.arctan2(sim.vxy[0, :, 1], sim.vxy[0, :, 0])
+        return np.angle(np.exp(1j * (course - sim.yaw[0])))
+
+    # the unicycle moves along the heading it had at the step's start: one step's yaw advance behind
+    np.testing.assert_allclose(slip(uni), -uni.vel[0, :, 1] * uni.config.dt, atol=1e-9)
+    assert np.all(slip(lag) < slip(uni) - 0.2)  # the course lags a left turn's heading
+    # the observed forward speed is the world velocity along the heading, short of the command
+    fwd = np.cos(lag.yaw[0]) * lag.vxy[0, :, 0] + np.sin(lag.yaw[0]) * lag.vxy[0, :, 1]
+    np.testing.assert_allclose(lag.vel[0, :, 0], fwd, atol=1e-12)
+    assert np.all(lag.vel[0, :, 0] < uni.vel[0, :, 0])
+
+
+def test_world_lag_predicts_the_bench_path_better_than_the_unicycle() -> None:
+    turn = _load_experiment("transfer_lag/turn.py")
+    cmds = turn.commands(seed=0, seconds=8.0)
+    b = turn.fly_bench(cmds)
+    cfg = Sim2DConfig()
+    a_v, a_w = 1 - math.exp(-turn.DT / cfg.tau_v), 1 - math.exp(-turn.DT / cfg.tau_w)
+    err = {}
+    for m in ("unicycle", "world_lag"):
+        e = []
+        for k in range(0, len(cmds) - 20, 5):
+            p = turn.predict(m, cmds[k:k + 20], b["xy"][k], float(b["yaw"][k]), b["v"][k], float(b["w"][k]),
+                             a_v, a_w)
+            e.append(float(np.hypot(*(p[-1] - b["xy"][k + 20]))))
+        err[m] = float(np.median(e))
+    assert err["world_lag"] < 0.5 * err["unicycle"], err
+
+
+def test_unknown_motion_model_is_refused_by_name() -> None:
+    with pytest.raises(UserInputError, match="motion model 'skid'"):
+        Sim2D(Sim2DConfig(scene="stage1", n_envs=1, motion="skid"))
+
+
+def test_resume_with_another_motion_model_trains_the_rest_as_a_new_stage(tmp_path: Path) -> None:
+    from cacda_bench.policies.learned import load_policy
+
+    out = tmp_path / "run"
+    cfg = dataclasses.replace(_cfg("cacda-drl", budget=800), eval_every=1)
+    Trainer(cfg, out).run()
+    first = Trainer(cfg, out)
+    first.load(out / CHECKPOINT)
+    done = first.samples
+    lag_cfg = dataclasses.replace(cfg, budget=1600, motion="world_lag")
+    with pytest.raises(UserInputError, match=r"--budget above the \d+ samples it has"):
+        Trainer(dataclasses.replace(lag_cfg, budget=done), out).load(out / CHECKPOINT)
+    t = Trainer(lag_cfg, out)
+    t.load(out / CHECKPOINT)
+    assert [(s.name, s.motion, s.budget) for s in t.stages] == [
+        ("stage2", "unicycle", done), ("stage2_world_lag", "world_lag", 1600 - done)]
+    current = {k: v.clone() for k, v in t.model.actor.state_dict().items()}
+    t._next_stage()  # what run() does at the stage's end: the current actor goes on, not the best
+    assert all(torch.equal(current[k], v) for k, v in t.model.actor.state_dict().items())
+    assert t.sim.config.motion == "world_lag" and t.best is None
+    t = Trainer(lag_cfg, out)
+    t.load(out / CHECKPOINT)
+    t.run()
+    rows = [json.loads(r) for r in (out / "metrics.jsonl").read_text().splitlines()]
+    assert {r["stage"] for r in rows if r["samples_total"] > done} == {"stage2_world_lag"}
+    ck, _ = load_policy(out / "policy.pt", "cacda-drl")
+    assert (ck["stage"], ck["motion"]) == ("stage2_world_lag", "world_lag")
+    assert read_checkpoint(out / "policy_stage2.pt")["motion"] == "unicycle"
+    stages = json.loads((out / "config.json").read_text())["stages"]
+    assert [s["motion"] for s in stages] == ["unicycle", "world_lag"]

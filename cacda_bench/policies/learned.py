@@ -45,7 +45,7 @@ def load_policy(path: Path, method: str | None = None) -> tuple[dict[str, Any], 
     net = ck["network"]
     if net.get("arch_version") != ARCH_VERSION or not net.get("lidar"):
         raise UserInputError(f"{path}: network {net} is not the full network of version {ARCH_VERSION}")
-    if ck.get("stage") != "stage2":
+    if not str(ck.get("stage")).startswith("stage2"):  # stage2, or stage2_world_lag (train/trainer.py)
         raise UserInputError(f"{path}: a {ck.get('stage')} policy; the bench flies stage-2 policies")
     if int(ck.get("samples", 0)) <= 0:
         raise UserInputError(f"{path}: an untrained network (0 training samples); train it with "
@@ -70,7 +70,8 @@ class LearnedPolicy:
             "path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
             "samples": self.samples, "iteration": ck.get("iteration"), "selected": ck.get("selected"),
             "finished": ck.get("finished"), "stage_budget": ck.get("stage_budget"),
-            "stage_samples": ck.get("stage_samples"), "comm": self.comm}
+            "stage_samples": ck.get("stage_samples"), "comm": self.comm,
+            "stage": ck.get("stage"), "motion": ck.get("motion", "unicycle")}
 
     @torch.no_grad()
     def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:

@@ -38,6 +38,9 @@ def main(argv: list[str] | None = None) -> int:
                          "AVX512-BF16/AMX CPUs), else float32")
     ap.add_argument("--collisions-continue", action="store_true",
                     help="a collision is penalized but does not end the UAV's episode (as on the bench)")
+    ap.add_argument("--motion", choices=("unicycle", "world_lag"), default="unicycle",
+                    help="the 2-D motion model (train/sim2d.py): unicycle (Long et al.'s, the default) or "
+                         "world_lag (the world-frame velocity lags the body setpoint, as PX4's loop does)")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -69,7 +72,8 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       checkpoint_every_s=60.0 * args.checkpoint_minutes,
                       checkpoint_every_iter=args.checkpoint_every_iter, backend=args.backend,
                       ray_workers=args.ray_workers, ray_address=args.address,
-                      collision_terminal=not args.collisions_continue, eval_every=args.eval_every,
+                      collision_terminal=not args.collisions_continue, motion=args.motion,
+                      eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (
                           args.precision == "auto" and fast_bf16(args.device))))

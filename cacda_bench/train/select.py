@@ -53,13 +53,13 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
 
 
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
-                    max_steps: int) -> dict[str, Any]:
+                    max_steps: int, motion: str = "unicycle") -> dict[str, Any]:
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
         det = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=1, max_steps=max_steps,
-                              deterministic=True)
+                              deterministic=True, motion=motion)
         smp = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=sampled, max_steps=max_steps,
-                              deterministic=False, seed=1) if sampled else None
+                              deterministic=False, seed=1, motion=motion) if sampled else None
         s = det["success_rate"] - det["collision_rate"]
         if smp is not None:
             s = (s + smp["success_rate"] - smp["collision_rate"]) / 2
@@ -80,7 +80,9 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     for p in paths:
         ck, model = load_policy(p)
         with torch.no_grad():
-            r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps)
+            # in the motion model the run trained with (files before session 6: the unicycle)
+            r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps,
+                                str(ck.get("motion", "unicycle")))
         row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
                "samples": ck["selected"]["samples"], **r}
         rows.append(row)

@@ -10,7 +10,12 @@ Shared with the bench (so that what is learned here is what is flown there):
   layout; the collision definition of eq. 9 (R_s = 0.5 m); the reward terms (task.reward).
 Kinematics: the unicycle of eq. 4 at the policy period, with the bench's measured response as
 first-order lags on the speed and the yaw rate (experiments/transfer_lag/lag.json:
-τ_v ≈ 0.69 s, τ_w ≈ 0.14 s) so the policy learns the vehicle it will fly.
+τ_v ≈ 0.69 s, τ_w ≈ 0.14 s) so the policy learns the vehicle it will fly. `motion="world_lag"`
+instead lags the world-frame velocity behind the body-frame setpoint [vx, 0] rotated by the yaw, as
+PX4's velocity loop does: in turns the course lags the heading and the vehicle slides outward
+(median 15° on the bench); over a 2 s open-loop horizon it predicts the bench's position to 0.04 m
+against the unicycle's 0.21 m (experiments/transfer_lag/turn.md). Runs before session 6 trained
+with the unicycle.
 
 Episode rules (ours; the paper is silent): per-UAV episodes end on arrival (‖p − g‖ < d_g) or
 on an eq. 9 collision, both terminal; an arrived UAV stays at its goal, as a static body seen by
@@ -34,6 +39,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
+from cacda_bench.errors import UserInputError
 from cacda_bench.model.geometry import FootprintSet, _point_polygon_distance
 from cacda_bench.model.scene import SceneSpec, load_scene
 from cacda_bench.sensors.lidar import policy_beam_angles
@@ -42,6 +48,7 @@ from cacda_bench.task.reward import RewardConfig, angular_term_c, collision_term
 
 UAV_HALF_SIZE = 0.235  # m, iris hull (assets/iris: collision box 0.47 x 0.47)
 ACTIVE, ARRIVED, COLLIDED = 0, 1, 2
+MOTIONS = ("unicycle", "world_lag")  # Sim2DConfig.motion
 PARK = 1.0e4  # m: where a collided UAV waits, out of everyone's sight, until its environment resets
 _LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
 
@@ -68,6 +75,11 @@ class Sim2DConfig:
     # bench; True (Long et al.): the collision ends the UAV's episode
     collision_terminal: bool = True
     comm: bool = True  # PPO-NC has none: the neighbour observation reads (0, 0)
+    # "unicycle" (Long et al.'s Stage robot): speed and yaw rate lag their commands, the UAV moves
+    # along its heading. "world_lag": a multicopter under PX4's velocity loop: [vx, 0] is a body-frame
+    # setpoint rotated into the world by the yaw, and the world-frame velocity lags it with tau_v, so
+    # the course lags the heading in turns (experiments/transfer_lag/turn.md: 5x closer to the bench)
+    motion: str = "unicycle"
     reward: RewardConfig = field(default_factory=RewardConfig)
 
 
@@ -168,8 +180,9 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
           lidar: np.ndarray, do_lidar: bool, angles: np.ndarray, max_range: float,
           kind: np.ndarray, circ: np.ndarray, verts: np.ndarray, start: np.ndarray,
           bound: np.ndarray, dt: float, a_v: float, a_w: float, rew_cfg: np.ndarray,
-          terms: np.ndarray, collision_terminal: bool) -> None:
-    """One policy step of every environment (in parallel over environments)."""
+          terms: np.ndarray, collision_terminal: bool, world_lag: bool, vxy: np.ndarray) -> None:
+    """One policy step of every environment (in parallel over environments). vel holds what the
+    observation reports, [forward speed, yaw rate]; vxy the world-frame velocity (world_lag)."""
     E, N = status.shape
     R_d, d_g, k_g, R_c, R_s, k_w, w_m, d_e = (rew_cfg[0], rew_cfg[1], rew_cfg[2], rew_cfg[3],
                                                rew_cfg[4], rew_cfg[5], rew_cfg[6], rew_cfg[7])
@@ -179,12 +192,21 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
             if status[e, i] != ACTIVE:
                 continue
             v_cmd, w_cmd = actions[e, i, 0], actions[e, i, 1]
-            vel[e, i, 0] += a_v * (v_cmd - vel[e, i, 0])
             vel[e, i, 1] += a_w * (w_cmd - vel[e, i, 1])
-            pos[e, i, 0] += vel[e, i, 0] * math.cos(yaw[e, i]) * dt
-            pos[e, i, 1] += vel[e, i, 0] * math.sin(yaw[e, i]) * dt
+            c, s = math.cos(yaw[e, i]), math.sin(yaw[e, i])
+            if world_lag:
+                vxy[e, i, 0] += a_v * (v_cmd * c - vxy[e, i, 0])
+                vxy[e, i, 1] += a_v * (v_cmd * s - vxy[e, i, 1])
+            else:
+                vel[e, i, 0] += a_v * (v_cmd - vel[e, i, 0])
+                vxy[e, i, 0] = vel[e, i, 0] * c
+                vxy[e, i, 1] = vel[e, i, 0] * s
+            pos[e, i, 0] += vxy[e, i, 0] * dt
+            pos[e, i, 1] += vxy[e, i, 1] * dt
             y = yaw[e, i] + vel[e, i, 1] * dt
             yaw[e, i] = math.atan2(math.sin(y), math.cos(y))
+            if world_lag:  # the bench's observation: the world velocity along the new heading
+                vel[e, i, 0] = math.cos(yaw[e, i]) * vxy[e, i, 0] + math.sin(yaw[e, i]) * vxy[e, i, 1]
         obst = np.empty(N)
         for i in range(N):
             best = math.inf
@@ -237,6 +259,8 @@ class Sim2D:
 
     def __init__(self, config: Sim2DConfig | None = None, scene: SceneSpec | None = None):
         self.config = cfg = config or Sim2DConfig()
+        if cfg.motion not in MOTIONS:
+            raise UserInputError(f"motion model {cfg.motion!r}: choose one of {', '.join(MOTIONS)}")
         self.scene = scene or load_scene(cfg.scene)
         if self.scene.dynamic_obstacles:
             raise ValueError(f"{self.scene.id}: the 2-D trainer does not simulate dynamic obstacles")
@@ -265,6 +289,7 @@ class Sim2D:
         self.pos = np.zeros((E, N, 2))
         self.yaw = np.zeros((E, N))
         self.vel = np.zeros((E, N, 2))
+        self.vxy = np.zeros((E, N, 2))
         self.status = np.zeros((E, N), dtype=np.int64)
         self.prev_dist = np.zeros((E, N))
         self.prev_dn = np.zeros((E, N))
@@ -280,6 +305,7 @@ class Sim2D:
         self.pos[e] = self.starts
         self.yaw[e] = self.start_yaw
         self.vel[e] = 0.0
+        self.vxy[e] = 0.0
         self.status[e] = ACTIVE
         self.t[e] = 0
         self.prev_dist[e] = np.hypot(*(self.starts - self.goals).T)
@@ -304,7 +330,8 @@ class Sim2D:
         _step(self.pos, self.yaw, self.vel, self.status, act, self.goals, self.prev_dist,
               self.prev_dn, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE, self.kind,
               self.circ, self.verts, self.start, self.bound, self.config.dt, self.a_v, self.a_w,
-              self.rew_cfg, self.terms, self.config.collision_terminal)
+              self.rew_cfg, self.terms, self.config.collision_terminal,
+              self.config.motion == "world_lag", self.vxy)
         self.collision_steps += int(np.sum(acted & (self.terms[:, :, 1] == self.rew_cfg[3])))
         self.t += 1
         self.episodes += int(np.sum(acted & (self.status != ACTIVE)))
@@ -343,10 +370,15 @@ class Sim2D:
 
     def state_dict(self) -> dict[str, np.ndarray | int]:
         return {k: getattr(self, k).copy() for k in
-                ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar")} | \
+                ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "t", "lidar")} | \
             {"episodes": self.episodes}
 
     def load_state_dict(self, d: dict) -> None:
         for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
             getattr(self, k)[...] = d[k]
+        if "vxy" in d:
+            self.vxy[...] = d["vxy"]
+        else:  # checkpoints of unicycle runs written before world_lag existed
+            self.vxy[..., 0] = self.vel[..., 0] * np.cos(self.yaw)
+            self.vxy[..., 1] = self.vel[..., 0] * np.sin(self.yaw)
         self.episodes = int(d["episodes"])

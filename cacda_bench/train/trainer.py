@@ -45,17 +45,18 @@ class StagePlan:
     lidar: bool
     comm: bool
     budget: int  # samples
+    motion: str = "unicycle"  # Sim2DConfig.motion (stages recorded before it existed: the unicycle)
 
 
-def plan(method: str, budget: int) -> list[StagePlan]:
+def plan(method: str, budget: int, motion: str = "unicycle") -> list[StagePlan]:
     if method == "cacda-crl":
         half = budget // 2
-        return [StagePlan("stage1", "stage1", False, True, half),
-                StagePlan("stage2", "stage2", True, True, budget - half)]
+        return [StagePlan("stage1", "stage1", False, True, half, motion),
+                StagePlan("stage2", "stage2", True, True, budget - half, motion)]
     if method == "cacda-drl":
-        return [StagePlan("stage2", "stage2", True, True, budget)]
+        return [StagePlan("stage2", "stage2", True, True, budget, motion)]
     if method == "ppo-nc":
-        return [StagePlan("stage2", "stage2", True, False, budget)]
+        return [StagePlan("stage2", "stage2", True, False, budget, motion)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
@@ -72,6 +73,9 @@ class TrainConfig:
     checkpoint_every_s: float = 300.0
     checkpoint_every_iter: int = 0  # > 0: also every that many iterations (tests)
     collision_terminal: bool = True  # see Sim2DConfig.collision_terminal
+    # see Sim2DConfig.motion: of every stage of a new run; resuming with another motion ends the
+    # current stage where it is and trains the rest of the budget in a new stage with this one
+    motion: str = "unicycle"
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -81,7 +85,7 @@ class TrainConfig:
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
-        d["stages"] = [dataclasses.asdict(s) for s in (stages or plan(self.method, self.budget))]
+        d["stages"] = [dataclasses.asdict(s) for s in (stages or plan(self.method, self.budget, self.motion))]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
         d["sim2d"] = {"tau_v": lag.tau_v, "tau_w": lag.tau_w, "dt": lag.dt}
@@ -107,7 +111,7 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, out: Path):
         self.cfg = cfg
         self.out = out
-        self.stages = plan(cfg.method, cfg.budget)
+        self.stages = plan(cfg.method, cfg.budget, cfg.motion)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -128,7 +132,8 @@ class Trainer:
     def _build_stage(self, fresh_model: bool) -> None:
         st = self.stages[self.stage_idx]
         sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs, max_steps=self.cfg.max_steps,
-                              lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal)
+                              lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
+                              motion=st.motion)
         self.sim = Sim2D(sim_cfg)
         self.collector = Collector(self.sim, self.gen)
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
@@ -140,7 +145,9 @@ class Trainer:
     def _next_stage(self) -> None:
         self._episode_count = self._episodes()
         partial = self.model
-        if self.best is not None:  # stage 1 peaks, then drifts: go on from its best evaluation
+        # stage 1 peaks, then drifts: the full network goes on from its best evaluation; a stage that
+        # changes only the motion model goes on from the current actor and critic
+        if self.best is not None and not partial.has_lidar:
             partial.actor.load_state_dict(self.best["actor"])
             if "critic" in self.best:
                 partial.critic.load_state_dict(self.best["critic"])
@@ -261,9 +268,10 @@ class Trainer:
         """Model selection on the stage's own training scene; keeps the best actor of the stage."""
         self.model.eval()
         det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=1,
-                              max_steps=self.cfg.max_steps, deterministic=True)
+                              max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion)
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
-                              max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration)
+                              max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration,
+                              motion=st.motion)
         self.model.train()
         score = (det["success_rate"] - det["collision_rate"]
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
@@ -294,7 +302,8 @@ class Trainer:
                         else {"iteration": self.iteration, "samples": self.samples, "score": None})
         self._atomic_save({"method": self.cfg.method, "stage": st.name,
                            "network": self.model.describe(), "comm": st.comm,
-                           "actor": actor, "samples": self.samples, "iteration": self.iteration,
+                           "motion": st.motion, "actor": actor, "samples": self.samples,
+                           "iteration": self.iteration,
                            "selected": selected, "stage_budget": st.budget,
                            "stage_samples": self.stage_samples,
                            "finished": self.stage_samples >= st.budget}, name)
@@ -361,10 +370,22 @@ class Trainer:
                                  f"{old_budget}; a resume may only extend a run")
         # the recorded stages stand; a larger budget extends the last stage only
         self.stages = [StagePlan(**s) for s in ck["config"]["stages"]]
-        extra = self.cfg.budget - old_budget
-        if extra:
+        stage_idx, stage_samples = int(ck["stage_idx"]), int(ck["stage_samples"])
+        if self.cfg.motion != self.stages[-1].motion:
+            # the current stage ends where it is; the rest of the budget is a new stage in this motion
+            if stage_idx != len(self.stages) - 1 or self.cfg.budget <= int(ck["samples"]):
+                raise UserInputError(
+                    f"{path}: --motion {self.cfg.motion} differs from the run's {self.stages[-1].motion}; "
+                    "a run changes its motion model only in its last stage and for a --budget above "
+                    f"the {int(ck['samples'])} samples it has")
             last = self.stages[-1]
-            self.stages[-1] = dataclasses.replace(last, budget=last.budget + extra)
+            self.stages[-1] = dataclasses.replace(last, budget=stage_samples)
+            self.stages.append(dataclasses.replace(last, name=f"{last.name}_{self.cfg.motion}",
+                                                   budget=self.cfg.budget - int(ck["samples"]),
+                                                   motion=self.cfg.motion))
+        elif self.cfg.budget > old_budget:
+            last = self.stages[-1]
+            self.stages[-1] = dataclasses.replace(last, budget=last.budget + self.cfg.budget - old_budget)
         self.stage_idx = int(ck["stage_idx"])
         if ck["network"]["lidar"] != self.stages[self.stage_idx].lidar:
             raise UserInputError(f"{path}: network {ck['network']} does not match stage "
@@ -394,10 +415,12 @@ class Trainer:
 
 @torch.no_grad()
 def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, n_envs: int = 2,
-                    max_steps: int = 1000, deterministic: bool = True, seed: int = 0) -> dict[str, float]:
+                    max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
+                    motion: str = "unicycle") -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
     (`deterministic`) or sampling as in training. Rates are per UAV episode."""
-    sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm))
+    sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
+                            motion=motion))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         obs = sim.observation()
