@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
 def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
     from cacda_bench.eval.report import load_check
     from cacda_bench.model.scene import load_scene
-    from cacda_bench.policies.learned import LearnedPolicy
+    from cacda_bench.policies.learned import LearnedPolicy, policy_files
 
     if args.trials <= 0:
         raise UserInputError(f"--trials must be >= 1, got {args.trials}")
@@ -70,13 +70,7 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         if m not in ALL_METHODS:
             raise UserInputError(f"unknown method {m!r}; choose from {', '.join(ALL_METHODS)}")
     scene = load_scene(args.scene)
-    args.policy_paths = {}
-    for item in args.policy:
-        m, sep, f = item.partition("=")
-        if not sep or not f or m not in ALL_METHODS or m == "nh-orca":
-            raise UserInputError(f"--policy {item}: expected METHOD=FILE with METHOD one of "
-                                 f"{', '.join(x for x in ALL_METHODS if x != 'nh-orca')}")
-        args.policy_paths[m] = f
+    args.policy_paths = {m: str(f) for m, f in policy_files(args.policy).items()}
     # forked workers must not inherit an OpenMP pool (they hang in it): torch on one thread
     import torch
 

@@ -19,6 +19,19 @@ POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
 
 
+def policy_files(items: list[str]) -> dict[str, Path]:
+    """`--policy METHOD=FILE` arguments as {method: file}, refused (UserInputError naming the
+    argument) when malformed or not of a learned method."""
+    out: dict[str, Path] = {}
+    for item in items:
+        m, sep, f = item.partition("=")
+        if not sep or not f or m not in METHODS:
+            raise UserInputError(f"--policy {item}: expected METHOD=FILE with METHOD one of "
+                                 f"{', '.join(METHODS)}")
+        out[m] = Path(f)
+    return out
+
+
 def default_checkpoint(method: str) -> Path:
     """The run's post-hoc selection (`python -m cacda_bench.train.select`) where there is one,
     else the trainer's in-loop selection."""

@@ -35,7 +35,7 @@ import numpy as np
 import torch
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.learned import METHODS, LearnedPolicy
+from cacda_bench.policies.learned import METHODS, LearnedPolicy, policy_files
 from cacda_bench.sim.bench import Bench
 from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, MOTIONS, Sim2D, Sim2DConfig
 
@@ -138,12 +138,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="m, std of the start perturbation of the other trainer episodes")
     ap.add_argument("--policy", nargs="*", default=[], metavar="METHOD=FILE")
     args = ap.parse_args(argv)
-    files: dict[str, Path] = {}
-    for item in args.policy:
-        m, sep, f = item.partition("=")
-        if not sep or m not in METHODS:
-            ap.error(f"--policy {item!r}: expected METHOD=FILE with METHOD one of {', '.join(METHODS)}")
-        files[m] = Path(f)
+    try:
+        files = policy_files(args.policy)
+    except UserInputError as exc:
+        ap.error(str(exc))
     torch.set_num_threads(1)
     res: dict[str, dict] = {}
     for m in METHODS:

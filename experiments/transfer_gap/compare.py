@@ -48,7 +48,7 @@ def bench_rates(method: str, scene: str, trials: int) -> dict[str, float]:
     return {"arrived_clean": clean / total, "collided": collided / total, "uav_trials": total}
 
 
-def trainer_rates(policy: LearnedPolicy, scene: str) -> dict[str, float]:
+def trainer_rates(policy: LearnedPolicy, scene: str) -> dict[str, float | None]:
     r = evaluate_policy(policy.model, scene, lidar=True, comm=policy.comm, n_envs=1, deterministic=True)
     return {"arrived_clean": r["success_rate"], "collided": r["collision_rate"], "uav_trials": None}
 
