@@ -4,6 +4,7 @@ trainer checkpoint, fed eq. 5's observation at the policy period, its mean actio
 
 from __future__ import annotations
 
+import argparse
 import hashlib
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,29 @@ def policy_files(items: list[str]) -> dict[str, Path]:
             raise UserInputError(f"--policy {item}: expected METHOD=FILE with METHOD one of "
                                  f"{', '.join(METHODS)}")
         out[m] = Path(f)
+    return out
+
+
+def policy_arg(item: str) -> tuple[str, Path]:
+    """An argparse `type` for one `--policy METHOD=FILE` (refused as policy_files refuses it)."""
+    try:
+        ((m, f),) = policy_files([item]).items()
+    except UserInputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return m, f
+
+
+def shipped_policies(methods: tuple[str, ...] | list[str], files: dict[str, Path] | None = None,
+                     log: Any = None) -> dict[str, LearnedPolicy]:
+    """The policies of `methods` that load (from `files`, else each method's shipped file); each
+    refused one is reported through `log` with its reason and left out."""
+    out: dict[str, LearnedPolicy] = {}
+    for m in methods:
+        try:
+            out[m] = LearnedPolicy(m, (files or {}).get(m))
+        except UserInputError as exc:
+            if log is not None:
+                log(f"skipped {m}: {exc}")
     return out
 
 

@@ -34,8 +34,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cacda_bench.errors import UserInputError
-from cacda_bench.policies.learned import METHODS, LearnedPolicy, policy_files
+from cacda_bench.policies.learned import METHODS, LearnedPolicy, policy_arg, shipped_policies
 from cacda_bench.sim.bench import Bench
 from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, MOTIONS, Sim2D, Sim2DConfig
 
@@ -136,20 +135,12 @@ def main(argv: list[str] | None = None) -> int:
                     help="trainer episodes per setting (the first unperturbed)")
     ap.add_argument("--jitter", type=float, default=0.1,
                     help="m, std of the start perturbation of the other trainer episodes")
-    ap.add_argument("--policy", nargs="*", default=[], metavar="METHOD=FILE")
+    ap.add_argument("--policy", nargs="*", default=[], type=policy_arg, metavar="METHOD=FILE")
     args = ap.parse_args(argv)
-    try:
-        files = policy_files(args.policy)
-    except UserInputError as exc:
-        ap.error(str(exc))
+    files: dict[str, Path] = dict(args.policy)
     torch.set_num_threads(1)
     res: dict[str, dict] = {}
-    for m in METHODS:
-        try:
-            pol = LearnedPolicy(m, files.get(m))
-        except UserInputError as exc:
-            print(f"skipped {m}: {exc}", file=sys.stderr)
-            continue
+    for m, pol in shipped_policies(METHODS, files, log=lambda msg: print(msg, file=sys.stderr)).items():
         trials = [bench_trial(m, files.get(m), args.scene, s) for s in range(args.trials)]
         uavs = [u for t in trials for u in t["uavs"]]
         n = len(uavs)

@@ -21,8 +21,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cacda_bench.errors import UserInputError
-from cacda_bench.policies.learned import METHODS, LearnedPolicy
+from cacda_bench.policies.learned import METHODS, LearnedPolicy, shipped_policies
 from cacda_bench.sim.bench import Bench
 from cacda_bench.train.trainer import evaluate_policy
 
@@ -60,12 +59,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     res: dict[str, dict] = {}
-    for m in METHODS:
-        try:
-            pol = LearnedPolicy(m)
-        except UserInputError as exc:
-            print(f"skipped {m}: {exc}", file=sys.stderr)
-            continue
+    for m, pol in shipped_policies(METHODS, None, log=lambda msg: print(msg, file=sys.stderr)).items():
         res[m] = {"policy": pol.info}
         for s in args.scenes:
             res[m][s] = {"trainer": trainer_rates(pol, s), "bench": bench_rates(m, s, args.trials)}

@@ -30,9 +30,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cacda_bench.errors import UserInputError
 from cacda_bench.model.builder import uav_prefix
-from cacda_bench.policies.learned import METHODS, LearnedPolicy, policy_files
+from cacda_bench.policies.learned import METHODS, LearnedPolicy, policy_arg, shipped_policies
 from cacda_bench.sim.bench import Bench
 from cacda_bench.task.observation import LIDAR_RANGE
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig, _squares, cast
@@ -123,21 +122,13 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", type=int, default=1)
     ap.add_argument("--scene", default="stage2")
-    ap.add_argument("--policy", nargs="*", default=[], metavar="METHOD=FILE")
+    ap.add_argument("--policy", nargs="*", default=[], type=policy_arg, metavar="METHOD=FILE")
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     args = ap.parse_args(argv)
-    try:
-        files = policy_files(args.policy)
-    except UserInputError as exc:
-        ap.error(str(exc))
+    files: dict[str, Path] = dict(args.policy)
     torch.set_num_threads(1)
     res: dict[str, dict] = {}
-    for m in args.methods:
-        try:
-            pol = LearnedPolicy(m, files.get(m))
-        except UserInputError as exc:
-            print(f"skipped {m}: {exc}", file=sys.stderr)
-            continue
+    for m, pol in shipped_policies(args.methods, files, log=lambda msg: print(msg, file=sys.stderr)).items():
         rows: dict[str, list[float]] = {}
         for s in range(args.trials):
             for k, v in fly(m, files.get(m), args.scene, s).items():
