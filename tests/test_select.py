@@ -93,3 +93,31 @@ def test_the_eval_flies_the_selection_and_a_resumed_run_drops_it(run: Path, tmp_
     t.run(max_iterations=1)
     assert not (tmp_path / "cacda-crl" / SELECTED).exists()
     assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl" / "policy.pt"
+
+
+def test_every_candidate_flies_in_the_last_stages_models_and_each_stage_gets_its_top(tmp_path: Path) -> None:
+    from cacda_bench.policies.learned import load_policy
+    from cacda_bench.train.trainer import evaluate_policy
+
+    out = tmp_path / "drl"
+    cfg = TrainConfig(method="cacda-drl", budget=1600, n_envs=2, checkpoint_every_iter=1, eval_every=1,
+                      max_steps=40, snapshots=True, ppo=PPOConfig(t_max=400, epochs_pi=2, epochs_v=2))
+    Trainer(cfg, out).run()
+    ring = TrainConfig(**{**cfg.__dict__, "budget": 3200, "motion": "world_lag", "visibility": "ring"})
+    t = Trainer(ring, out)
+    t.load(out / "checkpoint.pt")
+    t.run()
+    rows = [json.loads(r) for r in (out / "metrics.jsonl").read_text().splitlines()]
+    assert {r["stage"] for r in rows} == {"stage2", "stage2_world_lag_ring"}
+    r = select(out, ("stage2",), sampled=0, top=1, max_steps=40, log=lambda s: None)
+    assert (r["motion"], r["visibility"]) == ("world_lag", "ring")
+    snaps = [c for c in r["candidates"] if c["file"] != "policy.pt"]
+    stage_of = {x["iteration"]: x["stage"] for x in rows}
+    assert sorted(stage_of[c["iteration"]] for c in snaps) == ["stage2", "stage2_world_lag_ring"]
+    first = next(c for c in snaps if stage_of[c["iteration"]] == "stage2")
+    _, model = load_policy(out / first["file"])
+    with torch.no_grad():
+        again = evaluate_policy(model, "stage2", lidar=True, comm=True, n_envs=1, max_steps=40,
+                                deterministic=True, motion="world_lag", visibility="ring")
+    assert first["stage2"]["mean_action"] == again  # the unicycle stage's actor, flown in the ring model
+    assert read_checkpoint(out / SELECTED)["selected"]["visibility"] == "ring"

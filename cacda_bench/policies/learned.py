@@ -108,7 +108,8 @@ class LearnedPolicy:
             "samples": self.samples, "iteration": ck.get("iteration"), "selected": ck.get("selected"),
             "finished": ck.get("finished"), "stage_budget": ck.get("stage_budget"),
             "stage_samples": ck.get("stage_samples"), "comm": self.comm,
-            "stage": ck.get("stage"), "motion": ck.get("motion", "unicycle")}
+            "stage": ck.get("stage"), "motion": ck.get("motion", "unicycle"),
+            "visibility": ck.get("visibility", "full")}
 
     @torch.no_grad()
     def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:

@@ -41,6 +41,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--motion", choices=("unicycle", "world_lag"), default="unicycle",
                     help="the 2-D motion model (train/sim2d.py): unicycle (Long et al.'s, the default) or "
                          "world_lag (the world-frame velocity lags the body setpoint, as PX4's loop does)")
+    ap.add_argument("--visibility", choices=("full", "ring"), default="full",
+                    help="how the LiDAR sees other UAVs (train/sim2d.py): full (tall squares, the default) "
+                         "or ring (only where the tilted ring plane cuts their hull at their noisy altitude, "
+                         "as on the bench)")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -73,6 +77,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       checkpoint_every_iter=args.checkpoint_every_iter, backend=args.backend,
                       ray_workers=args.ray_workers, ray_address=args.address,
                       collision_terminal=not args.collisions_continue, motion=args.motion,
+                      visibility=args.visibility,
                       eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (

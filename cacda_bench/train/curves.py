@@ -19,7 +19,8 @@ def moving_average(x: np.ndarray, k: int) -> np.ndarray:
 
 
 def plot_runs(runs: dict[str, Path], out: Path, window: int = 10) -> None:
-    """One line per run and stage: mean episode return (moving average) against episodes."""
+    """One line per run and stage: mean episode return (moving average) against episodes. Stage 1
+    dash-dotted, stage 2 solid, later stages (another 2-D model, train/trainer.py) dotted."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -28,7 +29,9 @@ def plot_runs(runs: dict[str, Path], out: Path, window: int = 10) -> None:
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, path in runs.items():
         rows = load_metrics(path)
-        for stage, style in (("stage1", "-."), ("stage2", "-")):
+        stages = list(dict.fromkeys(x["stage"] for x in rows))  # in the order trained
+        for stage in stages:
+            style = "-." if stage == "stage1" else "-" if stage == "stage2" else ":"
             r = [x for x in rows if x["stage"] == stage and np.isfinite(x["episode_return_mean"])]
             if not r:
                 continue

@@ -206,6 +206,7 @@ def start_workers(cfg: Any, sim_cfg: Sim2DConfig) -> list[Any]:
     actor = ray.remote(_RemoteCollector)
     per = max(1, cfg.n_envs // cfg.ray_workers)
     return [
-        actor.remote(dataclasses.replace(sim_cfg, n_envs=per), cfg.seed * 1000 + w + 1, 1)
+        actor.remote(dataclasses.replace(sim_cfg, n_envs=per, seed=cfg.seed * 1000 + w + 1),
+                     cfg.seed * 1000 + w + 1, 1)
         for w in range(cfg.ray_workers)
     ]

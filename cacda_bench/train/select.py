@@ -5,10 +5,13 @@ The trainer keeps every evaluated stage-2 actor in `RUN/snapshots/` (`--snapshot
 each of them, and the in-loop selected `policy.pt`, in the 2-D simulator on the given training
 scenes (default both of Table 3's: stage 1's open crossing and stage 2's obstacle field, for every
 method alike), one mean-action episode and `--sampled` sampled-action episodes per UAV and scene
-(the `--top` snapshots by the in-loop score only, as each costs ~20 s of a core),
-and writes `RUN/selected.pt` (the best by arrivals minus collisions, summed over the scenes; the
-mean action and the sampled ones weigh equally; later wins ties) with `RUN/selection.json` (every
-candidate's rates). The bench's evaluation scenes 1-3 are never flown here.
+(the `--top` snapshots of each stage by the in-loop score only, as each costs ~20 s of a core;
+in-loop scores of stages in different 2-D models do not compare), and writes `RUN/selected.pt`
+(the best by arrivals minus collisions, summed over the scenes; the mean action and the sampled
+ones weigh equally; later wins ties) with `RUN/selection.json` (every candidate's rates). Every
+candidate flies in the motion and visibility models of the run's last stage (train/sim2d.py), the
+most bench-like it trained in, so that actors of earlier stages (e.g. the unicycle's) compete on
+the same terms. The bench's evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
         [--scenes stage1 stage2]
@@ -35,31 +38,39 @@ TRAINING_SCENES = ("stage1", "stage2")
 
 
 def candidates(run: Path, top: int = 0) -> list[Path]:
-    """The run's snapshots (the `top` best by the trainer's in-loop score when `top` > 0), oldest
-    first, and its in-loop selected policy."""
+    """The run's snapshots (when `top` > 0, the `top` best of each stage by the trainer's in-loop
+    score), oldest first, and its in-loop selected policy."""
     snaps = sorted((run / "snapshots").glob("iter*.pt"))
     if top > 0 and len(snaps) > top:
-        scores = {}
+        scores: dict[int, tuple[str, float]] = {}
         metrics = run / "metrics.jsonl"
         if metrics.is_file():
             for line in metrics.read_text().splitlines():
                 r = json.loads(line)
                 if "eval_score" in r:
-                    scores[int(r["iteration"])] = float(r["eval_score"])
-        ranked = sorted(snaps, key=lambda p: (scores.get(int(p.stem[4:]), -1e9), p.stem), reverse=True)
-        snaps = sorted(ranked[:top])
+                    scores[int(r["iteration"])] = (str(r.get("stage")), float(r["eval_score"]))
+        by_stage: dict[str, list[Path]] = {}
+        for p in snaps:
+            by_stage.setdefault(scores.get(int(p.stem[4:]), ("?", 0.0))[0], []).append(p)
+        kept: list[Path] = []
+        for group in by_stage.values():
+            ranked = sorted(group, key=lambda p: (scores.get(int(p.stem[4:]), ("?", -1e9))[1], p.stem),
+                            reverse=True)
+            kept += ranked[:top]
+        snaps = sorted(kept)
     policy = run / "policy.pt"
     return snaps + ([policy] if policy.is_file() else [])
 
 
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
-                    max_steps: int, motion: str = "unicycle") -> dict[str, Any]:
+                    max_steps: int, motion: str = "unicycle", visibility: str = "full") -> dict[str, Any]:
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
         det = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=1, max_steps=max_steps,
-                              deterministic=True, motion=motion)
+                              deterministic=True, motion=motion, visibility=visibility)
         smp = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=sampled, max_steps=max_steps,
-                              deterministic=False, seed=1, motion=motion) if sampled else None
+                              deterministic=False, seed=1, motion=motion, visibility=visibility) \
+            if sampled else None
         s = det["success_rate"] - det["collision_rate"]
         if smp is not None:
             s = (s + smp["success_rate"] - smp["collision_rate"]) / 2
@@ -76,13 +87,16 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     paths = candidates(run, top)
     if not paths:
         raise UserInputError(f"{run}: no snapshots and no policy.pt to select from")
+    # the models of the run's last stage (files before session 6: unicycle, before 7: full)
+    last = read_checkpoint(paths[-1] if paths[-1].name == "policy.pt" else max(paths))
+    motion, visibility = str(last.get("motion", "unicycle")), str(last.get("visibility", "full"))
+    log(f"every candidate flies in the 2-D models {motion}/{visibility}")
     rows, best = [], None
     for p in paths:
         ck, model = load_policy(p)
         with torch.no_grad():
-            # in the motion model the run trained with (files before session 6: the unicycle)
-            r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps,
-                                str(ck.get("motion", "unicycle")))
+            r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
+                                visibility)
         row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
                "samples": ck["selected"]["samples"], **r}
         rows.append(row)
@@ -95,9 +109,10 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     # the run's state as policy.pt records it (how far it got), with the chosen actor
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
-    how = {"by": "train.select", "scenes": list(scenes)}
+    how = {"by": "train.select", "scenes": list(scenes), "motion": motion, "visibility": visibility}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
     result = {"scenes": list(scenes), "sampled_envs": sampled, "top": top, "max_steps": max_steps,
+              "motion": motion, "visibility": visibility,
               "selected": best[0]["file"], "selected_iteration": best[0]["iteration"],
               "candidates": rows}
     (run / SELECTION).write_text(json.dumps(result, indent=1) + "\n")
@@ -111,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenes", nargs="+", default=list(TRAINING_SCENES))
     ap.add_argument("--sampled", type=int, default=2, help="sampled-action environments per scene")
     ap.add_argument("--top", type=int, default=8,
-                    help="fly only the snapshots with the best in-loop scores (0: all)")
+                    help="fly only each stage's snapshots with the best in-loop scores (0: all)")
     ap.add_argument("--max-steps", type=int, default=1000)
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)

@@ -17,6 +17,18 @@ PX4's velocity loop does: in turns the course lags the heading and the vehicle s
 against the unicycle's 0.21 m (experiments/transfer_lag/turn.md). Runs before session 6 trained
 with the unicycle.
 
+Perception of other UAVs: `visibility="full"` (runs before session 7) draws every other UAV as an
+infinitely tall square, seen whenever a beam crosses it. On the bench the ring is a plane through
+the LiDAR mount, tilted with the body, and it hits another UAV only where the plane cuts that UAV's
+hull (±0.055 m about its centre): in flight it misses 36-38 % of the trainer's UAV returns
+(experiments/transfer_gap/lidar_in_flight.md). `visibility="ring"` models that from the bench's
+own statistics (experiments/transfer_lag/visibility.json, `visibility.py`): each UAV's altitude
+error follows the AR(2) process fitted to the height PID's response to §4.1's noise (2.4 cm std,
+correlated over ~1 s), each ring is tilted by n = (alpha a + beta v) / g from the UAV's 2-D
+acceleration and velocity (fit R² 0.98; plus the residual as white noise), and a beam's hit on
+another UAV at range t in direction u counts only if the ring's height there, z_i + h_ring - t n·u,
+lies within that UAV's hull, |... - z_j| <= h_hull. Obstacles are tall: unaffected.
+
 Episode rules (ours; the paper is silent): per-UAV episodes end on arrival (‖p − g‖ < d_g) or
 on an eq. 9 collision, both terminal; an arrived UAV stays at its goal, as a static body seen by
 the others' LiDAR and communication (as an arrived UAV hovers at its goal on the bench); a collided
@@ -49,8 +61,11 @@ from cacda_bench.task.reward import RewardConfig, angular_term_c, collision_term
 UAV_HALF_SIZE = 0.235  # m, iris hull (assets/iris: collision box 0.47 x 0.47)
 ACTIVE, ARRIVED, COLLIDED = 0, 1, 2
 MOTIONS = ("unicycle", "world_lag")  # Sim2DConfig.motion
+VISIBILITIES = ("full", "ring")  # Sim2DConfig.visibility
+G = 9.80665
 PARK = 1.0e4  # m: where a collided UAV waits, out of everyone's sight, until its environment resets
 _LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
+_RING_FILE = _LAG_FILE.with_name("visibility.json")
 
 
 def _measured_lags() -> tuple[float, float]:
@@ -60,6 +75,38 @@ def _measured_lags() -> tuple[float, float]:
         return float(d["forward_speed"]["tau_63_s"]), float(d["yaw_rate"]["tau_63_s"])
     except (OSError, KeyError, ValueError):
         return 0.688, 0.144
+
+
+@dataclass(frozen=True)
+class RingModel:
+    """What decides whether a planar ring sees another UAV (experiments/transfer_lag/visibility.json;
+    the defaults are the values it gave for the iris)."""
+
+    ring_height: float = 0.03  # m, LiDAR mount above the UAV's centre
+    hull_half_height: float = 0.055  # m
+    phi1: float = 1.5625  # AR(2) of the altitude error at the policy period
+    phi2: float = -0.6109
+    innovation_std: float = 0.00448  # m
+    alpha: float = 0.993  # tilt slope per unit acceleration / g
+    beta: float = 0.347  # tilt slope per unit velocity / g (drag)
+    tilt_noise: float = 0.00445  # rad, residual of the fit, per axis
+
+    @staticmethod
+    def measured() -> RingModel:
+        try:
+            d = json.loads(_RING_FILE.read_text())
+            return RingModel(d["ring_height_above_centre_m"], d["hull_half_height_m"],
+                             d["altitude"]["ar2"]["phi1"], d["altitude"]["ar2"]["phi2"],
+                             d["altitude"]["ar2"]["innovation_std_m"], d["tilt"]["alpha_accel"],
+                             d["tilt"]["beta_velocity"], d["tilt"]["residual_std"])
+        except (OSError, KeyError, ValueError):
+            return RingModel()
+
+    def stationary(self) -> tuple[float, float]:
+        """The AR(2)'s stationary std and lag-1 autocorrelation."""
+        r1 = self.phi1 / (1.0 - self.phi2)
+        var = self.innovation_std ** 2 / (1.0 - self.phi1 * r1 - self.phi2 * (self.phi1 * r1 + self.phi2))
+        return math.sqrt(var), r1
 
 
 @dataclass(frozen=True)
@@ -80,6 +127,11 @@ class Sim2DConfig:
     # setpoint rotated into the world by the yaw, and the world-frame velocity lags it with tau_v, so
     # the course lags the heading in turns (experiments/transfer_lag/turn.md: 5x closer to the bench)
     motion: str = "unicycle"
+    # "full": other UAVs are tall squares, always seen; "ring": seen only where the tilted ring plane
+    # cuts their hull at their (noisy) altitude (module docstring)
+    visibility: str = "full"
+    ring: RingModel = field(default_factory=RingModel.measured)
+    seed: int = 0  # of the altitude and tilt noise (visibility="ring")
     reward: RewardConfig = field(default_factory=RewardConfig)
 
 
@@ -117,10 +169,14 @@ def _ray_segment(ox: float, oy: float, dx: float, dy: float, ax: float, ay: floa
 @njit(cache=True)
 def cast(ox: float, oy: float, yaw: float, angles: np.ndarray, max_range: float,
          kind: np.ndarray, circ: np.ndarray, verts: np.ndarray, start: np.ndarray,
-         bound: np.ndarray, squares: np.ndarray, skip: int, out: np.ndarray) -> None:
+         bound: np.ndarray, squares: np.ndarray, skip: int, out: np.ndarray,
+         zs: np.ndarray | None = None, z0: float = 0.0, sx: float = 0.0, sy: float = 0.0,
+         half_h: float = math.inf) -> None:
     """Distances along `angles` (rad, body frame) from (ox, oy) with heading yaw; max_range on a
     miss. Static footprints (FootprintSet arrays, bounding circles `bound` (F, 3)) and squares
-    (K, 4, 2) of the other UAVs (index `skip` is the caster itself). Range culling first."""
+    (K, 4, 2) of the other UAVs (index `skip` is the caster itself). Range culling first.
+    With `zs` (K,) the other UAVs' altitudes, a square's hit at range t counts only where the ring's
+    height, z0 - t (sx, sy)·u, is within half_h of its UAV's altitude (u the beam's direction)."""
     nf = kind.shape[0]
     cand = np.empty(nf, dtype=np.int64)
     nc = 0
@@ -155,12 +211,16 @@ def cast(ox: float, oy: float, yaw: float, angles: np.ndarray, max_range: float,
                     t = min(t, _ray_segment(ox, oy, dx, dy, verts[i0, 0], verts[i0, 1],
                                             verts[i1, 0], verts[i1, 1]))
             best = min(best, t)
+        slope = sx * dx + sy * dy
         for q in range(ns):
             j = sq[q]
+            t = math.inf
             for e in range(4):
                 e1 = (e + 1) % 4
-                best = min(best, _ray_segment(ox, oy, dx, dy, squares[j, e, 0], squares[j, e, 1],
-                                              squares[j, e1, 0], squares[j, e1, 1]))
+                t = min(t, _ray_segment(ox, oy, dx, dy, squares[j, e, 0], squares[j, e, 1],
+                                        squares[j, e1, 0], squares[j, e1, 1]))
+            if t < best and (zs is None or abs(z0 - t * slope - zs[j]) <= half_h):
+                best = t
         out[b] = best
 
 
@@ -180,9 +240,13 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
           lidar: np.ndarray, do_lidar: bool, angles: np.ndarray, max_range: float,
           kind: np.ndarray, circ: np.ndarray, verts: np.ndarray, start: np.ndarray,
           bound: np.ndarray, dt: float, a_v: float, a_w: float, rew_cfg: np.ndarray,
-          terms: np.ndarray, collision_terminal: bool, world_lag: bool, vxy: np.ndarray) -> None:
+          terms: np.ndarray, collision_terminal: bool, world_lag: bool, vxy: np.ndarray,
+          ring: bool, alt: np.ndarray, slope: np.ndarray, ring_cfg: np.ndarray) -> None:
     """One policy step of every environment (in parallel over environments). vel holds what the
-    observation reports, [forward speed, yaw rate]; vxy the world-frame velocity (world_lag)."""
+    observation reports, [forward speed, yaw rate]; vxy the world-frame velocity. With `ring`,
+    scans see other UAVs through the tilted ring plane: altitudes alt (E, N), slope (E, N, 2) the
+    tilt's white residual on entry and the ring's whole slope on return, ring_cfg [ring height,
+    hull half height, alpha / g, beta / g]."""
     E, N = status.shape
     R_d, d_g, k_g, R_c, R_s, k_w, w_m, d_e = (rew_cfg[0], rew_cfg[1], rew_cfg[2], rew_cfg[3],
                                                rew_cfg[4], rew_cfg[5], rew_cfg[6], rew_cfg[7])
@@ -192,6 +256,7 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
             if status[e, i] != ACTIVE:
                 continue
             v_cmd, w_cmd = actions[e, i, 0], actions[e, i, 1]
+            vx0, vy0 = vxy[e, i, 0], vxy[e, i, 1]
             vel[e, i, 1] += a_w * (w_cmd - vel[e, i, 1])
             c, s = math.cos(yaw[e, i]), math.sin(yaw[e, i])
             if world_lag:
@@ -207,6 +272,10 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
             yaw[e, i] = math.atan2(math.sin(y), math.cos(y))
             if world_lag:  # the bench's observation: the world velocity along the new heading
                 vel[e, i, 0] = math.cos(yaw[e, i]) * vxy[e, i, 0] + math.sin(yaw[e, i]) * vxy[e, i, 1]
+            if ring:  # the ring's slope: tilted by the acceleration and the drag (visibility.json)
+                ax, ay = (vxy[e, i, 0] - vx0) / dt, (vxy[e, i, 1] - vy0) / dt
+                slope[e, i, 0] += ring_cfg[2] * ax + ring_cfg[3] * vxy[e, i, 0]
+                slope[e, i, 1] += ring_cfg[2] * ay + ring_cfg[3] * vxy[e, i, 1]
         obst = np.empty(N)
         for i in range(N):
             best = math.inf
@@ -248,8 +317,13 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
                 for f in range(lidar.shape[2] - 1):
                     lidar[e, i, f, :] = lidar[e, i, f + 1, :]
                 buf = np.empty(angles.shape[0])
-                cast(pos[e, i, 0], pos[e, i, 1], yaw[e, i], angles, max_range, kind, circ, verts,
-                     start, bound, sq, i, buf)
+                if ring:
+                    cast(pos[e, i, 0], pos[e, i, 1], yaw[e, i], angles, max_range, kind, circ, verts,
+                         start, bound, sq, i, buf, alt[e], alt[e, i] + ring_cfg[0], slope[e, i, 0],
+                         slope[e, i, 1], ring_cfg[1])
+                else:
+                    cast(pos[e, i, 0], pos[e, i, 1], yaw[e, i], angles, max_range, kind, circ, verts,
+                         start, bound, sq, i, buf)
                 for b in range(angles.shape[0]):
                     lidar[e, i, lidar.shape[2] - 1, b] = buf[b]
 
@@ -261,6 +335,9 @@ class Sim2D:
         self.config = cfg = config or Sim2DConfig()
         if cfg.motion not in MOTIONS:
             raise UserInputError(f"motion model {cfg.motion!r}: choose one of {', '.join(MOTIONS)}")
+        if cfg.visibility not in VISIBILITIES:
+            raise UserInputError(f"visibility model {cfg.visibility!r}: choose one of "
+                                 f"{', '.join(VISIBILITIES)}")
         self.scene = scene or load_scene(cfg.scene)
         if self.scene.dynamic_obstacles:
             raise ValueError(f"{self.scene.id}: the 2-D trainer does not simulate dynamic obstacles")
@@ -285,7 +362,13 @@ class Sim2D:
         self.rew_cfg = np.array([r.R_d, r.d_g, r.k_g, r.R_c, r.R_s, r.k_w, r.w_m, r.d_e])
         self.a_v = 1.0 - math.exp(-cfg.dt / cfg.tau_v)
         self.a_w = 1.0 - math.exp(-cfg.dt / cfg.tau_w)
+        rm = cfg.ring
+        self.ring_cfg = np.array([rm.ring_height, rm.hull_half_height, rm.alpha / G, rm.beta / G])
+        self.rng = np.random.default_rng(cfg.seed)
         E, N = self.E, self.N
+        self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
+        self.alt_prev = np.zeros((E, N))
+        self.slope = np.zeros((E, N, 2))  # each ring's tilt as the slope of its plane
         self.pos = np.zeros((E, N, 2))
         self.yaw = np.zeros((E, N))
         self.vel = np.zeros((E, N, 2))
@@ -313,13 +396,24 @@ class Sim2D:
                      self.starts[:, None, 1] - self.starts[None, :, 1])
         np.fill_diagonal(d, np.inf)
         self.prev_dn[e] = d.min(axis=1)
+        ring = self.config.visibility == "ring"
+        if ring:  # hovering at the start: level rings, altitudes from the AR(2)'s stationary law
+            std, r1 = self.config.ring.stationary()
+            self.alt[e] = self.rng.normal(0.0, std, self.N)
+            self.alt_prev[e] = r1 * self.alt[e] + self.rng.normal(0.0, std * math.sqrt(1 - r1 * r1), self.N)
+            self.slope[e] = 0.0
         if self.config.lidar:
             sq = np.empty((self.N, 4, 2))
             _squares(self.pos[e], self.yaw[e], sq)
             buf = np.empty(len(self.angles))
             for i in range(self.N):
-                cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
-                     self.kind, self.circ, self.verts, self.start, self.bound, sq, i, buf)
+                if ring:
+                    cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
+                         self.kind, self.circ, self.verts, self.start, self.bound, sq, i, buf, self.alt[e],
+                         self.alt[e, i] + self.ring_cfg[0], 0.0, 0.0, self.ring_cfg[1])
+                else:
+                    cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
+                         self.kind, self.circ, self.verts, self.start, self.bound, sq, i, buf)
                 self.lidar[e, i] = buf  # the first scan repeated over the stack (Long et al.)
 
     def step(self, actions: np.ndarray) -> np.ndarray:
@@ -327,11 +421,19 @@ class Sim2D:
         eq. 6's box). Returns the status before the step (E, N): who acted."""
         acted = self.status == ACTIVE
         act = np.clip(actions, [0.0, -1.0], [1.0, 1.0])
+        ring = self.config.visibility == "ring"
+        if ring:
+            rm = self.config.ring
+            new = rm.phi1 * self.alt + rm.phi2 * self.alt_prev + self.rng.normal(0.0, rm.innovation_std,
+                                                                                 self.alt.shape)
+            self.alt_prev[...] = self.alt
+            self.alt[...] = new
+            self.slope[...] = self.rng.normal(0.0, rm.tilt_noise, self.slope.shape)
         _step(self.pos, self.yaw, self.vel, self.status, act, self.goals, self.prev_dist,
               self.prev_dn, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE, self.kind,
               self.circ, self.verts, self.start, self.bound, self.config.dt, self.a_v, self.a_w,
               self.rew_cfg, self.terms, self.config.collision_terminal,
-              self.config.motion == "world_lag", self.vxy)
+              self.config.motion == "world_lag", self.vxy, ring, self.alt, self.slope, self.ring_cfg)
         self.collision_steps += int(np.sum(acted & (self.terms[:, :, 1] == self.rew_cfg[3])))
         self.t += 1
         self.episodes += int(np.sum(acted & (self.status != ACTIVE)))
@@ -368,10 +470,10 @@ class Sim2D:
             "velocity": self.vel.astype(np.float32),
         }
 
-    def state_dict(self) -> dict[str, np.ndarray | int]:
+    def state_dict(self) -> dict[str, np.ndarray | int | dict]:
         return {k: getattr(self, k).copy() for k in
-                ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "t", "lidar")} | \
-            {"episodes": self.episodes}
+                ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "t", "lidar", "alt",
+                 "alt_prev", "slope")} | {"episodes": self.episodes, "rng": self.rng.bit_generator.state}
 
     def load_state_dict(self, d: dict) -> None:
         for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
@@ -382,3 +484,7 @@ class Sim2D:
             self.vxy[..., 0] = self.vel[..., 0] * np.cos(self.yaw)
             self.vxy[..., 1] = self.vel[..., 0] * np.sin(self.yaw)
         self.episodes = int(d["episodes"])
+        if "alt" in d:  # checkpoints before session 7 had no visibility model
+            for k in ("alt", "alt_prev", "slope"):
+                getattr(self, k)[...] = d[k]
+            self.rng.bit_generator.state = d["rng"]

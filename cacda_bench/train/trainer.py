@@ -46,17 +46,18 @@ class StagePlan:
     comm: bool
     budget: int  # samples
     motion: str = "unicycle"  # Sim2DConfig.motion (stages recorded before it existed: the unicycle)
+    visibility: str = "full"  # Sim2DConfig.visibility (stages recorded before session 7: full)
 
 
-def plan(method: str, budget: int, motion: str = "unicycle") -> list[StagePlan]:
+def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full") -> list[StagePlan]:
     if method == "cacda-crl":
         half = budget // 2
-        return [StagePlan("stage1", "stage1", False, True, half, motion),
-                StagePlan("stage2", "stage2", True, True, budget - half, motion)]
+        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility),
+                StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility)]
     if method == "cacda-drl":
-        return [StagePlan("stage2", "stage2", True, True, budget, motion)]
+        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility)]
     if method == "ppo-nc":
-        return [StagePlan("stage2", "stage2", True, False, budget, motion)]
+        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
@@ -73,9 +74,11 @@ class TrainConfig:
     checkpoint_every_s: float = 300.0
     checkpoint_every_iter: int = 0  # > 0: also every that many iterations (tests)
     collision_terminal: bool = True  # see Sim2DConfig.collision_terminal
-    # see Sim2DConfig.motion: of every stage of a new run; resuming with another motion ends the
-    # current stage where it is and trains the rest of the budget in a new stage with this one
+    # see Sim2DConfig.motion / .visibility: of every stage of a new run; resuming with another motion
+    # or visibility model ends the current stage where it is and trains the rest of the budget in a
+    # new stage with these
     motion: str = "unicycle"
+    visibility: str = "full"
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -85,10 +88,12 @@ class TrainConfig:
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
-        d["stages"] = [dataclasses.asdict(s) for s in (stages or plan(self.method, self.budget, self.motion))]
+        d["stages"] = [dataclasses.asdict(s) for s in (stages or plan(self.method, self.budget, self.motion,
+                                                                              self.visibility))]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
-        d["sim2d"] = {"tau_v": lag.tau_v, "tau_w": lag.tau_w, "dt": lag.dt}
+        d["sim2d"] = {"tau_v": lag.tau_v, "tau_w": lag.tau_w, "dt": lag.dt,
+                      "ring": dataclasses.asdict(lag.ring)}
         d["choices"] = {  # where the paper is silent (train/ppo.py, task/reward.py, policies/network.py)
             "delta_dn": "decrease of the neighbour distance, d_n(t-1) - d_n(t): approach is penalized",
             "xi_term": "subtracted (a penalty beyond 2 KL_target)",
@@ -111,7 +116,7 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, out: Path):
         self.cfg = cfg
         self.out = out
-        self.stages = plan(cfg.method, cfg.budget, cfg.motion)
+        self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -133,7 +138,7 @@ class Trainer:
         st = self.stages[self.stage_idx]
         sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs, max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
-                              motion=st.motion)
+                              motion=st.motion, visibility=st.visibility, seed=self.cfg.seed)
         self.sim = Sim2D(sim_cfg)
         self.collector = Collector(self.sim, self.gen)
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
@@ -146,7 +151,7 @@ class Trainer:
         self._episode_count = self._episodes()
         partial = self.model
         # stage 1 peaks, then drifts: the full network goes on from its best evaluation; a stage that
-        # changes only the motion model goes on from the current actor and critic
+        # changes only the motion or visibility model goes on from the current actor and critic
         if self.best is not None and not partial.has_lidar:
             partial.actor.load_state_dict(self.best["actor"])
             if "critic" in self.best:
@@ -268,10 +273,11 @@ class Trainer:
         """Model selection on the stage's own training scene; keeps the best actor of the stage."""
         self.model.eval()
         det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=1,
-                              max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion)
+                              max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
+                              visibility=st.visibility)
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
                               max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration,
-                              motion=st.motion)
+                              motion=st.motion, visibility=st.visibility)
         self.model.train()
         score = (det["success_rate"] - det["collision_rate"]
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
@@ -302,7 +308,8 @@ class Trainer:
                         else {"iteration": self.iteration, "samples": self.samples, "score": None})
         self._atomic_save({"method": self.cfg.method, "stage": st.name,
                            "network": self.model.describe(), "comm": st.comm,
-                           "motion": st.motion, "actor": actor, "samples": self.samples,
+                           "motion": st.motion, "visibility": st.visibility, "actor": actor,
+                           "samples": self.samples,
                            "iteration": self.iteration,
                            "selected": selected, "stage_budget": st.budget,
                            "stage_samples": self.stage_samples,
@@ -371,18 +378,22 @@ class Trainer:
         # the recorded stages stand; a larger budget extends the last stage only
         self.stages = [StagePlan(**s) for s in ck["config"]["stages"]]
         stage_idx, stage_samples = int(ck["stage_idx"]), int(ck["stage_samples"])
-        if self.cfg.motion != self.stages[-1].motion:
-            # the current stage ends where it is; the rest of the budget is a new stage in this motion
+        last = self.stages[-1]
+        changed = [(flag, new) for flag, new, old in (("motion", self.cfg.motion, last.motion),
+                                                      ("visibility", self.cfg.visibility, last.visibility))
+                   if new != old]
+        if changed:
+            # the current stage ends where it is; the rest of the budget is a new stage in these models
             if stage_idx != len(self.stages) - 1 or self.cfg.budget <= int(ck["samples"]):
+                flag, new = changed[0]
                 raise UserInputError(
-                    f"{path}: --motion {self.cfg.motion} differs from the run's {self.stages[-1].motion}; "
-                    "a run changes its motion model only in its last stage and for a --budget above "
+                    f"{path}: --{flag} {new} differs from the run's {getattr(last, flag)}; "
+                    f"a run changes its {flag} model only in its last stage and for a --budget above "
                     f"the {int(ck['samples'])} samples it has")
-            last = self.stages[-1]
             self.stages[-1] = dataclasses.replace(last, budget=stage_samples)
-            self.stages.append(dataclasses.replace(last, name=f"{last.name}_{self.cfg.motion}",
+            self.stages.append(dataclasses.replace(last, name="_".join([last.name] + [v for _, v in changed]),
                                                    budget=self.cfg.budget - int(ck["samples"]),
-                                                   motion=self.cfg.motion))
+                                                   motion=self.cfg.motion, visibility=self.cfg.visibility))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]
             self.stages[-1] = dataclasses.replace(last, budget=last.budget + self.cfg.budget - old_budget)
@@ -416,11 +427,11 @@ class Trainer:
 @torch.no_grad()
 def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, n_envs: int = 2,
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
-                    motion: str = "unicycle") -> dict[str, float]:
+                    motion: str = "unicycle", visibility: str = "full") -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
     (`deterministic`) or sampling as in training. Rates are per UAV episode."""
     sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
-                            motion=motion))
+                            motion=motion, visibility=visibility, seed=seed))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         obs = sim.observation()

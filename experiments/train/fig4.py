@@ -7,7 +7,8 @@
 stage of each run (the paper reports CACDA-CRL's final average reward 44.9 % above CACDA-DRL's).
 Runs are compared at the samples each has reached and, since those differ, at the samples all
 have reached (`at_common_samples`: the last --last iterations up to the smallest run's samples);
-fig4.json records both.
+fig4.json records both, and each stage's own final average (a stage in another 2-D model, e.g.
+`stage2_world_lag_ring`, is scored in that model: its rewards do not compare with the others').
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ def main(argv: list[str] | None = None) -> int:
         out[name] = {"final_average_reward": final(rows, math.inf),
                      "samples": rows[-1]["samples_total"], "episodes": rows[-1]["episodes_total"],
                      "stage": rows[-1]["stage"], "iterations": len(rows),
+                     "by_stage": {st: final([r for r in rows if r["stage"] == st], math.inf)
+                                  for st in dict.fromkeys(r["stage"] for r in rows)},
                      "at_common_samples": {"samples": common, "final_average_reward": final(rows, common)}}
     if "CACDA-CRL" in out and "CACDA-DRL" in out:
         a, b = out["CACDA-CRL"]["final_average_reward"], out["CACDA-DRL"]["final_average_reward"]
@@ -52,6 +55,9 @@ def main(argv: list[str] | None = None) -> int:
         cb = out["CACDA-DRL"]["at_common_samples"]["final_average_reward"]
         out["crl_over_drl_percent"] = {"ours": 100 * (a - b) / abs(b), "paper": 44.9,
                                        "ours_at_common_samples": 100 * (ca - cb) / abs(cb)}
+        sa, sb = out["CACDA-CRL"]["by_stage"].get("stage2"), out["CACDA-DRL"]["by_stage"].get("stage2")
+        if sa is not None and sb is not None and out["CACDA-CRL"]["stage"] != "stage2":
+            out["crl_over_drl_percent"]["ours_stage2_unicycle"] = 100 * (sa - sb) / abs(sb)
     (HERE / "fig4.json").write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))
     return 0

@@ -43,7 +43,7 @@ KINDS = ("uav_uav", "uav_obstacle")
 
 
 def trainer_rates(policy: LearnedPolicy, scene: str, terminal: bool, motion: str, episodes: int,
-                  jitter: float) -> dict:
+                  jitter: float, visibility: str = "full") -> dict:
     """Mean-action episodes in the 2-D trainer: the first from Table 3's starts (compare.py's), the
     others with every start moved by N(0, jitter) m (seeded), sampling the spread of outcomes that
     one deterministic episode hides. Per-UAV-episode outcomes and each UAV's closest approach to
@@ -51,7 +51,7 @@ def trainer_rates(policy: LearnedPolicy, scene: str, terminal: bool, motion: str
     out: dict[str, list] = {"collided": [], "arrived_clean": [], "closest_uav": []}
     for ep in range(episodes):
         sim = Sim2D(Sim2DConfig(scene=scene, n_envs=1, lidar=True, comm=policy.comm,
-                                collision_terminal=terminal, motion=motion))
+                                collision_terminal=terminal, motion=motion, visibility=visibility, seed=ep))
         if ep:
             sim.starts = sim.starts + np.random.default_rng(ep).normal(0.0, jitter, sim.starts.shape)
             sim.reset_env(0)

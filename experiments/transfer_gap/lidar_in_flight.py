@@ -17,6 +17,12 @@ the height geometry: the share of the other UAVs within the ring's range whose h
 box, ±0.055 m for the iris) does not span the height of this UAV's ring (its mount, 0.03 m above
 the centre), i.e. that a level ring could not see at all, and the spread of the UAVs' altitudes
 (the height PID holds §4.1's noisy altitude).
+
+Beside the bench, the trainer's own ring model (Sim2DConfig(visibility="ring"), fitted in
+experiments/transfer_lag/visibility.json): the same policy flies one mean-action episode in the
+2-D trainer (`world_lag` motion, `ring` visibility), and at every step the share of the UAV beams
+of a full-visibility scan at the same poses that the ring scan misses (the same 0.3 m rule) is
+what the model predicts the bench to miss.
 """
 
 from __future__ import annotations
@@ -34,7 +40,7 @@ from cacda_bench.model.builder import uav_prefix
 from cacda_bench.policies.learned import METHODS, LearnedPolicy, policy_arg, shipped_policies
 from cacda_bench.sim.bench import Bench
 from cacda_bench.task.observation import LIDAR_RANGE
-from cacda_bench.train.sim2d import Sim2D, Sim2DConfig, _squares, cast
+from cacda_bench.train.sim2d import ACTIVE, Sim2D, Sim2DConfig, _squares, cast
 
 HERE = Path(__file__).resolve().parent
 MISS = 0.3  # m
@@ -70,6 +76,34 @@ def trainer_scans(sim: Sim2D, xy: np.ndarray, yaw: np.ndarray, with_uavs: bool) 
         )
         out[i] = buf
     return out
+
+
+def ring_model_misses(policy: LearnedPolicy, scene: str) -> dict[str, float]:
+    """One mean-action episode in the trainer's world_lag/ring model: UAV beams a full-visibility
+    scan at the same poses has, and the ring scan missed; the rings' tilt."""
+    sim = Sim2D(Sim2DConfig(scene=scene, n_envs=1, comm=policy.comm, motion="world_lag", visibility="ring"))
+    beams = missed = 0
+    tilt: list[float] = []
+    while not sim.finished().all():
+        obs = sim.observation()
+        acted = sim.status == ACTIVE
+        low = np.concatenate([obs["goal"][acted], obs["neighbor"][acted], obs["velocity"][acted]], axis=1)
+        with torch.no_grad():
+            mean = policy.model.mean(torch.from_numpy(obs["lidar"][acted]), torch.from_numpy(low))
+        act = np.zeros((1, sim.N, 2))
+        act[acted] = mean.numpy()
+        sim.step(act)
+        live = np.flatnonzero(sim.status[0] == ACTIVE)
+        if not len(live):
+            continue
+        xy, yaw = sim.pos[0].copy(), sim.yaw[0].copy()
+        full, bare = trainer_scans(sim, xy, yaw, True), trainer_scans(sim, xy, yaw, False)
+        uav = (full < bare - 1e-6)[live]
+        beams += int(uav.sum())
+        missed += int((uav & (sim.lidar[0, live, -1] > full[live] + MISS)).sum())
+        tilt += np.degrees(np.arctan(np.hypot(*sim.slope[0, live].T))).tolist()
+    return {"uav_beams": beams, "uav_missed_share": missed / max(1, beams),
+            "tilt_median_deg": float(np.median(tilt)), "tilt_p90_deg": float(np.percentile(tilt, 90))}
 
 
 def fly(method: str, path: Path | None, scene: str, seed: int) -> dict[str, list[float]]:
@@ -157,6 +191,7 @@ def main(argv: list[str] | None = None) -> int:
             "bins": bins,
             "uav_missed_share": float(a["uav_missed"].sum() / max(1.0, a["uav_beams"].sum())),
             "obstacle_missed_share": float(a["obstacle_missed"].sum() / max(1.0, a["obstacle_beams"].sum())),
+            "trainer_ring_model": ring_model_misses(pol, args.scene),
         }
         print(m, json.dumps({k: v for k, v in res[m].items() if k != "policy"}), flush=True)
     cmd = "python experiments/transfer_gap/lidar_in_flight.py " + " ".join(
@@ -174,21 +209,23 @@ def main(argv: list[str] | None = None) -> int:
         "| method | tilt median / p90 | altitude spread (std over UAVs), median | nearby UAVs out of "
         "the ring's plane | UAV beams missed | obstacle beams missed | "
         + " | ".join(f"UAV beams missed at tilt {lo:g}-{hi:g}°" for lo, hi in itertools.pairwise(TILT_BINS))
-        + " |",
-        "|---|---|---|---|---|---|" + "---|" * (len(TILT_BINS) - 1),
+        + " | trainer's ring model: UAV beams missed, tilt median / p90 |",
+        "|---|---|---|---|---|---|" + "---|" * len(TILT_BINS),
     ]
 
     def pct(x: float | None) -> str:
         return "–" if x is None else f"{100 * x:.0f} %"
 
     for m, r in res.items():
+        rm = r["trainer_ring_model"]
         lines.append(
             f"| {m} | {r['tilt_median_deg']:.1f}° / {r['tilt_p90_deg']:.1f}° "
             f"| {100 * r['altitude_spread_median_m']:.1f} cm | {pct(r['out_of_plane_share'])} "
             f"| {pct(r['uav_missed_share'])} "
             f"| {pct(r['obstacle_missed_share'])} | "
             + " | ".join(f"{pct(b['uav_missed_share'])} of {b['uav_beams']}" for b in r["bins"])
-            + " |"
+            + f" | {pct(rm['uav_missed_share'])} of {rm['uav_beams']}, "
+            f"{rm['tilt_median_deg']:.1f}° / {rm['tilt_p90_deg']:.1f}° |"
         )
     lines += [
         "",
