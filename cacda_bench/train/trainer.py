@@ -425,6 +425,19 @@ class Trainer:
 
 
 @torch.no_grad()
+def mean_actions(model: ActorCritic, sim: Sim2D) -> np.ndarray:
+    """(E, N, 2) the actor's mean actions for the active UAVs of `sim` (zeros for the others)."""
+    obs = sim.observation()
+    acted = sim.status == ACTIVE
+    low = np.concatenate([obs["goal"][acted], obs["neighbor"][acted], obs["velocity"][acted]], axis=1)
+    dev = next(model.parameters()).device
+    lid = torch.from_numpy(obs["lidar"][acted]).to(dev) if model.has_lidar else None
+    act = np.zeros((sim.E, sim.N, 2))
+    act[acted] = model.mean(lid, torch.from_numpy(low).to(dev)).cpu().numpy()
+    return act
+
+
+@torch.no_grad()
 def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, n_envs: int = 2,
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
                     motion: str = "unicycle", visibility: str = "full") -> dict[str, float]:
@@ -434,16 +447,11 @@ def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, 
                             motion=motion, visibility=visibility, seed=seed))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
-        obs = sim.observation()
-        acted = sim.status == ACTIVE
-        low = np.concatenate([obs["goal"][acted], obs["neighbor"][acted], obs["velocity"][acted]], axis=1)
-        dev = next(model.parameters()).device
-        lid = torch.from_numpy(obs["lidar"][acted]).to(dev) if model.has_lidar else None
-        mean = model.mean(lid, torch.from_numpy(low).to(dev)).cpu()
-        if not deterministic:
-            mean = mean + model.sigma * torch.randn(mean.shape, generator=gen)
-        act = np.zeros((sim.E, sim.N, 2))
-        act[acted] = mean.numpy()
+        act = mean_actions(model, sim)
+        if not deterministic:  # in float32, as the network's output
+            acted = sim.status == ACTIVE
+            mean = torch.from_numpy(act[acted].astype(np.float32))
+            act[acted] = (mean + model.sigma * torch.randn(mean.shape, generator=gen)).numpy()
         sim.step(act)
     total = sim.E * sim.N
     return {"success_rate": float(np.sum(sim.status == ARRIVED)) / total,

@@ -36,7 +36,8 @@ import torch
 
 from cacda_bench.policies.learned import METHODS, LearnedPolicy, policy_arg, shipped_policies
 from cacda_bench.sim.bench import Bench
-from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, MOTIONS, Sim2D, Sim2DConfig
+from cacda_bench.train.sim2d import ARRIVED, COLLIDED, MOTIONS, Sim2D, Sim2DConfig
+from cacda_bench.train.trainer import mean_actions
 
 HERE = Path(__file__).resolve().parent
 KINDS = ("uav_uav", "uav_obstacle")
@@ -59,14 +60,7 @@ def trainer_rates(policy: LearnedPolicy, scene: str, terminal: bool, motion: str
         closest = np.full(sim.N, np.inf)
         r_c = sim.rew_cfg[3]
         while not sim.finished().all():
-            obs = sim.observation()
-            acted = sim.status == ACTIVE
-            low = np.concatenate([obs["goal"][acted], obs["neighbor"][acted], obs["velocity"][acted]], axis=1)
-            with torch.no_grad():
-                mean = policy.model.mean(torch.from_numpy(obs["lidar"][acted]), torch.from_numpy(low))
-            act = np.zeros((sim.E, sim.N, 2))
-            act[acted] = mean.numpy()
-            acted = sim.step(act)
+            acted = sim.step(mean_actions(policy.model, sim))
             ever |= (acted & (sim.terms[:, :, 1] == r_c))[0]
             closest = np.where(acted[0], np.minimum(closest, _uav_distances(sim.pos[0]).min(axis=1)), closest)
         collided = ever if not terminal else sim.status[0] == COLLIDED

@@ -41,6 +41,7 @@ from cacda_bench.policies.learned import METHODS, LearnedPolicy, policy_arg, shi
 from cacda_bench.sim.bench import Bench
 from cacda_bench.task.observation import LIDAR_RANGE
 from cacda_bench.train.sim2d import ACTIVE, Sim2D, Sim2DConfig, _squares, cast
+from cacda_bench.train.trainer import mean_actions
 
 HERE = Path(__file__).resolve().parent
 MISS = 0.3  # m
@@ -85,14 +86,7 @@ def ring_model_misses(policy: LearnedPolicy, scene: str) -> dict[str, float]:
     beams = missed = 0
     tilt: list[float] = []
     while not sim.finished().all():
-        obs = sim.observation()
-        acted = sim.status == ACTIVE
-        low = np.concatenate([obs["goal"][acted], obs["neighbor"][acted], obs["velocity"][acted]], axis=1)
-        with torch.no_grad():
-            mean = policy.model.mean(torch.from_numpy(obs["lidar"][acted]), torch.from_numpy(low))
-        act = np.zeros((1, sim.N, 2))
-        act[acted] = mean.numpy()
-        sim.step(act)
+        sim.step(mean_actions(policy.model, sim))
         live = np.flatnonzero(sim.status[0] == ACTIVE)
         if not len(live):
             continue
