@@ -111,7 +111,9 @@ def test_every_candidate_flies_in_the_last_stages_models_and_each_stage_gets_its
     assert {r["stage"] for r in rows} == {"stage2", "stage2_world_lag_ring"}
     r = select(out, ("stage2",), sampled=0, top=1, max_steps=40, log=lambda s: None)
     assert (r["motion"], r["visibility"]) == ("world_lag", "ring")
-    snaps = [c for c in r["candidates"] if c["file"] != "policy.pt"]
+    files = [c["file"] for c in r["candidates"]]
+    assert files[-2:] == ["policy_stage2.pt", "policy.pt"]  # the earlier stage's in-loop choice too
+    snaps = [c for c in r["candidates"] if c["file"].startswith("snapshots/")]
     stage_of = {x["iteration"]: x["stage"] for x in rows}
     assert sorted(stage_of[c["iteration"]] for c in snaps) == ["stage2", "stage2_world_lag_ring"]
     first = next(c for c in snaps if stage_of[c["iteration"]] == "stage2")

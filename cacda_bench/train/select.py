@@ -39,7 +39,8 @@ TRAINING_SCENES = ("stage1", "stage2")
 
 def candidates(run: Path, top: int = 0) -> list[Path]:
     """The run's snapshots (when `top` > 0, the `top` best of each stage by the trainer's in-loop
-    score), oldest first, and its in-loop selected policy."""
+    score), oldest first, the in-loop selected actors of its earlier LiDAR stages, and its in-loop
+    selected policy."""
     snaps = sorted((run / "snapshots").glob("iter*.pt"))
     if top > 0 and len(snaps) > top:
         scores: dict[int, tuple[str, float]] = {}
@@ -58,8 +59,11 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
                             reverse=True)
             kept += ranked[:top]
         snaps = sorted(kept)
+    # the in-loop selected actors of earlier LiDAR stages (e.g. policy_stage2.pt before a stage in
+    # another 2-D model; not CRL's policy_stage1.pt, the partial network), then the run's own
+    earlier = sorted(p for p in run.glob("policy_stage*.pt") if p.name != "policy_stage1.pt")
     policy = run / "policy.pt"
-    return snaps + ([policy] if policy.is_file() else [])
+    return snaps + earlier + ([policy] if policy.is_file() else [])
 
 
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
@@ -88,7 +92,8 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     if not paths:
         raise UserInputError(f"{run}: no snapshots and no policy.pt to select from")
     # the models of the run's last stage (files before session 6: unicycle, before 7: full)
-    last = read_checkpoint(paths[-1] if paths[-1].name == "policy.pt" else max(paths))
+    snaps = [p for p in paths if p.parent.name == "snapshots"]
+    last = read_checkpoint(run / "policy.pt" if (run / "policy.pt").is_file() else max(snaps or paths))
     motion, visibility = str(last.get("motion", "unicycle")), str(last.get("visibility", "full"))
     log(f"every candidate flies in the 2-D models {motion}/{visibility}")
     rows, best = [], None
