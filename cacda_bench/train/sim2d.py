@@ -246,7 +246,7 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
     observation reports, [forward speed, yaw rate]; vxy the world-frame velocity. With `ring`,
     scans see other UAVs through the tilted ring plane: altitudes alt (E, N), slope (E, N, 2) the
     tilt's white residual on entry and the ring's whole slope on return, ring_cfg [ring height,
-    hull half height, alpha / g, beta / g]."""
+    hull half height (inf: full visibility), alpha / g, beta / g]."""
     E, N = status.shape
     R_d, d_g, k_g, R_c, R_s, k_w, w_m, d_e = (rew_cfg[0], rew_cfg[1], rew_cfg[2], rew_cfg[3],
                                                rew_cfg[4], rew_cfg[5], rew_cfg[6], rew_cfg[7])
@@ -317,13 +317,9 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
                 for f in range(lidar.shape[2] - 1):
                     lidar[e, i, f, :] = lidar[e, i, f + 1, :]
                 buf = np.empty(angles.shape[0])
-                if ring:
-                    cast(pos[e, i, 0], pos[e, i, 1], yaw[e, i], angles, max_range, kind, circ, verts,
-                         start, bound, sq, i, buf, alt[e], alt[e, i] + ring_cfg[0], slope[e, i, 0],
-                         slope[e, i, 1], ring_cfg[1])
-                else:
-                    cast(pos[e, i, 0], pos[e, i, 1], yaw[e, i], angles, max_range, kind, circ, verts,
-                         start, bound, sq, i, buf)
+                cast(pos[e, i, 0], pos[e, i, 1], yaw[e, i], angles, max_range, kind, circ, verts,
+                     start, bound, sq, i, buf, alt[e], alt[e, i] + ring_cfg[0], slope[e, i, 0],
+                     slope[e, i, 1], ring_cfg[1])
                 for b in range(angles.shape[0]):
                     lidar[e, i, lidar.shape[2] - 1, b] = buf[b]
 
@@ -363,7 +359,9 @@ class Sim2D:
         self.a_v = 1.0 - math.exp(-cfg.dt / cfg.tau_v)
         self.a_w = 1.0 - math.exp(-cfg.dt / cfg.tau_w)
         rm = cfg.ring
-        self.ring_cfg = np.array([rm.ring_height, rm.hull_half_height, rm.alpha / G, rm.beta / G])
+        # full visibility: an unbounded hull, so every crossed square is seen (the altitudes stay 0)
+        half_h = rm.hull_half_height if cfg.visibility == "ring" else math.inf
+        self.ring_cfg = np.array([rm.ring_height, half_h, rm.alpha / G, rm.beta / G])
         self.rng = np.random.default_rng(cfg.seed)
         E, N = self.E, self.N
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
@@ -407,13 +405,9 @@ class Sim2D:
             _squares(self.pos[e], self.yaw[e], sq)
             buf = np.empty(len(self.angles))
             for i in range(self.N):
-                if ring:
-                    cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
-                         self.kind, self.circ, self.verts, self.start, self.bound, sq, i, buf, self.alt[e],
-                         self.alt[e, i] + self.ring_cfg[0], 0.0, 0.0, self.ring_cfg[1])
-                else:
-                    cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
-                         self.kind, self.circ, self.verts, self.start, self.bound, sq, i, buf)
+                cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
+                     self.kind, self.circ, self.verts, self.start, self.bound, sq, i, buf, self.alt[e],
+                     self.alt[e, i] + self.ring_cfg[0], 0.0, 0.0, self.ring_cfg[1])
                 self.lidar[e, i] = buf  # the first scan repeated over the stack (Long et al.)
 
     def step(self, actions: np.ndarray) -> np.ndarray:
