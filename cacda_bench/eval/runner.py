@@ -65,12 +65,14 @@ def _sinks(spec: TrialSpec, bench: Bench) -> list:
     return sinks
 
 
-def run_trial(spec: TrialSpec, config: BenchConfig | None = None) -> TrialOutcome:
+def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
+              policy: NhOrcaPolicy | LearnedPolicy | None = None) -> TrialOutcome:
+    """Fly one trial; `policy` (else the method's, from make_policy) decides for every UAV."""
     cfg = config or BenchConfig()
     if spec.log and spec.log_full_scans:  # per-scan noise keeps the flight unchanged
         cfg = dataclasses.replace(cfg, full_scan_rate=True)
     bench = Bench(spec.scene, cfg)
-    policy = make_policy(spec.method, bench, spec.policy_path)
+    policy = policy or make_policy(spec.method, bench, spec.policy_path)
     sinks = _sinks(spec, bench)
     bench.reset(spec.seed)
     sim = bench.sim

@@ -45,6 +45,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="how the LiDAR sees other UAVs (train/sim2d.py): full (tall squares, the default) "
                          "or ring (only where the tilted ring plane cuts their hull at their noisy altitude, "
                          "as on the bench)")
+    ap.add_argument("--stage1-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("LO", "HI"),
+                    help="cacda-crl: fly stage 1's crossing scaled by U(LO, HI) at every reset (ours; "
+                         "default 1 1, Table 3's fixed scene, as the paper)")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -53,6 +56,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.budget <= 0:
         print(f"error: --budget must be > 0 samples, got {args.budget}", file=sys.stderr)
+        return 2
+    lo, hi = args.stage1_scale
+    if not 0.0 < lo <= hi:
+        print(f"error: --stage1-scale {lo} {hi}: expected 0 < LO <= HI", file=sys.stderr)
         return 2
     out = args.out or Path("runs") / "train" / args.method
     try:
@@ -77,7 +84,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       checkpoint_every_iter=args.checkpoint_every_iter, backend=args.backend,
                       ray_workers=args.ray_workers, ray_address=args.address,
                       collision_terminal=not args.collisions_continue, motion=args.motion,
-                      visibility=args.visibility,
+                      visibility=args.visibility, stage1_scale=tuple(args.stage1_scale),
                       eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (

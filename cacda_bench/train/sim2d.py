@@ -38,7 +38,11 @@ reached 100 % success, measured at 1.2 M samples with network version 2); the
 environment resets all its UAVs to Table 3's starts when every UAV has finished or after
 `max_steps` (1000 steps = 100 s: Table 3's 33 m legs need ~40-60 s with exploration noise,
 ../shared/reference/training_notes.md), where the live UAVs are truncated (bootstrapped, not
-terminal). Whole-environment resets keep Table 3's fixed starts and goals, as the paper trains.
+terminal). Whole-environment resets keep Table 3's fixed starts and goals, as the paper trains,
+unless `scale` = (lo, hi) asks otherwise (ours; obstacle-free scenes only): then every reset of an
+environment scales the scene's starts and goals about the origin by one factor drawn from
+U(lo, hi), so a crossing is flown at many sizes (Table 3's 18 m circle never brings the close,
+sudden encounters of the evaluation's 6 m scene 1; experiments/transfer_gap/stage1_on_bench.md).
 """
 
 from __future__ import annotations
@@ -131,7 +135,9 @@ class Sim2DConfig:
     # cuts their hull at their (noisy) altitude (module docstring)
     visibility: str = "full"
     ring: RingModel = field(default_factory=RingModel.measured)
-    seed: int = 0  # of the altitude and tilt noise (visibility="ring")
+    seed: int = 0  # of the altitude and tilt noise (visibility="ring") and of the scale draws
+    # (lo, hi): each environment reset scales the starts and goals by U(lo, hi) (module docstring)
+    scale: tuple[float, float] = (1.0, 1.0)
     reward: RewardConfig = field(default_factory=RewardConfig)
 
 
@@ -295,7 +301,7 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
             for j in range(N):
                 if j != i:
                     dn = min(dn, math.hypot(pos[e, i, 0] - pos[e, j, 0], pos[e, i, 1] - pos[e, j, 1]))
-            dist = math.hypot(pos[e, i, 0] - goals[i, 0], pos[e, i, 1] - goals[i, 1])
+            dist = math.hypot(pos[e, i, 0] - goals[e, i, 0], pos[e, i, 1] - goals[e, i, 1])
             terms[e, i, 0] = goal_term_c(prev_dist[e, i], dist, R_d, d_g, k_g)
             terms[e, i, 1] = collision_term_c(prev_dn[e, i], dn, obst[i], R_c, R_s, d_e)
             terms[e, i, 2] = angular_term_c(actions[e, i, 1], k_w, w_m)
@@ -337,6 +343,13 @@ class Sim2D:
         self.scene = scene or load_scene(cfg.scene)
         if self.scene.dynamic_obstacles:
             raise ValueError(f"{self.scene.id}: the 2-D trainer does not simulate dynamic obstacles")
+        lo, hi = cfg.scale
+        if not 0.0 < lo <= hi:
+            raise UserInputError(f"scale {lo} {hi}: expected 0 < LO <= HI")
+        self.scaled = (lo, hi) != (1.0, 1.0)
+        if self.scaled and self.scene.obstacles:
+            raise UserInputError(f"scale {lo} {hi}: {self.scene.id} has obstacles; the scene is scaled "
+                                 "only without them")
         self.E, self.N = cfg.n_envs, self.scene.n_uavs
         fs = FootprintSet([o.shape for o in self.scene.obstacles])
         self.kind, self.circ, self.verts, self.start = fs.kind, fs.circ, fs.verts, fs.start
@@ -363,7 +376,9 @@ class Sim2D:
         half_h = rm.hull_half_height if cfg.visibility == "ring" else math.inf
         self.ring_cfg = np.array([rm.ring_height, half_h, rm.alpha / G, rm.beta / G])
         self.rng = np.random.default_rng(cfg.seed)
+        self.scale_rng = np.random.default_rng([cfg.seed, 1])  # its own stream: scale (1, 1) draws none
         E, N = self.E, self.N
+        self.env_goals = np.broadcast_to(self.goals, (E, N, 2)).copy()  # this episode's goals per env
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
         self.alt_prev = np.zeros((E, N))
         self.slope = np.zeros((E, N, 2))  # each ring's tilt as the slope of its plane
@@ -383,15 +398,19 @@ class Sim2D:
             self.reset_env(e)
 
     def reset_env(self, e: int) -> None:
-        self.pos[e] = self.starts
+        if self.scaled:
+            k = self.scale_rng.uniform(*self.config.scale)
+            starts, self.env_goals[e] = k * self.starts, k * self.goals
+        else:
+            starts, self.env_goals[e] = self.starts, self.goals
+        self.pos[e] = starts
         self.yaw[e] = self.start_yaw
         self.vel[e] = 0.0
         self.vxy[e] = 0.0
         self.status[e] = ACTIVE
         self.t[e] = 0
-        self.prev_dist[e] = np.hypot(*(self.starts - self.goals).T)
-        d = np.hypot(self.starts[:, None, 0] - self.starts[None, :, 0],
-                     self.starts[:, None, 1] - self.starts[None, :, 1])
+        self.prev_dist[e] = np.hypot(*(starts - self.env_goals[e]).T)
+        d = np.hypot(starts[:, None, 0] - starts[None, :, 0], starts[:, None, 1] - starts[None, :, 1])
         np.fill_diagonal(d, np.inf)
         self.prev_dn[e] = d.min(axis=1)
         ring = self.config.visibility == "ring"
@@ -423,7 +442,7 @@ class Sim2D:
             self.alt_prev[...] = self.alt
             self.alt[...] = new
             self.slope[...] = self.rng.normal(0.0, rm.tilt_noise, self.slope.shape)
-        _step(self.pos, self.yaw, self.vel, self.status, act, self.goals, self.prev_dist,
+        _step(self.pos, self.yaw, self.vel, self.status, act, self.env_goals, self.prev_dist,
               self.prev_dn, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE, self.kind,
               self.circ, self.verts, self.start, self.bound, self.config.dt, self.a_v, self.a_w,
               self.rew_cfg, self.terms, self.config.collision_terminal,
@@ -444,7 +463,7 @@ class Sim2D:
     def observation(self) -> dict[str, np.ndarray]:
         """Eq. 5 for every UAV: lidar (E, N, 3, 512), goal/neighbor/velocity (E, N, 2)."""
         c, s = np.cos(self.yaw), np.sin(self.yaw)
-        g = self.goals[None] - self.pos
+        g = self.env_goals - self.pos
         goal = np.stack([c * g[..., 0] + s * g[..., 1], -s * g[..., 0] + c * g[..., 1]], axis=-1)
         rel = self.pos[:, None, :, :] - self.pos[:, :, None, :]  # [e, i, j] = p_j - p_i
         d = np.hypot(rel[..., 0], rel[..., 1])
@@ -467,7 +486,9 @@ class Sim2D:
     def state_dict(self) -> dict[str, np.ndarray | int | dict]:
         return {k: getattr(self, k).copy() for k in
                 ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "t", "lidar", "alt",
-                 "alt_prev", "slope")} | {"episodes": self.episodes, "rng": self.rng.bit_generator.state}
+                 "alt_prev", "slope", "env_goals")} | {"episodes": self.episodes,
+                                                       "rng": self.rng.bit_generator.state,
+                                                       "scale_rng": self.scale_rng.bit_generator.state}
 
     def load_state_dict(self, d: dict) -> None:
         for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
@@ -482,3 +503,6 @@ class Sim2D:
             for k in ("alt", "alt_prev", "slope"):
                 getattr(self, k)[...] = d[k]
             self.rng.bit_generator.state = d["rng"]
+        if "env_goals" in d:  # checkpoints before session 8 flew the scene's goals only
+            self.env_goals[...] = d["env_goals"]
+            self.scale_rng.bit_generator.state = d["scale_rng"]

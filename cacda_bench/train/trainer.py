@@ -47,12 +47,15 @@ class StagePlan:
     budget: int  # samples
     motion: str = "unicycle"  # Sim2DConfig.motion (stages recorded before it existed: the unicycle)
     visibility: str = "full"  # Sim2DConfig.visibility (stages recorded before session 7: full)
+    scale: tuple[float, float] = (1.0, 1.0)  # Sim2DConfig.scale (stages recorded before session 8: 1)
 
 
-def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full") -> list[StagePlan]:
+def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
+         stage1_scale: tuple[float, float] = (1.0, 1.0)) -> list[StagePlan]:
     if method == "cacda-crl":
         half = budget // 2
-        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility),
+        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility,
+                          (float(stage1_scale[0]), float(stage1_scale[1]))),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility)]
     if method == "cacda-drl":
         return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility)]
@@ -79,6 +82,9 @@ class TrainConfig:
     # new stage with these
     motion: str = "unicycle"
     visibility: str = "full"
+    # CRL's stage 1 flies Table 3's crossing scaled by U(lo, hi) at every reset (Sim2DConfig.scale;
+    # ours, the paper trains at the fixed scale); fixed for a run
+    stage1_scale: tuple[float, float] = (1.0, 1.0)
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -88,8 +94,8 @@ class TrainConfig:
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
-        d["stages"] = [dataclasses.asdict(s) for s in (stages or plan(self.method, self.budget, self.motion,
-                                                                              self.visibility))]
+        stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale)
+        d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
         d["sim2d"] = {"tau_v": lag.tau_v, "tau_w": lag.tau_w, "dt": lag.dt,
@@ -116,7 +122,9 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, out: Path):
         self.cfg = cfg
         self.out = out
-        self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility)
+        if cfg.stage1_scale != (1.0, 1.0) and cfg.method != "cacda-crl":
+            raise UserInputError(f"--stage1-scale: {cfg.method} has no stage 1 (only cacda-crl has)")
+        self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -138,7 +146,8 @@ class Trainer:
         st = self.stages[self.stage_idx]
         sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs, max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
-                              motion=st.motion, visibility=st.visibility, seed=self.cfg.seed)
+                              motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
+                              scale=(float(st.scale[0]), float(st.scale[1])))
         self.sim = Sim2D(sim_cfg)
         self.collector = Collector(self.sim, self.gen)
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
@@ -308,7 +317,8 @@ class Trainer:
                         else {"iteration": self.iteration, "samples": self.samples, "score": None})
         self._atomic_save({"method": self.cfg.method, "stage": st.name,
                            "network": self.model.describe(), "comm": st.comm,
-                           "motion": st.motion, "visibility": st.visibility, "actor": actor,
+                           "motion": st.motion, "visibility": st.visibility,
+                           "scale": list(st.scale), "actor": actor,
                            "samples": self.samples,
                            "iteration": self.iteration,
                            "selected": selected, "stage_budget": st.budget,
@@ -376,7 +386,12 @@ class Trainer:
             raise UserInputError(f"{path}: --budget {self.cfg.budget} is below the checkpoint's "
                                  f"{old_budget}; a resume may only extend a run")
         # the recorded stages stand; a larger budget extends the last stage only
-        self.stages = [StagePlan(**s) for s in ck["config"]["stages"]]
+        self.stages = [StagePlan(**{**s, "scale": tuple(s.get("scale", (1.0, 1.0)))})
+                       for s in ck["config"]["stages"]]
+        recorded = tuple(ck["config"].get("stage1_scale", (1.0, 1.0)))
+        if tuple(self.cfg.stage1_scale) != recorded:
+            raise UserInputError(f"{path}: --stage1-scale {' '.join(map(str, self.cfg.stage1_scale))} "
+                                 f"differs from the run's {' '.join(map(str, recorded))}")
         stage_idx, stage_samples = int(ck["stage_idx"]), int(ck["stage_samples"])
         last = self.stages[-1]
         changed = [(flag, new) for flag, new, old in (("motion", self.cfg.motion, last.motion),

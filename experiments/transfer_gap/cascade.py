@@ -44,15 +44,17 @@ KINDS = ("uav_uav", "uav_obstacle")
 
 
 def trainer_rates(policy: LearnedPolicy, scene: str, terminal: bool, motion: str, episodes: int,
-                  jitter: float, visibility: str = "full") -> dict:
+                  jitter: float, visibility: str = "full", scale: float = 1.0) -> dict:
     """Mean-action episodes in the 2-D trainer: the first from Table 3's starts (compare.py's), the
     others with every start moved by N(0, jitter) m (seeded), sampling the spread of outcomes that
     one deterministic episode hides. Per-UAV-episode outcomes and each UAV's closest approach to
-    another UAV while it was active (m, centre to centre)."""
+    another UAV while it was active (m, centre to centre). `scale` scales an obstacle-free scene's
+    starts and goals (Sim2DConfig.scale), jitter included."""
     out: dict[str, list] = {"collided": [], "arrived_clean": [], "closest_uav": []}
     for ep in range(episodes):
         sim = Sim2D(Sim2DConfig(scene=scene, n_envs=1, lidar=True, comm=policy.comm,
-                                collision_terminal=terminal, motion=motion, visibility=visibility, seed=ep))
+                                collision_terminal=terminal, motion=motion, visibility=visibility, seed=ep,
+                                scale=(scale, scale)))
         if ep:
             sim.starts = sim.starts + np.random.default_rng(ep).normal(0.0, jitter, sim.starts.shape)
             sim.reset_env(0)
