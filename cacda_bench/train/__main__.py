@@ -57,10 +57,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.budget <= 0:
         print(f"error: --budget must be > 0 samples, got {args.budget}", file=sys.stderr)
         return 2
-    lo, hi = args.stage1_scale
-    if not 0.0 < lo <= hi:
-        print(f"error: --stage1-scale {lo} {hi}: expected 0 < LO <= HI", file=sys.stderr)
-        return 2
     out = args.out or Path("runs") / "train" / args.method
     try:
         return _run(args, out)

@@ -122,7 +122,10 @@ class Trainer:
     def __init__(self, cfg: TrainConfig, out: Path):
         self.cfg = cfg
         self.out = out
-        if cfg.stage1_scale != (1.0, 1.0) and cfg.method != "cacda-crl":
+        lo, hi = cfg.stage1_scale
+        if not 0.0 < lo <= hi:
+            raise UserInputError(f"--stage1-scale {lo} {hi}: expected 0 < LO <= HI")
+        if (lo, hi) != (1.0, 1.0) and cfg.method != "cacda-crl":
             raise UserInputError(f"--stage1-scale: {cfg.method} has no stage 1 (only cacda-crl has)")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale)
         torch.set_num_threads(cfg.threads)
@@ -147,7 +150,7 @@ class Trainer:
         sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs, max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
-                              scale=(float(st.scale[0]), float(st.scale[1])))
+                              scale=st.scale)
         self.sim = Sim2D(sim_cfg)
         self.collector = Collector(self.sim, self.gen)
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
