@@ -48,6 +48,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--stage1-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("LO", "HI"),
                     help="cacda-crl: fly stage 1's crossing scaled by U(LO, HI) at every reset (ours; "
                          "default 1 1, Table 3's fixed scene, as the paper)")
+    ap.add_argument("--stage2-rehearsal", type=int, default=0, metavar="N",
+                    help="cacda-crl: N of the --envs environments fly stage 1's crossing (scaled as "
+                         "--stage1-scale, with LiDAR) throughout stage 2, so that stage 2 keeps stage 1's "
+                         "skill (ours; default 0, stage 2 on its own scene only, as the paper)")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -81,6 +85,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       ray_workers=args.ray_workers, ray_address=args.address,
                       collision_terminal=not args.collisions_continue, motion=args.motion,
                       visibility=args.visibility, stage1_scale=tuple(args.stage1_scale),
+                      stage2_rehearsal=args.stage2_rehearsal,
                       eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (

@@ -6,6 +6,12 @@ Methods (equal budgets, counted in agent-steps = samples):
   expanded full network in stage2 for the other half;
 - `cacda-drl`: the full network in stage2 for the whole budget;
 - `ppo-nc`: the full network in stage2 without communication (the neighbour input reads 0).
+
+Ours, off by default (the paper's curriculum without them): CRL's stage 1 may fly its crossing at
+random scales (`stage1_scale`), and its stage 2 may keep some of its environments in that crossing
+(`stage2_rehearsal` of `n_envs`, with LiDAR), each scene's share of every batch in proportion to its
+environments, and model selection scoring both scenes equally: stage 2 on the obstacle field alone
+lost stage 1's UAV-UAV avoidance in every run (experiments/transfer_gap/stage1_on_bench.md).
 """
 
 from __future__ import annotations
@@ -48,15 +54,21 @@ class StagePlan:
     motion: str = "unicycle"  # Sim2DConfig.motion (stages recorded before it existed: the unicycle)
     visibility: str = "full"  # Sim2DConfig.visibility (stages recorded before session 7: full)
     scale: tuple[float, float] = (1.0, 1.0)  # Sim2DConfig.scale (stages recorded before session 8: 1)
+    # ours: this many of the run's environments fly stage 1's crossing (scaled by `rehearsal_scale`)
+    # instead of `scene`, so that a later stage keeps what stage 1 taught (0: none, as the paper)
+    rehearsal: int = 0
+    rehearsal_scale: tuple[float, float] = (1.0, 1.0)
 
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
-         stage1_scale: tuple[float, float] = (1.0, 1.0)) -> list[StagePlan]:
+         stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0) -> list[StagePlan]:
     if method == "cacda-crl":
         half = budget // 2
-        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility,
-                          (float(stage1_scale[0]), float(stage1_scale[1]))),
-                StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility)]
+        scale = (float(stage1_scale[0]), float(stage1_scale[1]))
+        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale),
+                StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
+                          rehearsal=stage2_rehearsal,
+                          rehearsal_scale=scale if stage2_rehearsal else (1.0, 1.0))]
     if method == "cacda-drl":
         return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility)]
     if method == "ppo-nc":
@@ -85,6 +97,9 @@ class TrainConfig:
     # CRL's stage 1 flies Table 3's crossing scaled by U(lo, hi) at every reset (Sim2DConfig.scale;
     # ours, the paper trains at the fixed scale); fixed for a run
     stage1_scale: tuple[float, float] = (1.0, 1.0)
+    # CRL's stage 2 flies this many of its n_envs environments in stage 1's (scaled) crossing, with
+    # LiDAR (StagePlan.rehearsal; ours, the paper's stage 2 is the obstacle field only)
+    stage2_rehearsal: int = 0
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -94,7 +109,8 @@ class TrainConfig:
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
-        stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale)
+        stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
+                                 self.stage2_rehearsal)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -127,7 +143,16 @@ class Trainer:
             raise UserInputError(f"--stage1-scale {lo} {hi}: expected 0 < LO <= HI")
         if (lo, hi) != (1.0, 1.0) and cfg.method != "cacda-crl":
             raise UserInputError(f"--stage1-scale: {cfg.method} has no stage 1 (only cacda-crl has)")
-        self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale)
+        r = cfg.stage2_rehearsal
+        if r and cfg.method != "cacda-crl":
+            raise UserInputError(f"--stage2-rehearsal: {cfg.method} has no stage 1 to rehearse "
+                                 "(only cacda-crl has)")
+        if not 0 <= r < cfg.n_envs:
+            raise UserInputError(f"--stage2-rehearsal {r}: expected 0 <= N < --envs ({cfg.n_envs}), so that "
+                                 "some environments fly stage 2's own scene")
+        if r and cfg.backend == "ray":
+            raise UserInputError("--stage2-rehearsal runs with the local backend only, not --backend ray")
+        self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -147,12 +172,17 @@ class Trainer:
     # ------------------------------------------------------------------------- setup
     def _build_stage(self, fresh_model: bool) -> None:
         st = self.stages[self.stage_idx]
-        sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs, max_steps=self.cfg.max_steps,
+        sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs - st.rehearsal,
+                              max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
                               scale=st.scale)
         self.sim = Sim2D(sim_cfg)
-        self.collector = Collector(self.sim, self.gen)
+        self.collectors = [Collector(self.sim, self.gen)]
+        if st.rehearsal:  # its own noise and scale streams (seed + 1)
+            self.collectors.append(Collector(Sim2D(dataclasses.replace(
+                sim_cfg, scene="stage1", n_envs=st.rehearsal, scale=st.rehearsal_scale,
+                seed=self.cfg.seed + 1)), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
             self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
@@ -186,9 +216,10 @@ class Trainer:
             parts = ray.get([w.collect.remote(weights, self.model.describe(), share,
                                               self.cfg.ppo.gamma, self.cfg.ppo.lam)
                              for w in self.workers])
-        else:
-            parts = [self.collector.collect(self.model, self.cfg.ppo.t_max, self.cfg.ppo.gamma,
-                                            self.cfg.ppo.lam)]
+        else:  # each scene's share of T_max in proportion to its environments
+            n = self.cfg.n_envs
+            parts = [c.collect(self.model, -(-self.cfg.ppo.t_max * c.sim.E // n), self.cfg.ppo.gamma,
+                               self.cfg.ppo.lam) for c in self.collectors]
         return merge(parts, self.model.has_lidar, self.cfg.device)
 
     # ---------------------------------------------------------------------- main loop
@@ -252,7 +283,7 @@ class Trainer:
             import ray
 
             return self._episode_count + sum(ray.get([w.episodes.remote() for w in self.workers]))
-        return self._episode_count + self.sim.episodes
+        return self._episode_count + sum(c.sim.episodes for c in self.collectors)
 
     # --------------------------------------------------------------------- checkpoints
     def _collector_states(self) -> list[dict[str, Any]]:
@@ -260,7 +291,7 @@ class Trainer:
             import ray
 
             return list(ray.get([w.state_dict.remote() for w in self.workers]))
-        return [self.collector.state_dict(with_generator=False)]
+        return [c.state_dict(with_generator=False) for c in self.collectors]
 
     def _load_collector_states(self, states: list[dict[str, Any]]) -> None:
         if self.workers:
@@ -271,10 +302,11 @@ class Trainer:
                                      f"{len(self.workers)}")
             ray.get([w.load_state_dict.remote(st) for w, st in zip(self.workers, states, strict=True)])
         else:
-            if len(states) != 1:
+            if len(states) != len(self.collectors):
                 raise UserInputError(f"checkpoint of a {len(states)}-worker Ray run; resume it with "
                                      "--backend ray")
-            self.collector.load_state_dict(states[0])
+            for c, state in zip(self.collectors, states, strict=True):
+                c.load_state_dict(state)
 
     def _atomic_save(self, obj: dict[str, Any], name: str) -> None:
         (self.out / name).parent.mkdir(parents=True, exist_ok=True)
@@ -290,9 +322,21 @@ class Trainer:
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
                               max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration,
                               motion=st.motion, visibility=st.visibility)
-        self.model.train()
         score = (det["success_rate"] - det["collision_rate"]
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
+        extra: dict[str, float] = {}
+        if st.rehearsal:  # the rehearsed crossing counts as much as the stage's own scene
+            lo, hi = st.rehearsal_scale
+            reh = [evaluate_policy(self.model, "stage1", lidar=st.lidar, comm=st.comm, n_envs=1,
+                                   max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
+                                   visibility=st.visibility, scale=(k, k))
+                   for k in sorted({lo, (lo + hi) / 2, hi})]
+            r_score = float(np.mean([d["success_rate"] - d["collision_rate"] for d in reh]))
+            extra = {"eval_rehearsal_success": float(np.mean([d["success_rate"] for d in reh])),
+                     "eval_rehearsal_collision": float(np.mean([d["collision_rate"] for d in reh])),
+                     "eval_own_score": score, "eval_rehearsal_score": r_score}
+            score = (score + r_score) / 2
+        self.model.train()
         if self.cfg.snapshots and st.lidar:
             actor = self.model.actor.state_dict()
             self._save_policy(f"{SNAPSHOTS}/iter{self.iteration:05d}.pt", actor,
@@ -306,7 +350,7 @@ class Trainer:
         return {"eval_success_mean_action": det["success_rate"],
                 "eval_collision_mean_action": det["collision_rate"],
                 "eval_success_sampled": smp["success_rate"], "eval_collision_sampled": smp["collision_rate"],
-                "eval_score": score, "best_iteration": float(self.best["iteration"])}
+                "eval_score": score, "best_iteration": float(self.best["iteration"]), **extra}
 
     def _save_policy(self, name: str, actor: dict[str, torch.Tensor] | None = None,
                      selected: dict[str, Any] | None = None) -> None:
@@ -321,7 +365,8 @@ class Trainer:
         self._atomic_save({"method": self.cfg.method, "stage": st.name,
                            "network": self.model.describe(), "comm": st.comm,
                            "motion": st.motion, "visibility": st.visibility,
-                           "scale": list(st.scale), "actor": actor,
+                           "scale": list(st.scale), "rehearsal": st.rehearsal,
+                           "rehearsal_scale": list(st.rehearsal_scale), "actor": actor,
                            "samples": self.samples,
                            "iteration": self.iteration,
                            "selected": selected, "stage_budget": st.budget,
@@ -389,8 +434,13 @@ class Trainer:
             raise UserInputError(f"{path}: --budget {self.cfg.budget} is below the checkpoint's "
                                  f"{old_budget}; a resume may only extend a run")
         # the recorded stages stand; a larger budget extends the last stage only
-        self.stages = [StagePlan(**{**s, "scale": tuple(s.get("scale", (1.0, 1.0)))})
+        self.stages = [StagePlan(**{**s, "scale": tuple(s.get("scale", (1.0, 1.0))),
+                                    "rehearsal_scale": tuple(s.get("rehearsal_scale", (1.0, 1.0)))})
                        for s in ck["config"]["stages"]]
+        recorded_r = int(ck["config"].get("stage2_rehearsal", 0))
+        if self.cfg.stage2_rehearsal != recorded_r:
+            raise UserInputError(f"{path}: --stage2-rehearsal {self.cfg.stage2_rehearsal} differs from the "
+                                 f"run's {recorded_r}")
         recorded = tuple(ck["config"].get("stage1_scale", (1.0, 1.0)))
         if tuple(self.cfg.stage1_scale) != recorded:
             raise UserInputError(f"{path}: --stage1-scale {' '.join(map(str, self.cfg.stage1_scale))} "
@@ -458,11 +508,12 @@ def mean_actions(model: ActorCritic, sim: Sim2D) -> np.ndarray:
 @torch.no_grad()
 def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, n_envs: int = 2,
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
-                    motion: str = "unicycle", visibility: str = "full") -> dict[str, float]:
+                    motion: str = "unicycle", visibility: str = "full",
+                    scale: tuple[float, float] = (1.0, 1.0)) -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
     (`deterministic`) or sampling as in training. Rates are per UAV episode."""
     sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
-                            motion=motion, visibility=visibility, seed=seed))
+                            motion=motion, visibility=visibility, seed=seed, scale=scale))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         act = mean_actions(model, sim)

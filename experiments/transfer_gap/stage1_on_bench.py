@@ -1,8 +1,8 @@
 """Does CACDA-CRL's stage-1 skill (avoiding UAVs from communication alone) reach scene 1?
 
     python experiments/transfer_gap/stage1_on_bench.py [--trials 20] [--scenes scene1] [--workers 2]
-        [--stage1 FILE ...] [--stage2 FILE] [--episodes 3]
-        -> experiments/transfer_gap/stage1_on_bench.json, stage1_on_bench.md
+        [--stage1 FILE ...] [--stage2 FILE ...] [--episodes 3] [--name stage1_on_bench]
+        -> experiments/transfer_gap/NAME.json, NAME.md
 
 CRL's stage 1 trains the partial network (no LiDAR input; §3.5) on Table 3's obstacle-free
 12-UAV crossing (18 m circle), where its selected actor (`experiments/train/cacda-crl/
@@ -105,11 +105,13 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--episodes", type=int, default=3, help="2-D trainer episodes per case")
     ap.add_argument("--stage1", type=Path, nargs="+", default=[STAGE1], help="stage-1 policy files")
-    ap.add_argument("--stage2", type=Path, default=None,
-                    help="CRL's stage-2 policy file (default: the shipped one, as eval flies it)")
+    ap.add_argument("--stage2", type=Path, nargs="+", default=None,
+                    help="CRL's stage-2 policy files (default: the shipped one, as eval flies it)")
+    ap.add_argument("--name", default="stage1_on_bench",
+                    help="the results' file name: experiments/transfer_gap/NAME.json, NAME.md")
     args = ap.parse_args()
-    stage2 = LearnedPolicy("cacda-crl", args.stage2)
-    keys = [f"stage1:{p}" for p in args.stage1] + [f"stage2:{stage2.path}"]
+    stage2 = [LearnedPolicy("cacda-crl", p) for p in (args.stage2 or [None])]
+    keys = [f"stage1:{p}" for p in args.stage1] + [f"stage2:{s.path}" for s in stage2]
     actors = {k: _actor(k) for k in keys}
     label = {k: f"{'stage 1' if k.startswith('stage1') else 'stage 2'} `{_shown(Path(a.info['path']))}`"
              for k, a in actors.items()}
@@ -128,11 +130,12 @@ def main() -> None:
     for k in keys:
         res["scaled_crossing"][label[k]] = {
             f"{sc:.2f}": _rates(actors[k], "stage1", "unicycle", args.episodes, sc) for sc in SCALES}
-    (HERE / "stage1_on_bench.json").write_text(json.dumps(res, indent=2) + "\n")
+    (HERE / f"{args.name}.json").write_text(json.dumps(res, indent=2) + "\n")
     cmd = (f"python experiments/transfer_gap/stage1_on_bench.py --trials {args.trials} --scenes "
            f"{' '.join(args.scenes)} --episodes {args.episodes} --stage1 "
            + " ".join(_shown(p) for p in args.stage1)
-           + (f" --stage2 {_shown(args.stage2)}" if args.stage2 else ""))
+           + (" --stage2 " + " ".join(_shown(p) for p in args.stage2) if args.stage2 else "")
+           + (f" --name {args.name}" if args.name != "stage1_on_bench" else ""))
     lines = ["# CACDA-CRL's stage-1 actors on the bench and in the trainer, beside its stage-2 actor", "",
              f"`{cmd}`", ""]
     for k in keys:
@@ -163,7 +166,7 @@ def main() -> None:
         lines.append(f"| {lab} | " + " | ".join(
             f"{100 * r['collided']:.0f} % / {100 * r['arrived_clean']:.0f} %, {r['closest_uav']:.2f} m"
             for r in by.values()) + " |")
-    (HERE / "stage1_on_bench.md").write_text("\n".join(lines) + "\n")
+    (HERE / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
