@@ -1,0 +1,59 @@
+"""CRL's stage 2 with and without rehearsal of stage 1's crossing, on the bench, beside Table 5.
+
+    python experiments/curriculum/compare.py   -> experiments/curriculum/compare.md
+(after `bash experiments/curriculum/run.sh`, which writes RUN/SCENE/results.json)
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "table5"))
+from compare import PAPER  # noqa: E402
+
+RUNS = {"cacda-crl-scale": "stage 1 scaled, stage 2 as the paper",
+        "cacda-crl-rehearse": "stage 1 scaled, stage 2 rehearsing it (2 of 8 envs)"}
+SCENES = ("scene1", "scene2", "scene3")
+
+
+def _cell(m: dict, k: str) -> str:
+    return f"{m[k]['mean']:.2f} ({m[k]['std']:.2f})" if m[k]["mean"] == m[k]["mean"] else "–"
+
+
+def main() -> None:
+    lines = ["# CRL's stage 2, with and without stage-1 rehearsal, on the bench", "",
+             "`bash experiments/curriculum/run.sh` (eval of each run's policy.pt, mean action, §4.1's "
+             "height noise; then `python experiments/curriculum/compare.py`)", ""]
+    shipped = {s: json.loads((HERE.parent / "table5" / s / "results.json").read_text())["methods"]
+               ["cacda-crl"] for s in SCENES}
+    for run, what in RUNS.items():
+        pol = json.loads((HERE / run / "scene1" / "results.json").read_text())["policies"]["cacda-crl"]
+        sel = pol.get("selected") or {}
+        lines.append(f"- `{run}` ({what}): `{pol['path']}`, selected iteration {sel.get('iteration')} "
+                     f"({int(sel.get('samples') or 0):,} samples; run at {int(pol['samples']):,}, stage 2 "
+                     f"{int(pol['stage_samples']):,} of {int(pol['stage_budget']):,})")
+    lines += ["- shipped CRL (`experiments/table5/`, Table 5's run): stage 1 unscaled, stage 2 as the paper",
+              "",
+              "| scene | actor | trials | ANC (std) | UAV–UAV | UAV–obstacle | arrived | time (s) | jerk "
+              "| paper CRL: ANC, time |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for s in SCENES:
+        p = PAPER[s]["cacda-crl"]
+        paper = f"{p[0][0]:.2f}, {p[1][0]:.2f}"
+        rows = [(f"`{run}`", json.loads((HERE / run / s / "results.json").read_text())["methods"]
+                 ["cacda-crl"]) for run in RUNS] + [("shipped CRL", shipped[s])]
+        for name, m in rows:
+            n = len(m["trials"])
+            uu = sum(t["uav_uav"] for t in m["trials"]) / n
+            uo = sum(t["uav_obstacle"] for t in m["trials"]) / n
+            lines.append(f"| {s} | {name} | {n} | {_cell(m, 'anc')} | {uu:.2f} | {uo:.2f} | "
+                         f"{100 * m['success_rate']:.0f} % | {_cell(m, 'time')} | {_cell(m, 'jerk')} | "
+                         f"{paper} |")
+    (HERE / "compare.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,55 @@
+"""Stage 2 of the two session-9 CRL runs, from their metrics: every model-selection evaluation.
+
+    python experiments/curriculum/training.py   -> experiments/curriculum/training.md
+
+Evaluation (trainer, world_lag / ring, 12 UAVs; train/trainer.py `_select`): on the stage-2 scene
+one mean-action and two sampled episodes per UAV, score = arrivals - collisions (sampled weighted 2);
+the rehearsing run also scores the crossing at k = 0.33, 0.665 and 1 (mean action) and its selection
+score is the mean of the two.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+TRAIN = HERE.parent / "train"
+RUNS = ("cacda-crl-scale", "cacda-crl-rehearse")
+
+
+def main() -> None:
+    lines = ["# Stage 2 of CRL with and without rehearsal: the in-loop evaluations", "",
+             "`python experiments/curriculum/training.py` (from each run's metrics.jsonl)", ""]
+    for run in RUNS:
+        rows = [json.loads(r) for r in (TRAIN / run / "metrics.jsonl").read_text().splitlines() if r]
+        s2 = [r for r in rows if r["stage"].startswith("stage2")]
+        last = rows[-1]
+        lines += [f"## `{run}`: {last['samples_total']:,} samples (stage 2: {last['stage_samples']:,}), "
+                  f"iteration {last['iteration']}", "",
+                  "| iteration | samples | stage-2 scene mean action: arrived / collided | sampled | "
+                  "crossing (mean action, 3 sizes): arrived / collided | selection score | "
+                  "training episodes: arrived / collided |", "|---|---|---|---|---|---|---|"]
+        for r in s2:
+            if "eval_score" not in r:
+                continue
+            reh = (f"{r['eval_rehearsal_success']:.0%} / {r['eval_rehearsal_collision']:.0%}"
+                   if "eval_rehearsal_success" in r else "–")
+            lines.append(f"| {r['iteration']} | {r['samples_total']:,} | "
+                         f"{r['eval_success_mean_action']:.0%} / {r['eval_collision_mean_action']:.0%} | "
+                         f"{r['eval_success_sampled']:.0%} / "
+                         f"{r['eval_collision_sampled']:.0%} | {reh} | {r['eval_score']:.2f} | "
+                         f"{r['success_rate']:.0%} / {r['collision_rate']:.0%} |")
+        upd = sorted(r["update_s"] for r in s2)
+        early = sum(r["epochs_pi"] < 20 for r in s2)
+        short = sum(r["epochs_pi"] <= 2 for r in s2)
+        lines += ["", f"Median update {upd[len(upd) // 2]:.0f} s per iteration (two runs sharing two cores). "
+                  f"Actor updates stopped early by the KL limit (4 KL_target, Algorithm 1): {early} of "
+                  f"{len(s2)} "
+                  f"stage-2 iterations, {short} of them after 1-2 of the 20 epochs.", ""]
+    (HERE / "training.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

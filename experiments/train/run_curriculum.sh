@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The two CRL runs of session 9, started or resumed exactly from their checkpoints, in the background
+# at low priority, one torch thread each (world_lag motion, ring visibility, as the bench flies):
+#   cacda-crl-scale     stage 1 on Table 3's crossing scaled by U(0.33, 1), stage 2 as the paper
+#   cacda-crl-rehearse  the same stage 1; stage 2 keeps 2 of its 8 environments in that crossing
+#   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]     (default 3000000, both runs)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+BUDGET=${1:-3000000}
+shift || true
+RUNS=${*:-cacda-crl-scale cacda-crl-rehearse}
+export OMP_WAIT_POLICY=PASSIVE
+for r in $RUNS; do
+  case $r in
+    cacda-crl-scale) extra="" ;;
+    cacda-crl-rehearse) extra="--stage2-rehearsal 2" ;;
+    *) echo "error: unknown run '$r' (cacda-crl-scale or cacda-crl-rehearse)" >&2; exit 2 ;;
+  esac
+  out=experiments/train/$r
+  mkdir -p "$out"
+  resume=""
+  [ -f "$out/checkpoint.pt" ] && resume="--resume"
+  # shellcheck disable=SC2086
+  nohup nice -n 10 python -m cacda_bench.train cacda-crl --budget "$BUDGET" --stage1-scale 0.33 1.0 $extra \
+    --motion world_lag --visibility ring --out "$out" --threads 1 --checkpoint-minutes 5 --snapshots \
+    --quiet $resume > "$out/train.log" 2>&1 &
+  echo "$r: pid $! -> $out (log: $out/train.log)"
+done
