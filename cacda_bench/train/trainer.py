@@ -10,8 +10,9 @@ Methods (equal budgets, counted in agent-steps = samples):
 Ours, off by default (the paper's curriculum without them): CRL's stage 1 may fly its crossing at
 random scales (`stage1_scale`), and its stage 2 may keep some of its environments in that crossing
 (`stage2_rehearsal` of `n_envs`, with LiDAR), each scene's share of every batch in proportion to its
-environments, and model selection scoring both scenes equally: stage 2 on the obstacle field alone
-lost stage 1's UAV-UAV avoidance in every run (experiments/transfer_gap/stage1_on_bench.md).
+environments, and model selection scoring both scenes equally (stage 2 on the obstacle field alone
+lost stage 1's UAV-UAV avoidance in every run before session 9: experiments/transfer_gap/
+stage1_on_bench.md; session 9's two runs: experiments/curriculum/).
 """
 
 from __future__ import annotations
