@@ -16,6 +16,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 TRAIN = HERE.parent / "train"
 RUNS = ("cacda-crl-scale", "cacda-crl-rehearse")
+SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")
 
 
 def main() -> None:
@@ -47,7 +48,15 @@ def main() -> None:
                   f"Actor updates stopped early by the KL limit (4 KL_target, Algorithm 1): {early} of "
                   f"{len(s2)} "
                   f"stage-2 iterations, {short} of them after 1-2 of the 20 epochs.", ""]
-    (HERE / "training.md").write_text("\n".join(lines))
+    lines += ["## For comparison: the shipped runs' first 60 stage-2 iterations", "",
+              "| run | actor updates stopped early by the KL limit | of them after 1-2 of the 20 epochs |",
+              "|---|---|---|"]
+    for run in SHIPPED:
+        rows = [json.loads(r) for r in (TRAIN / run / "metrics.jsonl").read_text().splitlines() if r]
+        s2 = [r for r in rows if r["stage"].startswith("stage2") and "epochs_pi" in r][:60]
+        lines.append(f"| `{run}` | {sum(r['epochs_pi'] < 20 for r in s2)} of {len(s2)} | "
+                     f"{sum(r['epochs_pi'] <= 2 for r in s2)} |")
+    (HERE / "training.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
