@@ -52,6 +52,11 @@ def main(argv: list[str] | None = None) -> int:
                     help="cacda-crl: N of the --envs environments fly stage 1's crossing (scaled as "
                          "--stage1-scale, with LiDAR) throughout stage 2, so that stage 2 keeps stage 1's "
                          "skill (ours; default 0, stage 2 on its own scene only, as the paper)")
+    ap.add_argument("--rotate-layout", action="store_true",
+                    help="stage 2: turn the starts, goals and headings about the obstacle field's centre "
+                         "by a random angle at every reset, so no layout can be learned by heart (ours; "
+                         "default: Table 3's fixed layout, as the paper). Resuming a run with a change of it "
+                         "trains the rest of the budget as a new stage")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -85,7 +90,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       ray_workers=args.ray_workers, ray_address=args.address,
                       collision_terminal=not args.collisions_continue, motion=args.motion,
                       visibility=args.visibility, stage1_scale=tuple(args.stage1_scale),
-                      stage2_rehearsal=args.stage2_rehearsal,
+                      stage2_rehearsal=args.stage2_rehearsal, rotate_layout=args.rotate_layout,
                       eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (

@@ -11,7 +11,9 @@ in-loop scores of stages in different 2-D models do not compare), and writes `RU
 ones weigh equally; later wins ties) with `RUN/selection.json` (every candidate's rates). Every
 candidate flies in the motion and visibility models of the run's last stage (train/sim2d.py), the
 most bench-like it trained in, so that actors of earlier stages (e.g. the unicycle's) compete on
-the same terms. The bench's evaluation scenes 1-3 are never flown here.
+the same terms; where that stage turned its obstacle field (`--rotate-layout`), every candidate flies
+the obstacle scenes turned, the mean action at the trainer's ROTATED_EVALS fixed angles.
+The bench's evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
         [--scenes stage1 stage2]
@@ -28,10 +30,11 @@ from typing import Any
 import torch
 
 from cacda_bench.errors import UserInputError
+from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.learned import load_policy
 from cacda_bench.policies.network import ActorCritic
-from cacda_bench.train.trainer import evaluate_policy
+from cacda_bench.train.trainer import ROTATED_EVALS, evaluate_policy
 
 SELECTION = "selection.json"
 TRAINING_SCENES = ("stage1", "stage2")
@@ -67,14 +70,17 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
 
 
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
-                    max_steps: int, motion: str = "unicycle", visibility: str = "full") -> dict[str, Any]:
+                    max_steps: int, motion: str = "unicycle", visibility: str = "full",
+                    rotate: bool = False) -> dict[str, Any]:
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
-        det = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=1, max_steps=max_steps,
-                              deterministic=True, motion=motion, visibility=visibility)
+        rot = rotate and bool(load_scene(scene).obstacles)
+        det = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=ROTATED_EVALS if rot else 1,
+                              max_steps=max_steps, deterministic=True, motion=motion, visibility=visibility,
+                              rotate=rot)
         smp = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=sampled, max_steps=max_steps,
-                              deterministic=False, seed=1, motion=motion, visibility=visibility) \
-            if sampled else None
+                              deterministic=False, seed=1, motion=motion, visibility=visibility,
+                              rotate=rot) if sampled else None
         s = det["success_rate"] - det["collision_rate"]
         if smp is not None:
             s = (s + smp["success_rate"] - smp["collision_rate"]) / 2
@@ -95,13 +101,15 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     snaps = [p for p in paths if p.parent.name == "snapshots"]
     last = read_checkpoint(run / "policy.pt" if (run / "policy.pt").is_file() else max(snaps or paths))
     motion, visibility = str(last.get("motion", "unicycle")), str(last.get("visibility", "full"))
-    log(f"every candidate flies in the 2-D models {motion}/{visibility}")
+    rotate = bool(last.get("rotate", False))  # files before session 10: the fixed layout
+    log(f"every candidate flies in the 2-D models {motion}/{visibility}"
+        + (", the obstacle field turned" if rotate else ""))
     rows, best = [], None
     for p in paths:
         ck, model = load_policy(p)
         with torch.no_grad():
             r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
-                                visibility)
+                                visibility, rotate)
         row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
                "samples": ck["selected"]["samples"], **r}
         rows.append(row)
@@ -114,10 +122,11 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     # the run's state as policy.pt records it (how far it got), with the chosen actor
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
-    how = {"by": "train.select", "scenes": list(scenes), "motion": motion, "visibility": visibility}
+    how = {"by": "train.select", "scenes": list(scenes), "motion": motion, "visibility": visibility,
+           "rotate": rotate}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
     result = {"scenes": list(scenes), "sampled_envs": sampled, "top": top, "max_steps": max_steps,
-              "motion": motion, "visibility": visibility,
+              "motion": motion, "visibility": visibility, "rotate": rotate,
               "selected": best[0]["file"], "selected_iteration": best[0]["iteration"],
               "candidates": rows}
     (run / SELECTION).write_text(json.dumps(result, indent=1) + "\n")

@@ -42,7 +42,11 @@ terminal). Whole-environment resets keep Table 3's fixed starts and goals, as th
 unless `scale` = (lo, hi) asks otherwise (ours; obstacle-free scenes only): then every reset of an
 environment scales the scene's starts and goals about the origin by one factor drawn from
 U(lo, hi), so a crossing is flown at many sizes (Table 3's 18 m circle never brings the close,
-sudden encounters of the evaluation's 6 m scene 1; experiments/transfer_gap/stage1_on_bench.md).
+sudden encounters of the evaluation's 6 m scene 1; experiments/transfer_gap/stage1_on_bench.md),
+or `rotate` (ours): every reset turns the starts, goals and start headings about the origin by one
+angle drawn from U(0, 2 pi) while the obstacles stay, so the obstacle field meets the UAVs from a new
+direction each episode (stage-2 actors trained in the fixed layout fail in it turned by 7.5-15 deg:
+experiments/transfer_gap/obstacle_hits.md).
 """
 
 from __future__ import annotations
@@ -138,6 +142,10 @@ class Sim2DConfig:
     seed: int = 0  # of the altitude and tilt noise (visibility="ring") and of the scale draws
     # (lo, hi): each environment reset scales the starts and goals by U(lo, hi) (module docstring)
     scale: tuple[float, float] = (1.0, 1.0)
+    # ours: each environment reset turns the starts, goals and start headings about the origin by
+    # U(0, 2 pi), the obstacles staying put, so the UAVs meet the obstacle field from a new direction in
+    # every episode (the paper trains in Table 3's one fixed layout, which a policy can learn by heart)
+    rotate: bool = False
     reward: RewardConfig = field(default_factory=RewardConfig)
 
 
@@ -377,6 +385,7 @@ class Sim2D:
         self.ring_cfg = np.array([rm.ring_height, half_h, rm.alpha / G, rm.beta / G])
         self.rng = np.random.default_rng(cfg.seed)
         self.scale_rng = np.random.default_rng([cfg.seed, 1])  # its own stream: scale (1, 1) draws none
+        self.rotate_rng = np.random.default_rng([cfg.seed, 2])  # likewise: rotate=False draws none
         E, N = self.E, self.N
         self.env_goals = np.broadcast_to(self.goals, (E, N, 2)).copy()  # this episode's goals per env
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
@@ -403,8 +412,14 @@ class Sim2D:
             starts, self.env_goals[e] = k * self.starts, k * self.goals
         else:
             starts, self.env_goals[e] = self.starts, self.goals
+        yaw = self.start_yaw
+        if self.config.rotate:
+            th = self.rotate_rng.uniform(0.0, 2.0 * math.pi)
+            rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+            starts, self.env_goals[e] = starts @ rot.T, self.env_goals[e] @ rot.T
+            yaw = self.start_yaw + th
         self.pos[e] = starts
-        self.yaw[e] = self.start_yaw
+        self.yaw[e] = yaw
         self.vel[e] = 0.0
         self.vxy[e] = 0.0
         self.status[e] = ACTIVE
@@ -488,7 +503,8 @@ class Sim2D:
                 ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "t", "lidar", "alt",
                  "alt_prev", "slope", "env_goals")} | {"episodes": self.episodes,
                                                        "rng": self.rng.bit_generator.state,
-                                                       "scale_rng": self.scale_rng.bit_generator.state}
+                                                       "scale_rng": self.scale_rng.bit_generator.state,
+                                                       "rotate_rng": self.rotate_rng.bit_generator.state}
 
     def load_state_dict(self, d: dict) -> None:
         for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
@@ -506,3 +522,5 @@ class Sim2D:
         if "env_goals" in d:  # checkpoints before session 8 flew the scene's goals only
             self.env_goals[...] = d["env_goals"]
             self.scale_rng.bit_generator.state = d["scale_rng"]
+        if "rotate_rng" in d:  # checkpoints before session 10 had no rotation
+            self.rotate_rng.bit_generator.state = d["rotate_rng"]

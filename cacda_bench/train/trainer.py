@@ -43,6 +43,7 @@ METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
 CHECKPOINT = "checkpoint.pt"
 METRICS = "metrics.jsonl"
 SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
+ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a turned layout
 
 
 @dataclass(frozen=True)
@@ -59,21 +60,24 @@ class StagePlan:
     # instead of `scene`, so that a later stage keeps what stage 1 taught (0: none, as the paper)
     rehearsal: int = 0
     rehearsal_scale: tuple[float, float] = (1.0, 1.0)
+    rotate: bool = False  # Sim2DConfig.rotate of `scene` (ours; stages recorded before session 10: no)
 
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
-         stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0) -> list[StagePlan]:
+         stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
+         rotate: bool = False) -> list[StagePlan]:
+    """The stages of a new run; `rotate` applies to the obstacle-field stage (stage 2)."""
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
         return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
-                          rehearsal_scale=scale if stage2_rehearsal else (1.0, 1.0))]
+                          rehearsal_scale=scale if stage2_rehearsal else (1.0, 1.0), rotate=rotate)]
     if method == "cacda-drl":
-        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility)]
+        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, rotate=rotate)]
     if method == "ppo-nc":
-        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility)]
+        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, rotate=rotate)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
@@ -101,6 +105,10 @@ class TrainConfig:
     # CRL's stage 2 flies this many of its n_envs environments in stage 1's (scaled) crossing, with
     # LiDAR (StagePlan.rehearsal; ours, the paper's stage 2 is the obstacle field only)
     stage2_rehearsal: int = 0
+    # stage 2's obstacle field turned by a random angle at every reset (Sim2DConfig.rotate; ours, the
+    # paper trains in the fixed layout); resuming with another value ends the current stage where it
+    # is and trains the rest of the budget in a new stage "<stage>_rotate" (or "_fixed")
+    rotate_layout: bool = False
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -111,7 +119,7 @@ class TrainConfig:
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
-                                 self.stage2_rehearsal)
+                                 self.stage2_rehearsal, self.rotate_layout)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -153,7 +161,8 @@ class Trainer:
                                  "some environments fly stage 2's own scene")
         if r and cfg.backend == "ray":
             raise UserInputError("--stage2-rehearsal runs with the local backend only, not --backend ray")
-        self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r)
+        self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
+                           cfg.rotate_layout)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -177,13 +186,13 @@ class Trainer:
                               max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
-                              scale=st.scale)
+                              scale=st.scale, rotate=st.rotate)
         self.sim = Sim2D(sim_cfg)
         self.collectors = [Collector(self.sim, self.gen)]
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
             self.collectors.append(Collector(Sim2D(dataclasses.replace(
                 sim_cfg, scene="stage1", n_envs=st.rehearsal, scale=st.rehearsal_scale,
-                seed=self.cfg.seed + 1)), self.gen))
+                seed=self.cfg.seed + 1, rotate=False)), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
             self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
@@ -317,12 +326,14 @@ class Trainer:
     def _select(self, st: StagePlan) -> dict[str, float]:
         """Model selection on the stage's own training scene; keeps the best actor of the stage."""
         self.model.eval()
-        det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=1,
+        # a turned layout: the mean action flies the same ROTATED_EVALS angles at every evaluation
+        det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm,
+                              n_envs=ROTATED_EVALS if st.rotate else 1,
                               max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
-                              visibility=st.visibility)
+                              visibility=st.visibility, rotate=st.rotate)
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
                               max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration,
-                              motion=st.motion, visibility=st.visibility)
+                              motion=st.motion, visibility=st.visibility, rotate=st.rotate)
         score = (det["success_rate"] - det["collision_rate"]
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
         extra: dict[str, float] = {}
@@ -367,7 +378,8 @@ class Trainer:
                            "network": self.model.describe(), "comm": st.comm,
                            "motion": st.motion, "visibility": st.visibility,
                            "scale": list(st.scale), "rehearsal": st.rehearsal,
-                           "rehearsal_scale": list(st.rehearsal_scale), "actor": actor,
+                           "rehearsal_scale": list(st.rehearsal_scale), "rotate": st.rotate,
+                           "actor": actor,
                            "samples": self.samples,
                            "iteration": self.iteration,
                            "selected": selected, "stage_budget": st.budget,
@@ -449,20 +461,24 @@ class Trainer:
         stage_idx, stage_samples = int(ck["stage_idx"]), int(ck["stage_samples"])
         last = self.stages[-1]
         changed = [(flag, new) for flag, new, old in (("motion", self.cfg.motion, last.motion),
-                                                      ("visibility", self.cfg.visibility, last.visibility))
+                                                      ("visibility", self.cfg.visibility, last.visibility),
+                                                      ("rotate-layout", self.cfg.rotate_layout, last.rotate))
                    if new != old]
         if changed:
             # the current stage ends where it is; the rest of the budget is a new stage in these models
             if stage_idx != len(self.stages) - 1 or self.cfg.budget <= int(ck["samples"]):
                 flag, new = changed[0]
+                was = last.rotate if flag == "rotate-layout" else getattr(last, flag)
                 raise UserInputError(
-                    f"{path}: --{flag} {new} differs from the run's {getattr(last, flag)}; "
+                    f"{path}: --{flag} {new} differs from the run's {was}; "
                     f"a run changes its {flag} model only in its last stage and for a --budget above "
                     f"the {int(ck['samples'])} samples it has")
             self.stages[-1] = dataclasses.replace(last, budget=stage_samples)
-            self.stages.append(dataclasses.replace(last, name="_".join([last.name] + [v for _, v in changed]),
+            parts = [("rotate" if v else "fixed") if f == "rotate-layout" else str(v) for f, v in changed]
+            self.stages.append(dataclasses.replace(last, name="_".join([last.name, *parts]),
                                                    budget=self.cfg.budget - int(ck["samples"]),
-                                                   motion=self.cfg.motion, visibility=self.cfg.visibility))
+                                                   motion=self.cfg.motion, visibility=self.cfg.visibility,
+                                                   rotate=self.cfg.rotate_layout))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]
             self.stages[-1] = dataclasses.replace(last, budget=last.budget + self.cfg.budget - old_budget)
@@ -510,11 +526,11 @@ def mean_actions(model: ActorCritic, sim: Sim2D) -> np.ndarray:
 def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, n_envs: int = 2,
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
                     motion: str = "unicycle", visibility: str = "full",
-                    scale: tuple[float, float] = (1.0, 1.0)) -> dict[str, float]:
+                    scale: tuple[float, float] = (1.0, 1.0), rotate: bool = False) -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
     (`deterministic`) or sampling as in training. Rates are per UAV episode."""
     sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
-                            motion=motion, visibility=visibility, seed=seed, scale=scale))
+                            motion=motion, visibility=visibility, seed=seed, scale=scale, rotate=rotate))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         act = mean_actions(model, sim)

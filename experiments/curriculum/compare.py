@@ -1,4 +1,5 @@
-"""CRL's stage 2 with and without rehearsal of stage 1's crossing, on the bench, beside Table 5.
+"""CRL's stage 2 with and without rehearsal of stage 1's crossing and a turned layout, on the bench,
+beside Table 5 (every run of RUNS that has results).
 
     python experiments/curriculum/compare.py   -> experiments/curriculum/compare.md
 (after `bash experiments/curriculum/run.sh`, which writes RUN/SCENE/results.json)
@@ -15,7 +16,10 @@ sys.path.insert(0, str(HERE.parent / "table5"))
 from compare import PAPER  # noqa: E402
 
 RUNS = {"cacda-crl-scale": "stage 1 scaled, stage 2 as the paper",
-        "cacda-crl-rehearse": "stage 1 scaled, stage 2 rehearsing it (2 of 8 envs)"}
+        "cacda-crl-rehearse": "stage 1 scaled, stage 2 rehearsing it (2 of 8 envs)",
+        "cacda-crl-scale-rotate": "`cacda-crl-scale` at 2.08 M samples, then stage 2 in turned layouts",
+        "cacda-crl-rehearse-rotate": "`cacda-crl-rehearse` at 1.86 M samples, then stage 2 in turned layouts "
+                                     "(still rehearsing)"}
 SCENES = ("scene1", "scene2", "scene3")
 
 
@@ -24,12 +28,13 @@ def _cell(m: dict, k: str) -> str:
 
 
 def main() -> None:
-    lines = ["# CRL's stage 2, with and without stage-1 rehearsal, on the bench", "",
+    runs = {r: w for r, w in RUNS.items() if (HERE / r / "scene3" / "results.json").is_file()}
+    lines = ["# CRL's stage 2, with and without stage-1 rehearsal and turned layouts, on the bench", "",
              "`bash experiments/curriculum/run.sh` (eval of each run's policy.pt, mean action, §4.1's "
              "height noise; then `python experiments/curriculum/compare.py`)", ""]
     shipped = {s: json.loads((HERE.parent / "table5" / s / "results.json").read_text())["methods"]
                ["cacda-crl"] for s in SCENES}
-    for run, what in RUNS.items():
+    for run, what in runs.items():
         pol = json.loads((HERE / run / "scene1" / "results.json").read_text())["policies"]["cacda-crl"]
         sel = pol.get("selected") or {}
         lines.append(f"- `{run}` ({what}): `{pol['path']}`, selected iteration {sel.get('iteration')} "
@@ -43,7 +48,7 @@ def main() -> None:
         p = PAPER[s]["cacda-crl"]
         paper = f"{p[0][0]:.2f}, {p[1][0]:.2f}"
         rows = [(f"`{run}`", json.loads((HERE / run / s / "results.json").read_text())["methods"]
-                 ["cacda-crl"]) for run in RUNS] + [("shipped CRL", shipped[s])]
+                 ["cacda-crl"]) for run in runs] + [("shipped CRL", shipped[s])]
         for name, m in rows:
             n = len(m["trials"])
             uu = sum(t["uav_uav"] for t in m["trials"]) / n

@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
-# CRL's stage 2 with and without stage-1 rehearsal, on the bench: each run's current in-loop selected
-# actor (policy.pt) in scenes 1-3 x TRIALS trials (eval's seeds), then the comparison table.
-#   bash experiments/curriculum/run.sh [TRIALS]      (about 10 min on 2 cores at 20 trials)
-# Runs: experiments/train/cacda-crl-scale (stage 1 scaled, stage 2 as the paper) and
-# experiments/train/cacda-crl-rehearse (the same stage 1; stage 2 with --stage2-rehearsal 2).
+# CRL's stage 2 with and without stage-1 rehearsal and a turned layout, on the bench: each run's
+# current in-loop selected actor (policy.pt) in scenes 1-3 x TRIALS trials (eval's seeds), then the
+# comparison table of every run that has results.
+#   bash experiments/curriculum/run.sh [TRIALS] [RUN ...]   (about 6 min per run on 2 cores at 20 trials)
+# Runs (experiments/train/RUN; default all four): cacda-crl-scale (stage 1 scaled, stage 2 as the paper),
+# cacda-crl-rehearse (the same stage 1; stage 2 with --stage2-rehearsal 2), and (session 10) each of
+# them resumed with --rotate-layout: cacda-crl-scale-rotate, cacda-crl-rehearse-rotate.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 TRIALS=${1:-20}
-for run in cacda-crl-scale cacda-crl-rehearse; do
+shift || true
+RUNS=${*:-cacda-crl-scale cacda-crl-rehearse cacda-crl-scale-rotate cacda-crl-rehearse-rotate}
+for run in $RUNS; do
   for s in scene1 scene2 scene3; do
     python -m cacda_bench.eval "$s" --trials "$TRIALS" --quiet --methods cacda-crl \
       --policy "cacda-crl=experiments/train/$run/policy.pt" --out "experiments/curriculum/$run/$s"

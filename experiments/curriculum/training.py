@@ -1,11 +1,13 @@
-"""Stage 2 of the two session-9 CRL runs, from their metrics: every model-selection evaluation.
+"""Stage 2 of the session-9 CRL runs and their session-10 continuations in turned layouts, from their
+metrics: every model-selection evaluation.
 
     python experiments/curriculum/training.py   -> experiments/curriculum/training.md
 
 Evaluation (trainer, world_lag / ring, 12 UAVs; train/trainer.py `_select`): on the stage-2 scene
 one mean-action and two sampled episodes per UAV, score = arrivals - collisions (sampled weighted 2);
 the rehearsing run also scores the crossing at k = 0.33, 0.665 and 1 (mean action) and its selection
-score is the mean of the two.
+score is the mean of the two. In a turned-layout stage (`stage2_rotate`) the mean action flies four
+fixed turns of the stage-2 scene and the sampled episodes random ones.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 TRAIN = HERE.parent / "train"
-RUNS = ("cacda-crl-scale", "cacda-crl-rehearse")
+RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacda-crl-rehearse-rotate")
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")
 
 
@@ -23,10 +25,16 @@ def main() -> None:
     lines = ["# Stage 2 of CRL with and without rehearsal: the in-loop evaluations", "",
              "`python experiments/curriculum/training.py` (from each run's metrics.jsonl)", ""]
     for run in RUNS:
+        if not (TRAIN / run / "metrics.jsonl").is_file():
+            continue
         rows = [json.loads(r) for r in (TRAIN / run / "metrics.jsonl").read_text().splitlines() if r]
-        s2 = [r for r in rows if r["stage"].startswith("stage2")]
+        own = "stage2_rotate" if run.endswith("-rotate") else "stage2"  # each run's own stage-2 rows
+        s2 = [r for r in rows if r["stage"] == own]
+        if not s2:
+            continue
         last = rows[-1]
-        lines += [f"## `{run}`: {last['samples_total']:,} samples (stage 2: {last['stage_samples']:,}), "
+        lines += [f"## `{run}`: {last['samples_total']:,} samples "
+                  f"({last['stage']}: {last['stage_samples']:,}), "
                   f"iteration {last['iteration']}", "",
                   "| iteration | samples | stage-2 scene mean action: arrived / collided | sampled | "
                   "crossing (mean action, 3 sizes): arrived / collided | selection score | "
@@ -44,7 +52,8 @@ def main() -> None:
         upd = sorted(r["update_s"] for r in s2)
         early = sum(r["epochs_pi"] < 20 for r in s2)
         short = sum(r["epochs_pi"] <= 2 for r in s2)
-        lines += ["", f"Median update {upd[len(upd) // 2]:.0f} s per iteration (two runs sharing two cores). "
+        lines += ["", f"Median update {upd[len(upd) // 2]:.0f} s per iteration (runs sharing the two cores: "
+                  "experiments/train/README.md). "
                   f"Actor updates stopped early by the KL limit (4 KL_target, Algorithm 1): {early} of "
                   f"{len(s2)} "
                   f"stage-2 iterations, {short} of them after 1-2 of the 20 epochs.", ""]

@@ -3,18 +3,26 @@
 # at low priority, one torch thread each (world_lag motion, ring visibility, as the bench flies):
 #   cacda-crl-scale     stage 1 on Table 3's crossing scaled by U(0.33, 1), stage 2 as the paper
 #   cacda-crl-rehearse  the same stage 1; stage 2 keeps 2 of its 8 environments in that crossing
-#   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]     (default 3000000, both runs)
+# and the two of session 10, copies of those two at the end of session 9 (2.08 M / 1.86 M samples)
+# resumed with --rotate-layout, whose rest of the budget is a new stage "stage2_rotate" flying the
+# obstacle field turned by a random angle at every reset:
+#   cacda-crl-scale-rotate, cacda-crl-rehearse-rotate
+#   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
+#     (default 3000000 and the two session-10 runs)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUDGET=${1:-3000000}
 shift || true
-RUNS=${*:-cacda-crl-scale cacda-crl-rehearse}
+RUNS=${*:-cacda-crl-scale-rotate cacda-crl-rehearse-rotate}
 export OMP_WAIT_POLICY=PASSIVE
 for r in $RUNS; do
   case $r in
     cacda-crl-scale) extra="" ;;
     cacda-crl-rehearse) extra="--stage2-rehearsal 2" ;;
-    *) echo "error: unknown run '$r' (cacda-crl-scale or cacda-crl-rehearse)" >&2; exit 2 ;;
+    cacda-crl-scale-rotate) extra="--rotate-layout" ;;
+    cacda-crl-rehearse-rotate) extra="--stage2-rehearsal 2 --rotate-layout" ;;
+    *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, or either with -rotate)" >&2
+       exit 2 ;;
   esac
   out=experiments/train/$r
   mkdir -p "$out"
