@@ -1,8 +1,8 @@
 """Which obstacles do the learned actors hit in scenes 2 and 3, and does the trainer hit them too?
 
     python experiments/transfer_gap/obstacle_hits.py --policy FILE [FILE ...] [--trials 5]
-        [--scenes scene2 scene3]
-        -> experiments/transfer_gap/obstacle_hits.json, obstacle_hits.md
+        [--scenes scene2 scene3] [--name NAME]
+        -> experiments/transfer_gap/obstacle_hits[_NAME].json, obstacle_hits[_NAME].md
 
 experiments/curriculum/compare.md: every CRL actor of session 9 collides with obstacles 4-6 times per
 trial in scenes 2 and 3 on the bench, while the stage-2 training scene's obstacle field is solved in
@@ -132,6 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--policy", type=Path, nargs="+", required=True, help="learned policy files")
     ap.add_argument("--trials", type=int, default=5)
     ap.add_argument("--scenes", nargs="+", default=["scene2", "scene3"])
+    ap.add_argument("--name", default="", help="suffix of the output files (obstacle_hits_NAME.*)")
     ap.add_argument("--turns", type=float, nargs="+", default=[0.0, 7.5, 15.0, 22.5],
                     help="degrees by which the stage-2 training scene's UAVs are turned (part 4)")
     args = ap.parse_args(argv)
@@ -150,10 +151,12 @@ def main(argv: list[str] | None = None) -> int:
         res["actors"][_shown(p)] = r
         res["turned"][_shown(p)] = {f"{d:g}": turned_case(pol, d) for d in args.turns}
         print(_shown(p), "turned", json.dumps(res["turned"][_shown(p)]), flush=True)
-    (HERE / "obstacle_hits.json").write_text(json.dumps(res, indent=2) + "\n")
+    stem = "obstacle_hits" + (f"_{args.name}" if args.name else "")
+    (HERE / f"{stem}.json").write_text(json.dumps(res, indent=2) + "\n")
     cmd = ("python experiments/transfer_gap/obstacle_hits.py --policy "
            + " ".join(_shown(p) for p in args.policy) + f" --trials {args.trials} --scenes "
-           + " ".join(args.scenes) + " --turns " + " ".join(f"{d:g}" for d in args.turns))
+           + " ".join(args.scenes) + " --turns " + " ".join(f"{d:g}" for d in args.turns)
+           + (f" --name {args.name}" if args.name else ""))
     lines = ["# Which obstacles the learned actors hit in scenes 2-3, bench and trainer", "", f"`{cmd}`", "",
              "Per run (bench trial or trainer episode), mean action: eq. 9 events (R_s = 0.5 m, one per "
              "entry). \"static\": the scene without its moving cylinder. Trainer: world_lag / ring, UAVs fly "
@@ -174,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, r in res["turned"].items():
         lines.append(f"| `{name}` | " + " | ".join(f"{c['arrived']:.0%} / {c['collided']:.0%}"
                                                   for c in r.values()) + " |")
-    (HERE / "obstacle_hits.md").write_text("\n".join(lines) + "\n")
+    (HERE / f"{stem}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
 
