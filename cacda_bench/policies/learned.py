@@ -109,7 +109,8 @@ class LearnedPolicy:
             "finished": ck.get("finished"), "stage_budget": ck.get("stage_budget"),
             "stage_samples": ck.get("stage_samples"), "comm": self.comm,
             "stage": ck.get("stage"), "motion": ck.get("motion", "unicycle"),
-            "visibility": ck.get("visibility", "full"), "rotate": bool(ck.get("rotate", False))}
+            "visibility": ck.get("visibility", "full"), "rotate": bool(ck.get("rotate", False)),
+            "shift": float(ck.get("shift", 0.0))}
 
     @torch.no_grad()
     def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:

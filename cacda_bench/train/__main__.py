@@ -57,6 +57,11 @@ def main(argv: list[str] | None = None) -> int:
                          "by a random angle at every reset, so no layout can be learned by heart (ours; "
                          "default: Table 3's fixed layout, as the paper). Resuming a run with a change of it "
                          "trains the rest of the budget as a new stage")
+    ap.add_argument("--shift-layout", type=float, default=0.0, metavar="D",
+                    help="stage 2: also move the starts and goals by a random vector within D m at every "
+                         "reset (redrawn while a start or goal is within 1 m of an obstacle), so the paths "
+                         "meet the obstacles off the field's diameters (ours; default 0). Resuming a run "
+                         "with a change of it trains the rest of the budget as a new stage")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -91,6 +96,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       collision_terminal=not args.collisions_continue, motion=args.motion,
                       visibility=args.visibility, stage1_scale=tuple(args.stage1_scale),
                       stage2_rehearsal=args.stage2_rehearsal, rotate_layout=args.rotate_layout,
+                      layout_shift=args.shift_layout,
                       eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (

@@ -11,8 +11,9 @@ in-loop scores of stages in different 2-D models do not compare), and writes `RU
 ones weigh equally; later wins ties) with `RUN/selection.json` (every candidate's rates). Every
 candidate flies in the motion and visibility models of the run's last stage (train/sim2d.py), the
 most bench-like it trained in, so that actors of earlier stages (e.g. the unicycle's) compete on
-the same terms; where that stage turned its obstacle field (`--rotate-layout`), every candidate flies
-the obstacle scenes turned, the mean action at the trainer's ROTATED_EVALS fixed angles.
+the same terms; where that stage turned or shifted its layout (`--rotate-layout`, `--shift-layout`),
+every candidate flies the obstacle scenes so moved, the mean action in the trainer's ROTATED_EVALS
+fixed draws.
 The bench's evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
@@ -34,7 +35,7 @@ from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.learned import load_policy
 from cacda_bench.policies.network import ActorCritic
-from cacda_bench.train.trainer import ROTATED_EVALS, evaluate_policy
+from cacda_bench.train.trainer import evaluate_policy, mean_action_envs
 
 SELECTION = "selection.json"
 TRAINING_SCENES = ("stage1", "stage2")
@@ -71,16 +72,17 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
 
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
                     max_steps: int, motion: str = "unicycle", visibility: str = "full",
-                    rotate: bool = False) -> dict[str, Any]:
+                    rotate: bool = False, shift: float = 0.0) -> dict[str, Any]:
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
-        rot = rotate and bool(load_scene(scene).obstacles)
-        det = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=ROTATED_EVALS if rot else 1,
+        moved = bool(load_scene(scene).obstacles)  # the stage that turned or shifted is the obstacle field's
+        rot, sh = rotate and moved, shift if moved else 0.0
+        det = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=mean_action_envs(rot, sh),
                               max_steps=max_steps, deterministic=True, motion=motion, visibility=visibility,
-                              rotate=rot)
+                              rotate=rot, shift=sh)
         smp = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=sampled, max_steps=max_steps,
                               deterministic=False, seed=1, motion=motion, visibility=visibility,
-                              rotate=rot) if sampled else None
+                              rotate=rot, shift=sh) if sampled else None
         s = det["success_rate"] - det["collision_rate"]
         if smp is not None:
             s = (s + smp["success_rate"] - smp["collision_rate"]) / 2
@@ -102,14 +104,16 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     last = read_checkpoint(run / "policy.pt" if (run / "policy.pt").is_file() else max(snaps or paths))
     motion, visibility = str(last.get("motion", "unicycle")), str(last.get("visibility", "full"))
     rotate = bool(last.get("rotate", False))  # files before session 10: the fixed layout
+    shift = float(last.get("shift", 0.0))  # files before session 11: not shifted
     log(f"every candidate flies in the 2-D models {motion}/{visibility}"
-        + (", the obstacle field turned" if rotate else ""))
+        + (", the obstacle field turned" if rotate else "")
+        + (f", the layout shifted within {shift:g} m" if shift else ""))
     rows, best = [], None
     for p in paths:
         ck, model = load_policy(p)
         with torch.no_grad():
             r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
-                                visibility, rotate)
+                                visibility, rotate, shift)
         row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
                "samples": ck["selected"]["samples"], **r}
         rows.append(row)
@@ -123,10 +127,10 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
     how = {"by": "train.select", "scenes": list(scenes), "motion": motion, "visibility": visibility,
-           "rotate": rotate}
+           "rotate": rotate, "shift": shift}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
     result = {"scenes": list(scenes), "sampled_envs": sampled, "top": top, "max_steps": max_steps,
-              "motion": motion, "visibility": visibility, "rotate": rotate,
+              "motion": motion, "visibility": visibility, "rotate": rotate, "shift": shift,
               "selected": best[0]["file"], "selected_iteration": best[0]["iteration"],
               "candidates": rows}
     (run / SELECTION).write_text(json.dumps(result, indent=1) + "\n")

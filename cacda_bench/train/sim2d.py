@@ -46,7 +46,12 @@ sudden encounters of the evaluation's 6 m scene 1; experiments/transfer_gap/stag
 or `rotate` (ours): every reset turns the starts, goals and start headings about the origin by one
 angle drawn from U(0, 2 pi) while the obstacles stay, so the obstacle field meets the UAVs from a new
 direction each episode (stage-2 actors trained in the fixed layout fail in it turned by 7.5-15 deg:
-experiments/transfer_gap/obstacle_hits.md).
+experiments/transfer_gap/obstacle_hits.md), and `shift` = D (ours): every reset also moves the starts
+and goals by one vector drawn uniformly from the disc of radius D m, so the paths meet the obstacles
+off the field's diameters and the UAVs' common crossing point leaves the central disc (a turn alone
+keeps every straight path through the centre: scenes 2-3's obstacles beside paths and goals are never
+met). A draw (turn and shift together) that puts a start or goal within LAYOUT_CLEARANCE of an
+obstacle is drawn again.
 """
 
 from __future__ import annotations
@@ -71,6 +76,8 @@ ACTIVE, ARRIVED, COLLIDED = 0, 1, 2
 MOTIONS = ("unicycle", "world_lag")  # Sim2DConfig.motion
 VISIBILITIES = ("full", "ring")  # Sim2DConfig.visibility
 G = 9.80665
+LAYOUT_CLEARANCE = 1.0  # m: a turned or shifted start or goal keeps this far from every obstacle
+LAYOUT_DRAWS = 1000  # draws before a layout is declared impossible
 PARK = 1.0e4  # m: where a collided UAV waits, out of everyone's sight, until its environment resets
 _LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
 _RING_FILE = _LAG_FILE.with_name("visibility.json")
@@ -146,6 +153,9 @@ class Sim2DConfig:
     # U(0, 2 pi), the obstacles staying put, so the UAVs meet the obstacle field from a new direction in
     # every episode (the paper trains in Table 3's one fixed layout, which a policy can learn by heart)
     rotate: bool = False
+    # ours: each environment reset also moves the starts and goals by a vector uniform in the disc of
+    # this radius (m), redrawn with the turn while a start or goal is within LAYOUT_CLEARANCE of an obstacle
+    shift: float = 0.0
     reward: RewardConfig = field(default_factory=RewardConfig)
 
 
@@ -358,8 +368,10 @@ class Sim2D:
         if self.scaled and self.scene.obstacles:
             raise UserInputError(f"scale {lo} {hi}: {self.scene.id} has obstacles; the scene is scaled "
                                  "only without them")
+        if not (math.isfinite(cfg.shift) and cfg.shift >= 0.0):
+            raise UserInputError(f"shift {cfg.shift}: expected a finite radius >= 0 m")
         self.E, self.N = cfg.n_envs, self.scene.n_uavs
-        fs = FootprintSet([o.shape for o in self.scene.obstacles])
+        self.footprints = fs = FootprintSet([o.shape for o in self.scene.obstacles])
         self.kind, self.circ, self.verts, self.start = fs.kind, fs.circ, fs.verts, fs.start
         self.bound = np.zeros((fs.size, 3))
         for k, o in enumerate(self.scene.obstacles):
@@ -386,6 +398,7 @@ class Sim2D:
         self.rng = np.random.default_rng(cfg.seed)
         self.scale_rng = np.random.default_rng([cfg.seed, 1])  # its own stream: scale (1, 1) draws none
         self.rotate_rng = np.random.default_rng([cfg.seed, 2])  # likewise: rotate=False draws none
+        self.shift_rng = np.random.default_rng([cfg.seed, 3])  # likewise: shift=0 draws none
         E, N = self.E, self.N
         self.env_goals = np.broadcast_to(self.goals, (E, N, 2)).copy()  # this episode's goals per env
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
@@ -413,10 +426,8 @@ class Sim2D:
         else:
             starts, self.env_goals[e] = self.starts, self.goals
         yaw = self.start_yaw
-        if self.config.rotate:
-            th = self.rotate_rng.uniform(0.0, 2.0 * math.pi)
-            rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
-            starts, self.env_goals[e] = starts @ rot.T, self.env_goals[e] @ rot.T
+        if self.config.rotate or self.config.shift > 0.0:
+            starts, self.env_goals[e], th = self._moved_layout(starts, self.env_goals[e].copy())
             yaw = self.start_yaw + th
         self.pos[e] = starts
         self.yaw[e] = yaw
@@ -443,6 +454,25 @@ class Sim2D:
                      self.kind, self.circ, self.verts, self.start, self.bound, sq, i, buf, self.alt[e],
                      self.alt[e, i] + self.ring_cfg[0], 0.0, 0.0, self.ring_cfg[1])
                 self.lidar[e, i] = buf  # the first scan repeated over the stack (Long et al.)
+
+    def _moved_layout(self, starts: np.ndarray, goals: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """The starts and goals turned (`rotate`) and shifted (`shift`) by one draw that keeps them
+        LAYOUT_CLEARANCE from every obstacle; and the angle turned."""
+        cfg = self.config
+        for _ in range(LAYOUT_DRAWS):
+            th = self.rotate_rng.uniform(0.0, 2.0 * math.pi) if cfg.rotate else 0.0
+            d = np.zeros(2)
+            if cfg.shift > 0.0:  # uniform in the disc
+                r = cfg.shift * math.sqrt(self.shift_rng.uniform())
+                phi = self.shift_rng.uniform(0.0, 2 * math.pi)
+                d = r * np.array([math.cos(phi), math.sin(phi)])
+            rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+            s, g = starts @ rot.T + d, goals @ rot.T + d
+            fs = self.footprints
+            if not fs.size or fs.distances(np.vstack([s, g])).min() >= LAYOUT_CLEARANCE:
+                return s, g, th
+        raise UserInputError(f"{self.scene.id}: no turn/shift (shift {cfg.shift} m) in {LAYOUT_DRAWS} draws "
+                             f"keeps every start and goal {LAYOUT_CLEARANCE} m from the obstacles")
 
     def step(self, actions: np.ndarray) -> np.ndarray:
         """Advance every environment by one policy step with actions (E, N, 2) (clipped to
@@ -504,7 +534,8 @@ class Sim2D:
                  "alt_prev", "slope", "env_goals")} | {"episodes": self.episodes,
                                                        "rng": self.rng.bit_generator.state,
                                                        "scale_rng": self.scale_rng.bit_generator.state,
-                                                       "rotate_rng": self.rotate_rng.bit_generator.state}
+                                                       "rotate_rng": self.rotate_rng.bit_generator.state,
+                                                       "shift_rng": self.shift_rng.bit_generator.state}
 
     def load_state_dict(self, d: dict) -> None:
         for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
@@ -524,3 +555,5 @@ class Sim2D:
             self.scale_rng.bit_generator.state = d["scale_rng"]
         if "rotate_rng" in d:  # checkpoints before session 10 had no rotation
             self.rotate_rng.bit_generator.state = d["rotate_rng"]
+        if "shift_rng" in d:  # checkpoints before session 11 had no shift
+            self.shift_rng.bit_generator.state = d["shift_rng"]

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import math
 import signal
 import time
 from collections.abc import Callable
@@ -43,7 +44,13 @@ METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
 CHECKPOINT = "checkpoint.pt"
 METRICS = "metrics.jsonl"
 SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
-ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a turned layout
+ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a moved layout
+
+
+def mean_action_envs(rotate: bool, shift: float) -> int:
+    """Mean-action episodes of a model-selection evaluation: one in a fixed layout; ROTATED_EVALS where
+    the layout is turned or shifted (the same draws, from the evaluation's fixed seed, every time)."""
+    return ROTATED_EVALS if rotate or shift > 0.0 else 1
 
 
 @dataclass(frozen=True)
@@ -61,23 +68,27 @@ class StagePlan:
     rehearsal: int = 0
     rehearsal_scale: tuple[float, float] = (1.0, 1.0)
     rotate: bool = False  # Sim2DConfig.rotate of `scene` (ours; stages recorded before session 10: no)
+    shift: float = 0.0  # Sim2DConfig.shift of `scene`, m (ours; stages recorded before session 11: 0)
 
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
          stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
-         rotate: bool = False) -> list[StagePlan]:
-    """The stages of a new run; `rotate` applies to the obstacle-field stage (stage 2)."""
+         rotate: bool = False, shift: float = 0.0) -> list[StagePlan]:
+    """The stages of a new run; `rotate` and `shift` apply to the obstacle-field stage (stage 2)."""
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
         return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
-                          rehearsal_scale=scale if stage2_rehearsal else (1.0, 1.0), rotate=rotate)]
+                          rehearsal_scale=scale if stage2_rehearsal else (1.0, 1.0), rotate=rotate,
+                          shift=shift)]
     if method == "cacda-drl":
-        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, rotate=rotate)]
+        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, rotate=rotate,
+                          shift=shift)]
     if method == "ppo-nc":
-        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, rotate=rotate)]
+        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, rotate=rotate,
+                          shift=shift)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
@@ -109,6 +120,9 @@ class TrainConfig:
     # paper trains in the fixed layout); resuming with another value ends the current stage where it
     # is and trains the rest of the budget in a new stage "<stage>_rotate" (or "_fixed")
     rotate_layout: bool = False
+    # stage 2's starts and goals moved by a random vector within this radius (m) at every reset
+    # (Sim2DConfig.shift; ours); a resume with another value starts a new stage "<stage>_shiftD"
+    layout_shift: float = 0.0
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -119,7 +133,7 @@ class TrainConfig:
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
-                                 self.stage2_rehearsal, self.rotate_layout)
+                                 self.stage2_rehearsal, self.rotate_layout, self.layout_shift)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -161,8 +175,10 @@ class Trainer:
                                  "some environments fly stage 2's own scene")
         if r and cfg.backend == "ray":
             raise UserInputError("--stage2-rehearsal runs with the local backend only, not --backend ray")
+        if not (math.isfinite(cfg.layout_shift) and cfg.layout_shift >= 0.0):
+            raise UserInputError(f"--shift-layout {cfg.layout_shift}: expected a finite radius >= 0 m")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.rotate_layout)
+                           cfg.rotate_layout, cfg.layout_shift)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -186,13 +202,13 @@ class Trainer:
                               max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
-                              scale=st.scale, rotate=st.rotate)
+                              scale=st.scale, rotate=st.rotate, shift=st.shift)
         self.sim = Sim2D(sim_cfg)
         self.collectors = [Collector(self.sim, self.gen)]
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
             self.collectors.append(Collector(Sim2D(dataclasses.replace(
                 sim_cfg, scene="stage1", n_envs=st.rehearsal, scale=st.rehearsal_scale,
-                seed=self.cfg.seed + 1, rotate=False)), self.gen))
+                seed=self.cfg.seed + 1, rotate=False, shift=0.0)), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
             self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
@@ -326,14 +342,13 @@ class Trainer:
     def _select(self, st: StagePlan) -> dict[str, float]:
         """Model selection on the stage's own training scene; keeps the best actor of the stage."""
         self.model.eval()
-        # a turned layout: the mean action flies the same ROTATED_EVALS angles at every evaluation
         det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm,
-                              n_envs=ROTATED_EVALS if st.rotate else 1,
+                              n_envs=mean_action_envs(st.rotate, st.shift),
                               max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
-                              visibility=st.visibility, rotate=st.rotate)
+                              visibility=st.visibility, rotate=st.rotate, shift=st.shift)
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
                               max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration,
-                              motion=st.motion, visibility=st.visibility, rotate=st.rotate)
+                              motion=st.motion, visibility=st.visibility, rotate=st.rotate, shift=st.shift)
         score = (det["success_rate"] - det["collision_rate"]
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
         extra: dict[str, float] = {}
@@ -379,6 +394,7 @@ class Trainer:
                            "motion": st.motion, "visibility": st.visibility,
                            "scale": list(st.scale), "rehearsal": st.rehearsal,
                            "rehearsal_scale": list(st.rehearsal_scale), "rotate": st.rotate,
+                           "shift": st.shift,
                            "actor": actor,
                            "samples": self.samples,
                            "iteration": self.iteration,
@@ -460,25 +476,27 @@ class Trainer:
                                  f"differs from the run's {' '.join(map(str, recorded))}")
         stage_idx, stage_samples = int(ck["stage_idx"]), int(ck["stage_samples"])
         last = self.stages[-1]
-        changed = [(flag, new) for flag, new, old in (("motion", self.cfg.motion, last.motion),
-                                                      ("visibility", self.cfg.visibility, last.visibility),
-                                                      ("rotate-layout", self.cfg.rotate_layout, last.rotate))
-                   if new != old]
+        # (flag, requested, the last stage's, its part of a new stage's name)
+        models = (("motion", self.cfg.motion, last.motion, str),
+                  ("visibility", self.cfg.visibility, last.visibility, str),
+                  ("rotate-layout", self.cfg.rotate_layout, last.rotate,
+                   lambda v: "rotate" if v else "fixed"),
+                  ("shift-layout", float(self.cfg.layout_shift), float(last.shift), lambda v: f"shift{v:g}"))
+        changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
         if changed:
             # the current stage ends where it is; the rest of the budget is a new stage in these models
             if stage_idx != len(self.stages) - 1 or self.cfg.budget <= int(ck["samples"]):
-                flag, new = changed[0]
-                was = last.rotate if flag == "rotate-layout" else getattr(last, flag)
+                flag, new, was, _ = changed[0]
                 raise UserInputError(
                     f"{path}: --{flag} {new} differs from the run's {was}; "
                     f"a run changes its {flag} model only in its last stage and for a --budget above "
                     f"the {int(ck['samples'])} samples it has")
             self.stages[-1] = dataclasses.replace(last, budget=stage_samples)
-            parts = [("rotate" if v else "fixed") if f == "rotate-layout" else str(v) for f, v in changed]
-            self.stages.append(dataclasses.replace(last, name="_".join([last.name, *parts]),
-                                                   budget=self.cfg.budget - int(ck["samples"]),
-                                                   motion=self.cfg.motion, visibility=self.cfg.visibility,
-                                                   rotate=self.cfg.rotate_layout))
+            self.stages.append(dataclasses.replace(
+                last, name="_".join([last.name, *(name(new) for _, new, _, name in changed)]),
+                budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
+                visibility=self.cfg.visibility, rotate=self.cfg.rotate_layout,
+                shift=float(self.cfg.layout_shift)))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]
             self.stages[-1] = dataclasses.replace(last, budget=last.budget + self.cfg.budget - old_budget)
@@ -526,11 +544,13 @@ def mean_actions(model: ActorCritic, sim: Sim2D) -> np.ndarray:
 def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, n_envs: int = 2,
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
                     motion: str = "unicycle", visibility: str = "full",
-                    scale: tuple[float, float] = (1.0, 1.0), rotate: bool = False) -> dict[str, float]:
+                    scale: tuple[float, float] = (1.0, 1.0), rotate: bool = False,
+                    shift: float = 0.0) -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
     (`deterministic`) or sampling as in training. Rates are per UAV episode."""
     sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
-                            motion=motion, visibility=visibility, seed=seed, scale=scale, rotate=rotate))
+                            motion=motion, visibility=visibility, seed=seed, scale=scale, rotate=rotate,
+                            shift=shift))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         act = mean_actions(model, sim)

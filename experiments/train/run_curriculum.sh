@@ -7,13 +7,17 @@
 # resumed with --rotate-layout, whose rest of the budget is a new stage "stage2_rotate" flying the
 # obstacle field turned by a random angle at every reset:
 #   cacda-crl-scale-rotate, cacda-crl-rehearse-rotate
+# and the two of session 11, copies of those two at the end of session 10 (2.38 M / 2.08 M samples)
+# resumed with --shift-layout 5 as well, whose rest is a new stage "stage2_rotate_shift5" where every
+# reset also moves the starts and goals by a random vector within 5 m:
+#   cacda-crl-scale-shift, cacda-crl-rehearse-shift
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
-#     (default 3000000 and the two session-10 runs)
+#     (default 3000000 and the two session-11 runs)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUDGET=${1:-3000000}
 shift || true
-RUNS=${*:-cacda-crl-scale-rotate cacda-crl-rehearse-rotate}
+RUNS=${*:-cacda-crl-scale-shift cacda-crl-rehearse-shift}
 export OMP_WAIT_POLICY=PASSIVE
 for r in $RUNS; do
   case $r in
@@ -21,7 +25,9 @@ for r in $RUNS; do
     cacda-crl-rehearse) extra="--stage2-rehearsal 2" ;;
     cacda-crl-scale-rotate) extra="--rotate-layout" ;;
     cacda-crl-rehearse-rotate) extra="--stage2-rehearsal 2 --rotate-layout" ;;
-    *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, or either with -rotate)" >&2
+    cacda-crl-scale-shift) extra="--rotate-layout --shift-layout 5" ;;
+    cacda-crl-rehearse-shift) extra="--stage2-rehearsal 2 --rotate-layout --shift-layout 5" ;;
+    *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, or either with -rotate or -shift)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r

@@ -1,0 +1,111 @@
+"""A shifted training layout (`python -m cacda_bench.train METHOD --shift-layout D`): every reset moves
+the starts and goals (after the turn of `--rotate-layout`) by one vector within D m, redrawn while a
+start or goal would lie within LAYOUT_CLEARANCE of an obstacle. The move is rigid and fresh per reset,
+keeps the clearance, leaves a turn-only run's draws as they were, resumes exactly, and a resumed run that
+shifts trains on as a new stage."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.policies.files import read_checkpoint
+from cacda_bench.train.__main__ import main as train_main
+from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.sim2d import LAYOUT_CLEARANCE, Sim2D, Sim2DConfig
+from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
+
+
+def _turn_and_shift(sim: Sim2D, e: int) -> tuple[float, np.ndarray]:
+    """The angle and shift that carry the scene's starts onto environment e's (checked rigid)."""
+    th = sim.yaw[e] - sim.start_yaw
+    np.testing.assert_allclose(th, th[0], atol=1e-12)
+    c, s = math.cos(th[0]), math.sin(th[0])
+    rot = np.array([[c, -s], [s, c]])
+    d = sim.pos[e] - sim.starts @ rot.T
+    np.testing.assert_allclose(d, np.broadcast_to(d[0], d.shape), atol=1e-9)  # one vector for all UAVs
+    np.testing.assert_allclose(sim.env_goals[e], sim.goals @ rot.T + d[0], atol=1e-9)
+    return float(th[0]), d[0]
+
+
+@pytest.mark.parametrize("rotate", [False, True])
+def test_the_shift_is_rigid_within_the_disc_fresh_and_keeps_clear_of_the_obstacles(rotate: bool) -> None:
+    radius = 8.0
+    sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=2, rotate=rotate, shift=radius, seed=5))
+    shifts = []
+    for k in range(60):
+        e = k % 2
+        sim.reset_env(e)
+        th, d = _turn_and_shift(sim, e)
+        if not rotate:
+            assert th == 0.0
+        assert np.hypot(*d) <= radius + 1e-12
+        clear = sim.footprints.distances(np.vstack([sim.pos[e], sim.env_goals[e]])).min()
+        assert clear >= LAYOUT_CLEARANCE
+        shifts.append(d)
+    shifts_a = np.array(shifts)
+    assert len({tuple(np.round(d, 9)) for d in shifts}) == len(shifts)
+    # a wide disc: both signs on both axes, and some draws past half the radius
+    assert (shifts_a.min(axis=0) < 0).all() and (shifts_a.max(axis=0) > 0).all()
+    assert np.hypot(*shifts_a.T).max() > radius / 2
+
+
+def test_a_turn_only_layout_draws_as_before_one_angle_per_reset() -> None:
+    """shift 0 draws nothing from the shift stream and keeps the turn's draws (the session-10 runs'
+    exact resume depends on it)."""
+    sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=3, rotate=True, seed=7))
+    shift_state = sim.shift_rng.bit_generator.state
+    expected = np.random.default_rng([7, 2]).uniform(0.0, 2.0 * math.pi, 5)
+    got = [_turn_and_shift(sim, e)[0] for e in range(3)]
+    for e in (0, 2):
+        sim.reset_env(e)
+        got.append(_turn_and_shift(sim, e)[0])
+    np.testing.assert_allclose(np.mod(got, 2 * math.pi), expected, atol=1e-12)
+    assert sim.shift_rng.bit_generator.state == shift_state
+
+
+def test_the_shifts_resume_exactly() -> None:
+    cfg = Sim2DConfig(scene="stage2", n_envs=2, rotate=True, shift=5.0, seed=4)
+    a = Sim2D(cfg)
+    a.reset_env(0)
+    b = Sim2D(cfg)
+    b.load_state_dict(a.state_dict())
+    for sim in (a, b):
+        sim.reset_env(1)
+    np.testing.assert_array_equal(a.pos, b.pos)
+    np.testing.assert_array_equal(a.env_goals, b.env_goals)
+
+
+def test_a_negative_or_infinite_shift_is_refused_by_name(capsys: pytest.CaptureFixture[str]) -> None:
+    for bad in (-1.0, math.inf):
+        with pytest.raises(UserInputError, match=r"shift"):
+            Sim2D(Sim2DConfig(scene="stage2", n_envs=1, shift=bad))
+    assert train_main(["cacda-drl", "--budget", "100", "--shift-layout", "-2", "--out", "unused"]) == 2
+    assert "--shift-layout -2.0" in capsys.readouterr().err
+
+
+def _cfg(**kw: object) -> TrainConfig:
+    base = TrainConfig(method="cacda-drl", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=1,
+                       max_steps=40, rotate_layout=True, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
+    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+
+
+def test_resume_with_a_shift_trains_the_rest_as_a_new_stage(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    Trainer(_cfg(), out).run()
+    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
+    with pytest.raises(UserInputError, match=r"--shift-layout 5.0 differs from the run's 0.0"):
+        Trainer(_cfg(budget=done, layout_shift=5.0), out).load(out / CHECKPOINT)
+    t = Trainer(_cfg(budget=1600, layout_shift=5.0), out)
+    t.load(out / CHECKPOINT)
+    assert [(s.name, s.rotate, s.shift) for s in t.stages] == [
+        ("stage2", True, 0.0), ("stage2_shift5", True, 5.0)]
+    t.run()
+    assert t.sim.config.shift == 5.0
+    ck = read_checkpoint(out / "policy.pt")
+    assert (ck["stage"], ck["shift"]) == ("stage2_shift5", 5.0)
