@@ -1,5 +1,5 @@
-"""CRL's stage 2 with and without rehearsal of stage 1's crossing and a turned layout, on the bench,
-beside Table 5 (every run of RUNS that has results).
+"""CRL's stage 2 with and without rehearsal of stage 1's crossing and a turned (and shifted) layout, on
+the bench, beside Table 5 (every run of RUNS that has results).
 
     python experiments/curriculum/compare.py   -> experiments/curriculum/compare.md
 (after `bash experiments/curriculum/run.sh`, which writes RUN/SCENE/results.json)
@@ -19,7 +19,11 @@ RUNS = {"cacda-crl-scale": "stage 1 scaled, stage 2 as the paper",
         "cacda-crl-rehearse": "stage 1 scaled, stage 2 rehearsing it (2 of 8 envs)",
         "cacda-crl-scale-rotate": "`cacda-crl-scale` at 2.08 M samples, then stage 2 in turned layouts",
         "cacda-crl-rehearse-rotate": "`cacda-crl-rehearse` at 1.86 M samples, then stage 2 in turned layouts "
-                                     "(still rehearsing)"}
+                                     "(still rehearsing)",
+        "cacda-crl-scale-shift": "`cacda-crl-scale-rotate` at 2.38 M samples, then stage 2 turned and "
+                                 "shifted within 5 m",
+        "cacda-crl-rehearse-shift": "`cacda-crl-rehearse-rotate` at 2.08 M samples, then stage 2 turned and "
+                                    "shifted within 5 m (still rehearsing)"}
 SCENES = ("scene1", "scene2", "scene3")
 
 
@@ -29,7 +33,8 @@ def _cell(m: dict, k: str) -> str:
 
 def main() -> None:
     runs = {r: w for r, w in RUNS.items() if (HERE / r / "scene3" / "results.json").is_file()}
-    lines = ["# CRL's stage 2, with and without stage-1 rehearsal and turned layouts, on the bench", "",
+    lines = ["# CRL's stage 2, with and without stage-1 rehearsal and turned or shifted layouts, "
+             "on the bench", "",
              "`bash experiments/curriculum/run.sh` (eval of each run's policy.pt, mean action, §4.1's "
              "height noise; then `python experiments/curriculum/compare.py`)", ""]
     shipped = {s: json.loads((HERE.parent / "table5" / s / "results.json").read_text())["methods"]

@@ -3,14 +3,16 @@
 # current in-loop selected actor (policy.pt) in scenes 1-3 x TRIALS trials (eval's seeds), then the
 # comparison table of every run that has results.
 #   bash experiments/curriculum/run.sh [TRIALS] [RUN ...]   (about 6 min per run on 2 cores at 20 trials)
-# Runs (experiments/train/RUN; default all four): cacda-crl-scale (stage 1 scaled, stage 2 as the paper),
+# Runs (experiments/train/RUN; default all six): cacda-crl-scale (stage 1 scaled, stage 2 as the paper),
 # cacda-crl-rehearse (the same stage 1; stage 2 with --stage2-rehearsal 2), and (session 10) each of
-# them resumed with --rotate-layout: cacda-crl-scale-rotate, cacda-crl-rehearse-rotate.
+# them resumed with --rotate-layout: cacda-crl-scale-rotate, cacda-crl-rehearse-rotate, and (session 11)
+# those resumed with --shift-layout 5 as well: cacda-crl-scale-shift, cacda-crl-rehearse-shift.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 TRIALS=${1:-20}
 shift || true
-RUNS=${*:-cacda-crl-scale cacda-crl-rehearse cacda-crl-scale-rotate cacda-crl-rehearse-rotate}
+RUNS=${*:-cacda-crl-scale cacda-crl-rehearse cacda-crl-scale-rotate cacda-crl-rehearse-rotate
+  cacda-crl-scale-shift cacda-crl-rehearse-shift}
 for run in $RUNS; do
   for s in scene1 scene2 scene3; do
     python -m cacda_bench.eval "$s" --trials "$TRIALS" --quiet --methods cacda-crl \

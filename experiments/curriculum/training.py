@@ -1,5 +1,6 @@
-"""Stage 2 of the session-9 CRL runs and their session-10 continuations in turned layouts, from their
-metrics: every model-selection evaluation.
+"""Stage 2 of the session-9 CRL runs, their session-10 continuations in turned layouts and their
+session-11 continuations in turned and shifted layouts, from their metrics: every model-selection
+evaluation.
 
     python experiments/curriculum/training.py   -> experiments/curriculum/training.md
 
@@ -7,7 +8,8 @@ Evaluation (trainer, world_lag / ring, 12 UAVs; train/trainer.py `_select`): on 
 one mean-action and two sampled episodes per UAV, score = arrivals - collisions (sampled weighted 2);
 the rehearsing run also scores the crossing at k = 0.33, 0.665 and 1 (mean action) and its selection
 score is the mean of the two. In a turned-layout stage (`stage2_rotate`) the mean action flies four
-fixed turns of the stage-2 scene and the sampled episodes random ones.
+fixed turns of the stage-2 scene and the sampled episodes random ones; in a turned and shifted stage
+(`stage2_rotate_shift5`) likewise, four fixed turns-and-shifts.
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 TRAIN = HERE.parent / "train"
-RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacda-crl-rehearse-rotate")
+RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacda-crl-rehearse-rotate",
+        "cacda-crl-scale-shift", "cacda-crl-rehearse-shift")
+OWN = {"rotate": "stage2_rotate", "shift": "stage2_rotate_shift5"}  # each run's own stage-2 rows
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")
 
 
@@ -28,7 +32,7 @@ def main() -> None:
         if not (TRAIN / run / "metrics.jsonl").is_file():
             continue
         rows = [json.loads(r) for r in (TRAIN / run / "metrics.jsonl").read_text().splitlines() if r]
-        own = "stage2_rotate" if run.endswith("-rotate") else "stage2"  # each run's own stage-2 rows
+        own = OWN.get(run.rsplit("-", 1)[1], "stage2")
         s2 = [r for r in rows if r["stage"] == own]
         if not s2:
             continue

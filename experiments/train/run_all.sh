@@ -5,6 +5,10 @@
 #   MOTION=world_lag bash experiments/train/run_all.sh BUDGET    (the 2-D motion model, train/sim2d.py;
 #     resuming a unicycle run with world_lag trains the rest of BUDGET as a new stage)
 #   VISIBILITY=ring ...  (how the LiDAR sees other UAVs, train/sim2d.py; a change also starts a new stage)
+#   LAYOUT="--rotate-layout --shift-layout 5" SUFFIX=-shift ...  (stage 2's layout moved at every reset,
+#     ours; a change starts a new stage). With SUFFIX the run is experiments/train/METHOD$SUFFIX, which
+#     starts as a copy of experiments/train/METHOD (checkpoint, metrics, policies) where it does not
+#     exist yet, so the shipped run stays as it is.
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -13,14 +17,22 @@ shift || true
 METHODS=${*:-cacda-crl cacda-drl ppo-nc}
 MOTION=${MOTION:-unicycle}
 VISIBILITY=${VISIBILITY:-full}
+LAYOUT=${LAYOUT:-}
+SUFFIX=${SUFFIX:-}
 # idle OpenMP threads must sleep, not spin, when three runs share two cores
 export OMP_WAIT_POLICY=PASSIVE
 for m in $METHODS; do
-  out=experiments/train/$m
+  out=experiments/train/$m$SUFFIX
+  if [ -n "$SUFFIX" ] && [ ! -d "$out" ] && [ -f "experiments/train/$m/checkpoint.pt" ]; then
+    mkdir -p "$out"
+    cp experiments/train/"$m"/{checkpoint.pt,config.json,metrics.jsonl} "$out"/
+    cp experiments/train/"$m"/policy*.pt "$out"/ 2>/dev/null || true
+  fi
   mkdir -p "$out"
   resume=""
   [ -f "$out/checkpoint.pt" ] && resume="--resume"
+  # shellcheck disable=SC2086
   nohup nice -n 10 python -m cacda_bench.train "$m" --budget "$BUDGET" --motion "$MOTION" --visibility "$VISIBILITY" --out "$out" --threads 1 \
-    --checkpoint-minutes 5 --snapshots --quiet $resume > "$out/train.log" 2>&1 &
+    --checkpoint-minutes 5 --snapshots --quiet $LAYOUT $resume > "$out/train.log" 2>&1 &
   echo "$m: pid $! -> $out (log: $out/train.log)"
 done
