@@ -159,6 +159,12 @@ class Sim2DConfig:
     reward: RewardConfig = field(default_factory=RewardConfig)
 
 
+def check_shift(shift: float, name: str) -> None:
+    """Sim2DConfig.shift's domain; `name` is how the caller's user wrote it (a field, a CLI flag)."""
+    if not (math.isfinite(shift) and shift >= 0.0):
+        raise UserInputError(f"{name} {shift}: expected a finite radius >= 0 m")
+
+
 @njit(cache=True)
 def _ray_circle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, r: float) -> float:
     fx, fy = ox - cx, oy - cy
@@ -368,8 +374,7 @@ class Sim2D:
         if self.scaled and self.scene.obstacles:
             raise UserInputError(f"scale {lo} {hi}: {self.scene.id} has obstacles; the scene is scaled "
                                  "only without them")
-        if not (math.isfinite(cfg.shift) and cfg.shift >= 0.0):
-            raise UserInputError(f"shift {cfg.shift}: expected a finite radius >= 0 m")
+        check_shift(cfg.shift, "shift")
         self.E, self.N = cfg.n_envs, self.scene.n_uavs
         self.footprints = fs = FootprintSet([o.shape for o in self.scene.obstacles])
         self.kind, self.circ, self.verts, self.start = fs.kind, fs.circ, fs.verts, fs.start
@@ -427,7 +432,7 @@ class Sim2D:
             starts, self.env_goals[e] = self.starts, self.goals
         yaw = self.start_yaw
         if self.config.rotate or self.config.shift > 0.0:
-            starts, self.env_goals[e], th = self._moved_layout(starts, self.env_goals[e].copy())
+            starts, self.env_goals[e], th = self._moved_layout(starts, self.env_goals[e])
             yaw = self.start_yaw + th
         self.pos[e] = starts
         self.yaw[e] = yaw

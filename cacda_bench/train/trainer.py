@@ -20,7 +20,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-import math
 import signal
 import time
 from collections.abc import Callable
@@ -37,7 +36,7 @@ from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compress
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
-from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, Sim2D, Sim2DConfig
+from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, Sim2D, Sim2DConfig, check_shift
 
 log = logging.getLogger(__name__)
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
@@ -175,8 +174,7 @@ class Trainer:
                                  "some environments fly stage 2's own scene")
         if r and cfg.backend == "ray":
             raise UserInputError("--stage2-rehearsal runs with the local backend only, not --backend ray")
-        if not (math.isfinite(cfg.layout_shift) and cfg.layout_shift >= 0.0):
-            raise UserInputError(f"--shift-layout {cfg.layout_shift}: expected a finite radius >= 0 m")
+        check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
                            cfg.rotate_layout, cfg.layout_shift)
         torch.set_num_threads(cfg.threads)
