@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cacda_bench.errors import UserInputError
 from cacda_bench.eval.__main__ import main
+from cacda_bench.policies.files import SELECTED
 from cacda_bench.policies.orca import holonomic_step, max_tracking_speed, track
 
 pyrvo = pytest.importorskip("pyrvo")
@@ -126,6 +128,27 @@ def test_missing_policy_names_the_file_and_the_training_command(tmp_path: Path, 
     assert "policy.pt" in err and "python -m cacda_bench.train cacda-crl" in err
 
 
+def test_the_shipped_runs_file_names_each_methods_run_and_a_bad_one_is_refused_by_name(
+        tmp_path: Path, monkeypatch, capsys: pytest.CaptureFixture) -> None:
+    import cacda_bench.policies.learned as learned
+
+    monkeypatch.setattr(learned, "POLICY_DIR", tmp_path)
+    shipped = tmp_path / learned.SHIPPED
+    shipped.write_text(json.dumps({"cacda-crl": "cacda-crl-later"}))
+    (tmp_path / "cacda-crl-later").mkdir()
+    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl-later" / "policy.pt"
+    (tmp_path / "cacda-crl-later" / SELECTED).write_bytes(b"")
+    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl-later" / SELECTED
+    assert learned.default_checkpoint("ppo-nc") == tmp_path / "ppo-nc" / "policy.pt"  # not named: its own
+    for bad, message in (("{", "not valid JSON"), (json.dumps({"cacda-crl": "../elsewhere"}), "run folder")):
+        shipped.write_text(bad)
+        with pytest.raises(UserInputError, match=message):
+            learned.default_checkpoint("cacda-crl")
+        assert main(["scene2", "--methods", "cacda-crl", "--quiet", "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert str(shipped) in err and message in err
+
+
 def test_ray_backend_gives_the_same_bytes(tmp_path: Path) -> None:
     pytest.importorskip("ray")
     outs = []
@@ -219,7 +242,7 @@ def test_a_learned_policy_trial_records_which_network_flew(tmp_path: Path) -> No
 def test_the_main_job_flies_every_shipped_policy(tmp_path: Path) -> None:
     """README's main job (`eval scene2`, all four methods) runs on the policies in the repo."""
     from cacda_bench.eval.runner import ALL_METHODS
-    from cacda_bench.policies.learned import default_checkpoint
+    from cacda_bench.policies.learned import POLICY_DIR, default_checkpoint
 
     out = tmp_path / "main"
     assert main(["scene2", "--trials", "1", "--quiet", "--out", str(out)]) == 0
@@ -229,4 +252,5 @@ def test_the_main_job_flies_every_shipped_policy(tmp_path: Path) -> None:
         assert Path(info["path"]) == default_checkpoint(m) and info["samples"] > 0
         assert len(res["methods"][m]["trials"]) == 1
         # results.md names the file as the repository holds it, not this machine's absolute path
-        assert f"`experiments/train/{m}/{default_checkpoint(m).name}`" in (out / "results.md").read_text()
+        shown = default_checkpoint(m).relative_to(POLICY_DIR.parents[1])  # experiments/train/RUN/FILE
+        assert f"`{shown}`" in (out / "results.md").read_text()

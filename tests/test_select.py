@@ -53,6 +53,29 @@ def test_selection_picks_the_best_candidate_on_the_training_scenes(run: Path) ->
     assert json.loads((run / "selection.json").read_text())["selected"] == r["selected"]
 
 
+def test_scaled_crossings_score_their_mean_each_flown_at_its_size(run: Path, tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture) -> None:
+    from cacda_bench.policies.learned import load_policy
+    from cacda_bench.train.trainer import evaluate_policy
+
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy)
+    r = select(copy, ("stage1",), sampled=0, top=1, max_steps=60, log=lambda s: None,
+               crossing_scales=(0.4, 1.0))
+    assert r["crossing_scales"] == [0.4, 1.0]
+    c = r["candidates"][-1]
+    by = c["stage1"]["by_scale"]
+    assert set(by) == {"0.4", "1"}
+    assert c["score"] == pytest.approx((by["0.4"]["score"] + by["1"]["score"]) / 2)
+    _, model = load_policy(copy / c["file"])
+    small = evaluate_policy(model, "stage1", lidar=True, comm=True, max_steps=60, scale=(0.4, 0.4))
+    assert by["0.4"]["mean_action"] == small  # the crossing flown at 0.4 of Table 3's size
+    assert read_checkpoint(copy / SELECTED)["selected"]["crossing_scales"] == [0.4, 1.0]
+    for bad in ("0", "1.5"):
+        assert main([str(copy), "--crossing-scales", bad]) == 2
+        assert f"--crossing-scales {float(bad)}: expected factors in (0, 1]" in capsys.readouterr().err
+
+
 def test_selection_refuses_evaluation_scenes_and_missing_runs(run: Path, tmp_path: Path,
                                                               capsys: pytest.CaptureFixture) -> None:
     assert main([str(run), "--scenes", "scene1"]) == 2

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import hashlib
+import json
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +19,9 @@ from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
 
 POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
+# in POLICY_DIR: {method: run folder} of the runs whose policies the bench flies by default (a method
+# it does not name ships experiments/train/METHOD)
+SHIPPED = "shipped.json"
 
 
 def policy_files(items: list[str]) -> dict[str, Path]:
@@ -56,10 +60,27 @@ def shipped_policies(methods: tuple[str, ...] | list[str], files: dict[str, Path
     return out
 
 
+def shipped_run(method: str) -> Path:
+    """The run folder whose policy the bench flies for `method` by default: its entry in
+    POLICY_DIR/shipped.json, else POLICY_DIR/METHOD (UserInputError naming the file if it is bad)."""
+    f = POLICY_DIR / SHIPPED
+    if not f.is_file():
+        return POLICY_DIR / method
+    try:
+        runs = json.loads(f.read_text())
+    except ValueError as exc:
+        raise UserInputError(f"{f}: not valid JSON ({exc})") from None
+    name = runs.get(method, method) if isinstance(runs, dict) else None
+    if not isinstance(name, str) or not name or Path(name).name != name:
+        raise UserInputError(f"{f}: expected {{METHOD: run folder name in {POLICY_DIR.name}/}}, "
+                             f"got {runs.get(method) if isinstance(runs, dict) else runs!r} for {method}")
+    return POLICY_DIR / name
+
+
 def default_checkpoint(method: str) -> Path:
-    """The run's post-hoc selection (`python -m cacda_bench.train.select`) where there is one,
-    else the trainer's in-loop selection."""
-    run = POLICY_DIR / method
+    """The shipped run's post-hoc selection (`python -m cacda_bench.train.select`) where there is
+    one, else the trainer's in-loop selection."""
+    run = shipped_run(method)
     return run / SELECTED if (run / SELECTED).is_file() else run / "policy.pt"
 
 
@@ -110,7 +131,8 @@ class LearnedPolicy:
             "stage_samples": ck.get("stage_samples"), "comm": self.comm,
             "stage": ck.get("stage"), "motion": ck.get("motion", "unicycle"),
             "visibility": ck.get("visibility", "full"), "rotate": bool(ck.get("rotate", False)),
-            "shift": float(ck.get("shift", 0.0))}
+            "shift": float(ck.get("shift", 0.0)),
+            "random_obstacles": bool(ck.get("random_obstacles", False))}
 
     @torch.no_grad()
     def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:

@@ -62,6 +62,12 @@ def main(argv: list[str] | None = None) -> int:
                          "reset (redrawn while a start or goal is within 1 m of an obstacle), so the paths "
                          "meet the obstacles off the field's diameters (ours; default 0). Resuming a run "
                          "with a change of it trains the rest of the budget as a new stage")
+    ap.add_argument("--random-obstacles", action="store_true",
+                    help="stage 2: at every reset leave each obstacle out (1 in 4) or give it a new "
+                         "random shape (disc or convex polygon of 3-6 vertices, walls and triangles among "
+                         "them) and a place jittered within 1 m (ours; default: the scene's fixed field, as "
+                         "the paper). Resuming a run with a change of it trains the rest of the budget as a "
+                         "new stage")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -96,7 +102,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       collision_terminal=not args.collisions_continue, motion=args.motion,
                       visibility=args.visibility, stage1_scale=tuple(args.stage1_scale),
                       stage2_rehearsal=args.stage2_rehearsal, rotate_layout=args.rotate_layout,
-                      layout_shift=args.shift_layout,
+                      layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (

@@ -11,13 +11,16 @@ in-loop scores of stages in different 2-D models do not compare), and writes `RU
 ones weigh equally; later wins ties) with `RUN/selection.json` (every candidate's rates). Every
 candidate flies in the motion and visibility models of the run's last stage (train/sim2d.py), the
 most bench-like it trained in, so that actors of earlier stages (e.g. the unicycle's) compete on
-the same terms; where that stage turned or shifted its layout (`--rotate-layout`, `--shift-layout`),
-every candidate flies the obstacle scenes so moved, the mean action in the trainer's ROTATED_EVALS
-fixed draws.
+the same terms; where that stage turned or shifted its layout (`--rotate-layout`, `--shift-layout`)
+or redrew its obstacles (`--random-obstacles`), every candidate flies the obstacle scenes so moved
+and redrawn, the mean action in the trainer's ROTATED_EVALS fixed draws. `--crossing-scales` flies
+stage 1's crossing at several sizes (its starts and goals scaled about the centre, as CRL's
+`--stage1-scale` trains it) and scores their mean: Table 3's 18 m circle alone never brings the close
+encounters of a small crossing, where stage-2 actors lose what stage 1 taught them.
 The bench's evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
-        [--scenes stage1 stage2]
+        [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1]
 """
 
 from __future__ import annotations
@@ -70,32 +73,53 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
     return snaps + earlier + ([policy] if policy.is_file() else [])
 
 
+def _fly(model: ActorCritic, comm: bool, scene: str, sampled: int, max_steps: int, motion: str,
+         visibility: str, rotate: bool, shift: float, random_obstacles: bool,
+         scale: float) -> dict[str, Any]:
+    """One scene's mean-action and sampled episodes, and its score (arrivals minus collisions)."""
+    kw: dict[str, Any] = dict(lidar=True, comm=comm, max_steps=max_steps, motion=motion,
+                              visibility=visibility, rotate=rotate, shift=shift,
+                              random_obstacles=random_obstacles, scale=(scale, scale))
+    det = evaluate_policy(model, scene, n_envs=mean_action_envs(rotate, shift, random_obstacles),
+                          deterministic=True, **kw)
+    smp = (evaluate_policy(model, scene, n_envs=sampled, deterministic=False, seed=1, **kw)
+           if sampled else None)
+    s = det["success_rate"] - det["collision_rate"]
+    if smp is not None:
+        s = (s + smp["success_rate"] - smp["collision_rate"]) / 2
+    return {"mean_action": det, "sampled": smp, "score": s}
+
+
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
                     max_steps: int, motion: str = "unicycle", visibility: str = "full",
-                    rotate: bool = False, shift: float = 0.0) -> dict[str, Any]:
+                    rotate: bool = False, shift: float = 0.0,
+                    random_obstacles: bool = False,
+                    crossing_scales: tuple[float, ...] = (1.0,)) -> dict[str, Any]:
+    """The candidate's score summed over `scenes`; an obstacle-free scene (stage 1's crossing) scores the
+    mean over its `crossing_scales`, the obstacle field as the run's last stage moved and redrew it."""
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
         moved = bool(load_scene(scene).obstacles)  # the stage that turned or shifted is the obstacle field's
-        rot, sh = rotate and moved, shift if moved else 0.0
-        det = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=mean_action_envs(rot, sh),
-                              max_steps=max_steps, deterministic=True, motion=motion, visibility=visibility,
-                              rotate=rot, shift=sh)
-        smp = evaluate_policy(model, scene, lidar=True, comm=comm, n_envs=sampled, max_steps=max_steps,
-                              deterministic=False, seed=1, motion=motion, visibility=visibility,
-                              rotate=rot, shift=sh) if sampled else None
-        s = det["success_rate"] - det["collision_rate"]
-        if smp is not None:
-            s = (s + smp["success_rate"] - smp["collision_rate"]) / 2
-        out[scene] = {"mean_action": det, "sampled": smp, "score": s}
-        out["score"] += s
+        rot, sh, ro = rotate and moved, shift if moved else 0.0, random_obstacles and moved
+        if moved or crossing_scales == (1.0,):
+            out[scene] = _fly(model, comm, scene, sampled, max_steps, motion, visibility, rot, sh, ro, 1.0)
+        else:
+            by = {f"{k:g}": _fly(model, comm, scene, sampled, max_steps, motion, visibility, rot, sh, ro, k)
+                  for k in crossing_scales}
+            out[scene] = {"by_scale": by, "score": sum(r["score"] for r in by.values()) / len(by)}
+        out["score"] += out[scene]["score"]
     return out
 
 
 def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 2, top: int = 8,
-           max_steps: int = 1000, log: Any = print) -> dict[str, Any]:
+           max_steps: int = 1000, log: Any = print,
+           crossing_scales: tuple[float, ...] = (1.0,)) -> dict[str, Any]:
     for s in scenes:
         if not s.startswith("stage"):
             raise UserInputError(f"--scenes {s}: selection uses training scenes only (stage1, stage2)")
+    if not crossing_scales or not all(0.0 < k <= 1.0 for k in crossing_scales):
+        raise UserInputError(f"--crossing-scales {' '.join(map(str, crossing_scales))}: expected factors "
+                             "in (0, 1] (stage 1's scale randomization draws from within it)")
     paths = candidates(run, top)
     if not paths:
         raise UserInputError(f"{run}: no snapshots and no policy.pt to select from")
@@ -105,15 +129,17 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     motion, visibility = str(last.get("motion", "unicycle")), str(last.get("visibility", "full"))
     rotate = bool(last.get("rotate", False))  # files before session 10: the fixed layout
     shift = float(last.get("shift", 0.0))  # files before session 11: not shifted
+    random_obstacles = bool(last.get("random_obstacles", False))  # before session 12: the fixed field
     log(f"every candidate flies in the 2-D models {motion}/{visibility}"
         + (", the obstacle field turned" if rotate else "")
-        + (f", the layout shifted within {shift:g} m" if shift else ""))
+        + (f", the layout shifted within {shift:g} m" if shift else "")
+        + (", the obstacles redrawn" if random_obstacles else ""))
     rows, best = [], None
     for p in paths:
         ck, model = load_policy(p)
         with torch.no_grad():
             r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
-                                visibility, rotate, shift)
+                                visibility, rotate, shift, random_obstacles, crossing_scales)
         row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
                "samples": ck["selected"]["samples"], **r}
         rows.append(row)
@@ -127,10 +153,12 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
     how = {"by": "train.select", "scenes": list(scenes), "motion": motion, "visibility": visibility,
-           "rotate": rotate, "shift": shift}
+           "rotate": rotate, "shift": shift, "random_obstacles": random_obstacles,
+           "crossing_scales": list(crossing_scales)}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
     result = {"scenes": list(scenes), "sampled_envs": sampled, "top": top, "max_steps": max_steps,
               "motion": motion, "visibility": visibility, "rotate": rotate, "shift": shift,
+              "random_obstacles": random_obstacles, "crossing_scales": list(crossing_scales),
               "selected": best[0]["file"], "selected_iteration": best[0]["iteration"],
               "candidates": rows}
     (run / SELECTION).write_text(json.dumps(result, indent=1) + "\n")
@@ -146,6 +174,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--top", type=int, default=8,
                     help="fly only each stage's snapshots with the best in-loop scores (0: all)")
     ap.add_argument("--max-steps", type=int, default=1000)
+    ap.add_argument("--crossing-scales", type=float, nargs="+", default=[1.0], metavar="K",
+                    help="fly stage 1's crossing scaled by each factor K (its starts and goals about the "
+                         "centre, as --stage1-scale trains) and score its mean (default: 1, Table 3's size)")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -154,7 +185,8 @@ def main(argv: list[str] | None = None) -> int:
             raise UserInputError(f"{args.run}: no such run folder")
         if args.sampled < 0 or args.top < 0:
             raise UserInputError(f"--sampled and --top must be >= 0, got {args.sampled}, {args.top}")
-        r = select(args.run, tuple(args.scenes), args.sampled, args.top, args.max_steps)
+        r = select(args.run, tuple(args.scenes), args.sampled, args.top, args.max_steps,
+                   crossing_scales=tuple(args.crossing_scales))
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -50,8 +50,11 @@ experiments/transfer_gap/obstacle_hits.md), and `shift` = D (ours): every reset 
 and goals by one vector drawn uniformly from the disc of radius D m, so the paths meet the obstacles
 off the field's diameters and the UAVs' common crossing point leaves the central disc (a turn alone
 keeps every straight path through the centre: scenes 2-3's obstacles beside paths and goals are never
-met). A draw (turn and shift together) that puts a start or goal within LAYOUT_CLEARANCE of an
-obstacle is drawn again.
+met), and `random_obstacles` (ours): every reset also leaves each obstacle out or gives it a new random
+shape about its jittered place (train/obstacles.py), so that neither the field nor its two shapes
+(discs and squares) can be learned by heart, and some crossings happen in the open. A draw (turn,
+shift and field together) that puts a start or goal within LAYOUT_CLEARANCE of an obstacle is drawn
+again.
 """
 
 from __future__ import annotations
@@ -70,6 +73,7 @@ from cacda_bench.model.scene import SceneSpec, load_scene
 from cacda_bench.sensors.lidar import policy_beam_angles
 from cacda_bench.task.observation import LIDAR_FRAMES, LIDAR_RANGE
 from cacda_bench.task.reward import RewardConfig, angular_term_c, collision_term_c, goal_term_c
+from cacda_bench.train.obstacles import MAX_VERTS, EnvObstacles, centres
 
 UAV_HALF_SIZE = 0.235  # m, iris hull (assets/iris: collision box 0.47 x 0.47)
 ACTIVE, ARRIVED, COLLIDED = 0, 1, 2
@@ -156,6 +160,9 @@ class Sim2DConfig:
     # ours: each environment reset also moves the starts and goals by a vector uniform in the disc of
     # this radius (m), redrawn with the turn while a start or goal is within LAYOUT_CLEARANCE of an obstacle
     shift: float = 0.0
+    # ours: each environment reset leaves every obstacle out or gives it a new random shape and a
+    # jittered place (train/obstacles.py), so no field, and no shape, is learned by heart
+    random_obstacles: bool = False
     reward: RewardConfig = field(default_factory=RewardConfig)
 
 
@@ -276,7 +283,9 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
     observation reports, [forward speed, yaw rate]; vxy the world-frame velocity. With `ring`,
     scans see other UAVs through the tilted ring plane: altitudes alt (E, N), slope (E, N, 2) the
     tilt's white residual on entry and the ring's whole slope on return, ring_cfg [ring height,
-    hull half height (inf: full visibility), alpha / g, beta / g]."""
+    hull half height (inf: full visibility), alpha / g, beta / g]. The obstacles are per environment
+    (obstacles.EnvObstacles' arrays: kind (E, F), circ (E, F, 3), verts (E, V, 2), start (E, F + 1),
+    bound (E, F, 3))."""
     E, N = status.shape
     R_d, d_g, k_g, R_c, R_s, k_w, w_m, d_e = (rew_cfg[0], rew_cfg[1], rew_cfg[2], rew_cfg[3],
                                                rew_cfg[4], rew_cfg[5], rew_cfg[6], rew_cfg[7])
@@ -309,13 +318,13 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
         obst = np.empty(N)
         for i in range(N):
             best = math.inf
-            for k in range(kind.shape[0]):
-                if kind[k] == 0:
-                    d = max(0.0, math.hypot(pos[e, i, 0] - circ[k, 0], pos[e, i, 1] - circ[k, 1])
-                            - circ[k, 2])
+            for k in range(kind.shape[1]):
+                if kind[e, k] == 0:
+                    d = max(0.0, math.hypot(pos[e, i, 0] - circ[e, k, 0], pos[e, i, 1] - circ[e, k, 1])
+                            - circ[e, k, 2])
                 else:
-                    d = _point_polygon_distance(pos[e, i, 0], pos[e, i, 1], verts, start[k],
-                                                start[k + 1], 0.0, 0.0)
+                    d = _point_polygon_distance(pos[e, i, 0], pos[e, i, 1], verts[e], start[e, k],
+                                                start[e, k + 1], 0.0, 0.0)
                 best = min(best, d)
             obst[i] = best
         for i in range(N):
@@ -347,8 +356,8 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
                 for f in range(lidar.shape[2] - 1):
                     lidar[e, i, f, :] = lidar[e, i, f + 1, :]
                 buf = np.empty(angles.shape[0])
-                cast(pos[e, i, 0], pos[e, i, 1], yaw[e, i], angles, max_range, kind, circ, verts,
-                     start, bound, sq, i, buf, alt[e], alt[e, i] + ring_cfg[0], slope[e, i, 0],
+                cast(pos[e, i, 0], pos[e, i, 1], yaw[e, i], angles, max_range, kind[e], circ[e], verts[e],
+                     start[e], bound[e], sq, i, buf, alt[e], alt[e, i] + ring_cfg[0], slope[e, i, 0],
                      slope[e, i, 1], ring_cfg[1])
                 for b in range(angles.shape[0]):
                     lidar[e, i, lidar.shape[2] - 1, b] = buf[b]
@@ -375,17 +384,17 @@ class Sim2D:
             raise UserInputError(f"scale {lo} {hi}: {self.scene.id} has obstacles; the scene is scaled "
                                  "only without them")
         check_shift(cfg.shift, "shift")
+        if cfg.random_obstacles and not self.scene.obstacles:
+            raise UserInputError(f"random obstacles: {self.scene.id} has no obstacles to redraw")
         self.E, self.N = cfg.n_envs, self.scene.n_uavs
         self.footprints = fs = FootprintSet([o.shape for o in self.scene.obstacles])
         self.kind, self.circ, self.verts, self.start = fs.kind, fs.circ, fs.verts, fs.start
-        self.bound = np.zeros((fs.size, 3))
-        for k, o in enumerate(self.scene.obstacles):
-            if fs.kind[k] == 0:
-                self.bound[k] = self.circ[k]
-            else:
-                v = np.asarray(o.shape.vertices)  # type: ignore[union-attr]
-                c = v.mean(axis=0)
-                self.bound[k] = (c[0], c[1], float(np.max(np.hypot(*(v - c).T))))
+        # what the kernels fly: each environment's own footprints (a copy of the scene's when fixed);
+        # the scene's own stay in kind/circ/verts/start/bound
+        slots = MAX_VERTS * fs.size if cfg.random_obstacles else 0
+        self.obstacles = EnvObstacles.fixed(fs, cfg.n_envs, slots)
+        self.obstacle_centres = centres(fs)
+        self.bound = EnvObstacles.fixed(fs, 1).bound[0]
         if self.verts.shape[0] == 0:
             self.verts = np.zeros((1, 2))
         self.angles = policy_beam_angles()
@@ -404,6 +413,7 @@ class Sim2D:
         self.scale_rng = np.random.default_rng([cfg.seed, 1])  # its own stream: scale (1, 1) draws none
         self.rotate_rng = np.random.default_rng([cfg.seed, 2])  # likewise: rotate=False draws none
         self.shift_rng = np.random.default_rng([cfg.seed, 3])  # likewise: shift=0 draws none
+        self.obstacle_rng = np.random.default_rng([cfg.seed, 4])  # likewise: a fixed field draws none
         E, N = self.E, self.N
         self.env_goals = np.broadcast_to(self.goals, (E, N, 2)).copy()  # this episode's goals per env
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
@@ -431,8 +441,8 @@ class Sim2D:
         else:
             starts, self.env_goals[e] = self.starts, self.goals
         yaw = self.start_yaw
-        if self.config.rotate or self.config.shift > 0.0:
-            starts, self.env_goals[e], th = self._moved_layout(starts, self.env_goals[e])
+        if self.config.rotate or self.config.shift > 0.0 or self.config.random_obstacles:
+            starts, self.env_goals[e], th = self._moved_layout(e, starts, self.env_goals[e])
             yaw = self.start_yaw + th
         self.pos[e] = starts
         self.yaw[e] = yaw
@@ -454,17 +464,22 @@ class Sim2D:
             sq = np.empty((self.N, 4, 2))
             _squares(self.pos[e], self.yaw[e], sq)
             buf = np.empty(len(self.angles))
+            ob = self.obstacles
             for i in range(self.N):
                 cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
-                     self.kind, self.circ, self.verts, self.start, self.bound, sq, i, buf, self.alt[e],
+                     ob.kind[e], ob.circ[e], ob.verts[e], ob.start[e], ob.bound[e], sq, i, buf, self.alt[e],
                      self.alt[e, i] + self.ring_cfg[0], 0.0, 0.0, self.ring_cfg[1])
                 self.lidar[e, i] = buf  # the first scan repeated over the stack (Long et al.)
 
-    def _moved_layout(self, starts: np.ndarray, goals: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """The starts and goals turned (`rotate`) and shifted (`shift`) by one draw that keeps them
+    def _moved_layout(self, e: int, starts: np.ndarray,
+                      goals: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """The starts and goals turned (`rotate`) and shifted (`shift`), and environment e's obstacle
+        field redrawn (`random_obstacles`), by one draw that keeps every start and goal
         LAYOUT_CLEARANCE from every obstacle; and the angle turned."""
         cfg = self.config
         for _ in range(LAYOUT_DRAWS):
+            if cfg.random_obstacles:
+                self.obstacles.draw(e, self.obstacle_centres, self.obstacle_rng)
             th = self.rotate_rng.uniform(0.0, 2.0 * math.pi) if cfg.rotate else 0.0
             d = np.zeros(2)
             if cfg.shift > 0.0:  # uniform in the disc
@@ -473,11 +488,11 @@ class Sim2D:
                 d = r * np.array([math.cos(phi), math.sin(phi)])
             rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
             s, g = starts @ rot.T + d, goals @ rot.T + d
-            fs = self.footprints
-            if not fs.size or fs.distances(np.vstack([s, g])).min() >= LAYOUT_CLEARANCE:
+            if self.obstacles.distances(e, np.vstack([s, g])).min() >= LAYOUT_CLEARANCE:
                 return s, g, th
-        raise UserInputError(f"{self.scene.id}: no turn/shift (shift {cfg.shift} m) in {LAYOUT_DRAWS} draws "
-                             f"keeps every start and goal {LAYOUT_CLEARANCE} m from the obstacles")
+        raise UserInputError(f"{self.scene.id}: no turn/shift (shift {cfg.shift} m) or obstacle field in "
+                             f"{LAYOUT_DRAWS} draws keeps every start and goal {LAYOUT_CLEARANCE} m from "
+                             "the obstacles")
 
     def step(self, actions: np.ndarray) -> np.ndarray:
         """Advance every environment by one policy step with actions (E, N, 2) (clipped to
@@ -493,8 +508,9 @@ class Sim2D:
             self.alt[...] = new
             self.slope[...] = self.rng.normal(0.0, rm.tilt_noise, self.slope.shape)
         _step(self.pos, self.yaw, self.vel, self.status, act, self.env_goals, self.prev_dist,
-              self.prev_dn, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE, self.kind,
-              self.circ, self.verts, self.start, self.bound, self.config.dt, self.a_v, self.a_w,
+              self.prev_dn, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE, self.obstacles.kind,
+              self.obstacles.circ, self.obstacles.verts, self.obstacles.start, self.obstacles.bound,
+              self.config.dt, self.a_v, self.a_w,
               self.rew_cfg, self.terms, self.config.collision_terminal,
               self.config.motion == "world_lag", self.vxy, ring, self.alt, self.slope, self.ring_cfg)
         self.collision_steps += int(np.sum(acted & (self.terms[:, :, 1] == self.rew_cfg[3])))
@@ -540,7 +556,9 @@ class Sim2D:
                                                        "rng": self.rng.bit_generator.state,
                                                        "scale_rng": self.scale_rng.bit_generator.state,
                                                        "rotate_rng": self.rotate_rng.bit_generator.state,
-                                                       "shift_rng": self.shift_rng.bit_generator.state}
+                                                       "shift_rng": self.shift_rng.bit_generator.state,
+                                                       "obstacle_rng": self.obstacle_rng.bit_generator.state,
+                                                       **self.obstacles.state_dict()}
 
     def load_state_dict(self, d: dict) -> None:
         for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
@@ -562,3 +580,6 @@ class Sim2D:
             self.rotate_rng.bit_generator.state = d["rotate_rng"]
         if "shift_rng" in d:  # checkpoints before session 11 had no shift
             self.shift_rng.bit_generator.state = d["shift_rng"]
+        if "obstacle_rng" in d:  # checkpoints before session 12 flew the scene's field only
+            self.obstacle_rng.bit_generator.state = d["obstacle_rng"]
+            self.obstacles.load_state_dict(d)

@@ -46,10 +46,11 @@ SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
 ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a moved layout
 
 
-def mean_action_envs(rotate: bool, shift: float) -> int:
+def mean_action_envs(rotate: bool, shift: float, random_obstacles: bool = False) -> int:
     """Mean-action episodes of a model-selection evaluation: one in a fixed layout; ROTATED_EVALS where
-    the layout is turned or shifted (the same draws, from the evaluation's fixed seed, every time)."""
-    return ROTATED_EVALS if rotate or shift > 0.0 else 1
+    the layout is turned or shifted or the obstacle field redrawn (the same draws, from the evaluation's
+    fixed seed, every time)."""
+    return ROTATED_EVALS if rotate or shift > 0.0 or random_obstacles else 1
 
 
 @dataclass(frozen=True)
@@ -68,12 +69,15 @@ class StagePlan:
     rehearsal_scale: tuple[float, float] = (1.0, 1.0)
     rotate: bool = False  # Sim2DConfig.rotate of `scene` (ours; stages recorded before session 10: no)
     shift: float = 0.0  # Sim2DConfig.shift of `scene`, m (ours; stages recorded before session 11: 0)
+    # Sim2DConfig.random_obstacles of `scene` (ours; stages recorded before session 12: the fixed field)
+    random_obstacles: bool = False
 
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
          stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
-         rotate: bool = False, shift: float = 0.0) -> list[StagePlan]:
-    """The stages of a new run; `rotate` and `shift` apply to the obstacle-field stage (stage 2)."""
+         rotate: bool = False, shift: float = 0.0, random_obstacles: bool = False) -> list[StagePlan]:
+    """The stages of a new run; `rotate`, `shift` and `random_obstacles` apply to the obstacle-field
+    stage (stage 2)."""
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
@@ -81,13 +85,13 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=scale if stage2_rehearsal else (1.0, 1.0), rotate=rotate,
-                          shift=shift)]
+                          shift=shift, random_obstacles=random_obstacles)]
     if method == "cacda-drl":
         return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, rotate=rotate,
-                          shift=shift)]
+                          shift=shift, random_obstacles=random_obstacles)]
     if method == "ppo-nc":
         return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, rotate=rotate,
-                          shift=shift)]
+                          shift=shift, random_obstacles=random_obstacles)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
@@ -122,6 +126,9 @@ class TrainConfig:
     # stage 2's starts and goals moved by a random vector within this radius (m) at every reset
     # (Sim2DConfig.shift; ours); a resume with another value starts a new stage "<stage>_shiftD"
     layout_shift: float = 0.0
+    # stage 2's obstacles left out or given new random shapes and jittered places at every reset
+    # (Sim2DConfig.random_obstacles; ours); a resume with another value starts a new stage "<stage>_randobst"
+    random_obstacles: bool = False
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -132,7 +139,8 @@ class TrainConfig:
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
-                                 self.stage2_rehearsal, self.rotate_layout, self.layout_shift)
+                                 self.stage2_rehearsal, self.rotate_layout, self.layout_shift,
+                                 self.random_obstacles)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -176,7 +184,7 @@ class Trainer:
             raise UserInputError("--stage2-rehearsal runs with the local backend only, not --backend ray")
         check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.rotate_layout, cfg.layout_shift)
+                           cfg.rotate_layout, cfg.layout_shift, cfg.random_obstacles)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -200,13 +208,14 @@ class Trainer:
                               max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
-                              scale=st.scale, rotate=st.rotate, shift=st.shift)
+                              scale=st.scale, rotate=st.rotate, shift=st.shift,
+                              random_obstacles=st.random_obstacles)
         self.sim = Sim2D(sim_cfg)
         self.collectors = [Collector(self.sim, self.gen)]
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
             self.collectors.append(Collector(Sim2D(dataclasses.replace(
                 sim_cfg, scene="stage1", n_envs=st.rehearsal, scale=st.rehearsal_scale,
-                seed=self.cfg.seed + 1, rotate=False, shift=0.0)), self.gen))
+                seed=self.cfg.seed + 1, rotate=False, shift=0.0, random_obstacles=False)), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
             self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
@@ -341,12 +350,14 @@ class Trainer:
         """Model selection on the stage's own training scene; keeps the best actor of the stage."""
         self.model.eval()
         det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm,
-                              n_envs=mean_action_envs(st.rotate, st.shift),
+                              n_envs=mean_action_envs(st.rotate, st.shift, st.random_obstacles),
                               max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
-                              visibility=st.visibility, rotate=st.rotate, shift=st.shift)
+                              visibility=st.visibility, rotate=st.rotate, shift=st.shift,
+                              random_obstacles=st.random_obstacles)
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
                               max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration,
-                              motion=st.motion, visibility=st.visibility, rotate=st.rotate, shift=st.shift)
+                              motion=st.motion, visibility=st.visibility, rotate=st.rotate, shift=st.shift,
+                              random_obstacles=st.random_obstacles)
         score = (det["success_rate"] - det["collision_rate"]
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
         extra: dict[str, float] = {}
@@ -392,7 +403,7 @@ class Trainer:
                            "motion": st.motion, "visibility": st.visibility,
                            "scale": list(st.scale), "rehearsal": st.rehearsal,
                            "rehearsal_scale": list(st.rehearsal_scale), "rotate": st.rotate,
-                           "shift": st.shift,
+                           "shift": st.shift, "random_obstacles": st.random_obstacles,
                            "actor": actor,
                            "samples": self.samples,
                            "iteration": self.iteration,
@@ -479,7 +490,9 @@ class Trainer:
                   ("visibility", self.cfg.visibility, last.visibility, str),
                   ("rotate-layout", self.cfg.rotate_layout, last.rotate,
                    lambda v: "rotate" if v else "fixed"),
-                  ("shift-layout", float(self.cfg.layout_shift), float(last.shift), lambda v: f"shift{v:g}"))
+                  ("shift-layout", float(self.cfg.layout_shift), float(last.shift), lambda v: f"shift{v:g}"),
+                  ("random-obstacles", self.cfg.random_obstacles, last.random_obstacles,
+                   lambda v: "randobst" if v else "fixedobst"))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
         if changed:
             # the current stage ends where it is; the rest of the budget is a new stage in these models
@@ -494,7 +507,7 @@ class Trainer:
                 last, name="_".join([last.name, *(name(new) for _, new, _, name in changed)]),
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
                 visibility=self.cfg.visibility, rotate=self.cfg.rotate_layout,
-                shift=float(self.cfg.layout_shift)))
+                shift=float(self.cfg.layout_shift), random_obstacles=self.cfg.random_obstacles))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]
             self.stages[-1] = dataclasses.replace(last, budget=last.budget + self.cfg.budget - old_budget)
@@ -543,12 +556,12 @@ def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, 
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
                     motion: str = "unicycle", visibility: str = "full",
                     scale: tuple[float, float] = (1.0, 1.0), rotate: bool = False,
-                    shift: float = 0.0) -> dict[str, float]:
+                    shift: float = 0.0, random_obstacles: bool = False) -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
     (`deterministic`) or sampling as in training. Rates are per UAV episode."""
     sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
                             motion=motion, visibility=visibility, seed=seed, scale=scale, rotate=rotate,
-                            shift=shift))
+                            shift=shift, random_obstacles=random_obstacles))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         act = mean_actions(model, sim)

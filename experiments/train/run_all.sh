@@ -9,6 +9,8 @@
 #     ours; a change starts a new stage). With SUFFIX the run is experiments/train/METHOD$SUFFIX, which
 #     starts as a copy of experiments/train/METHOD (checkpoint, metrics, policies) where it does not
 #     exist yet, so the shipped run stays as it is.
+#   FROM=-shift LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles" SUFFIX=-randobst ...
+#     (the copy is made from experiments/train/METHOD$FROM instead: a continuation of a continuation)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -19,14 +21,16 @@ MOTION=${MOTION:-unicycle}
 VISIBILITY=${VISIBILITY:-full}
 LAYOUT=${LAYOUT:-}
 SUFFIX=${SUFFIX:-}
+FROM=${FROM:-}
 # idle OpenMP threads must sleep, not spin, when three runs share two cores
 export OMP_WAIT_POLICY=PASSIVE
 for m in $METHODS; do
   out=experiments/train/$m$SUFFIX
-  if [ -n "$SUFFIX" ] && [ ! -d "$out" ] && [ -f "experiments/train/$m/checkpoint.pt" ]; then
+  src=experiments/train/$m$FROM
+  if [ -n "$SUFFIX" ] && [ ! -d "$out" ] && [ -f "$src/checkpoint.pt" ]; then
     mkdir -p "$out"
-    cp experiments/train/"$m"/{checkpoint.pt,config.json,metrics.jsonl} "$out"/
-    cp experiments/train/"$m"/policy*.pt "$out"/ 2>/dev/null || true
+    cp "$src"/{checkpoint.pt,config.json,metrics.jsonl} "$out"/
+    cp "$src"/policy*.pt "$out"/ 2>/dev/null || true
   fi
   mkdir -p "$out"
   resume=""

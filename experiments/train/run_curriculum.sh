@@ -11,15 +11,20 @@
 # resumed with --shift-layout 5 as well, whose rest is a new stage "stage2_rotate_shift5" where every
 # reset also moves the starts and goals by a random vector within 5 m:
 #   cacda-crl-scale-shift, cacda-crl-rehearse-shift
+# and the one of session 12, a copy of cacda-crl-scale-shift at the end of session 11 (2.75 M samples,
+# made here where it does not exist yet) resumed with --random-obstacles as well, whose rest is a new
+# stage "stage2_rotate_shift5_randobst" where every reset also redraws the obstacles' shapes:
+#   cacda-crl-scale-randobst
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
-#     (default 3000000 and the two session-11 runs)
+#     (default 3000000 and the session-12 run)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUDGET=${1:-3000000}
 shift || true
-RUNS=${*:-cacda-crl-scale-shift cacda-crl-rehearse-shift}
+RUNS=${*:-cacda-crl-scale-randobst}
 export OMP_WAIT_POLICY=PASSIVE
 for r in $RUNS; do
+  base=""
   case $r in
     cacda-crl-scale) extra="" ;;
     cacda-crl-rehearse) extra="--stage2-rehearsal 2" ;;
@@ -27,10 +32,17 @@ for r in $RUNS; do
     cacda-crl-rehearse-rotate) extra="--stage2-rehearsal 2 --rotate-layout" ;;
     cacda-crl-scale-shift) extra="--rotate-layout --shift-layout 5" ;;
     cacda-crl-rehearse-shift) extra="--stage2-rehearsal 2 --rotate-layout --shift-layout 5" ;;
-    *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, or either with -rotate or -shift)" >&2
+    cacda-crl-scale-randobst) extra="--rotate-layout --shift-layout 5 --random-obstacles"
+      base=cacda-crl-scale-shift ;;
+    *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
+         "or cacda-crl-scale-randobst)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
+  if [ -n "$base" ] && [ ! -d "$out" ]; then  # a continuation of $base in its own folder
+    mkdir -p "$out"
+    cp experiments/train/"$base"/{checkpoint.pt,config.json,metrics.jsonl} experiments/train/"$base"/policy*.pt "$out"/
+  fi
   mkdir -p "$out"
   resume=""
   [ -f "$out/checkpoint.pt" ] && resume="--resume"

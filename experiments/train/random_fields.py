@@ -1,0 +1,55 @@
+"""Four draws of stage 2's random obstacle field (`--random-obstacles`, with the session-11 turn and
+5 m shift), as the trainer's first four environments start them, beside Table 3's fixed field.
+
+    python experiments/train/random_fields.py     (-> experiments/train/random_fields.png, a few s)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from matplotlib.axes import Axes
+
+from cacda_bench.model.geometry import Circle, Footprint
+from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
+
+OUT = Path(__file__).with_name("random_fields.png")
+
+
+def _draw(ax: Axes, shapes: list[Footprint], starts, goals, title: str) -> None:
+    for sh in shapes:
+        if isinstance(sh, Circle):
+            ax.add_patch(plt.Circle(sh.center, sh.radius, color="0.15"))
+        else:
+            ax.add_patch(plt.Polygon(sh.vertices, color="0.15"))
+    ax.plot(*starts.T, "o", color="tab:green", ms=4, label="start")
+    ax.plot(*goals.T, "x", color="tab:red", ms=5, label="goal")
+    ax.set_title(title, fontsize=9)
+    ax.set_aspect("equal")
+    ax.set_xlim(-24, 24)
+    ax.set_ylim(-24, 24)
+    ax.tick_params(labelsize=7)
+
+
+def main() -> None:
+    fixed = Sim2D(Sim2DConfig(scene="stage2", n_envs=1))
+    sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True))
+    fig, axs = plt.subplots(1, 5, figsize=(17, 3.8))
+    _draw(axs[0], [o.shape for o in fixed.scene.obstacles], fixed.pos[0], fixed.env_goals[0],
+          "stage 2 as Table 3 (our reconstruction)")
+    for e in range(4):
+        n = int(sim.obstacles.present(e).sum())
+        _draw(axs[e + 1], sim.obstacles.footprints(e), sim.pos[e], sim.env_goals[e],
+              f"random field, environment {e} ({n} of {sim.obstacles.kind.shape[1]} obstacles)")
+    axs[0].legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(OUT, dpi=90)
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
