@@ -2,8 +2,9 @@
 environment leaves each of the scene's obstacles out or gives it a new shape (a disc or a convex
 polygon of 3 to MAX_VERTS vertices) about its jittered place. Each field is valid footprints near the
 scene's places, fresh per reset and per environment, clear of every start and goal; what the UAVs sense
-and hit is that environment's field; a fixed field draws nothing; the draws resume exactly; a scene
-without obstacles refuses it by name; a resumed run that redraws trains on as a new stage."""
+and hit is that environment's field; a fixed field draws nothing; a scene without obstacles refuses it
+by name; a resumed run that redraws trains on as a new stage. (The draws resume exactly:
+test_shift_layout.py.)"""
 
 from __future__ import annotations
 
@@ -109,21 +110,6 @@ def test_a_fixed_field_draws_nothing_and_is_the_scenes() -> None:
     assert sim.obstacle_rng.bit_generator.state == state
     for e in range(2):
         assert sim.obstacles.footprints(e) == [o.shape for o in sim.scene.obstacles]
-
-
-def test_the_fields_resume_exactly() -> None:
-    cfg = Sim2DConfig(scene="stage2", n_envs=2, rotate=True, shift=5.0, random_obstacles=True, seed=4)
-    a = Sim2D(cfg)
-    a.reset_env(0)
-    b = Sim2D(cfg)
-    b.load_state_dict(a.state_dict())
-    for sim in (a, b):
-        sim.reset_env(1)
-        sim.step(np.full((2, sim.N, 2), 0.5))
-    for name in ("verts", "circ", "kind", "start", "bound"):
-        np.testing.assert_array_equal(getattr(a.obstacles, name), getattr(b.obstacles, name))
-    np.testing.assert_array_equal(a.pos, b.pos)
-    np.testing.assert_array_equal(a.lidar, b.lidar)
 
 
 def test_a_scene_without_obstacles_refuses_random_obstacles_by_name() -> None:

@@ -69,16 +69,22 @@ def test_a_turn_only_layout_draws_as_before_one_angle_per_reset() -> None:
     assert sim.shift_rng.bit_generator.state == shift_state
 
 
-def test_the_shifts_resume_exactly() -> None:
-    cfg = Sim2DConfig(scene="stage2", n_envs=2, rotate=True, shift=5.0, seed=4)
+@pytest.mark.parametrize("random_obstacles", [False, True])
+def test_the_shifts_and_fields_resume_exactly(random_obstacles: bool) -> None:
+    cfg = Sim2DConfig(scene="stage2", n_envs=2, rotate=True, shift=5.0, random_obstacles=random_obstacles,
+                      seed=4)
     a = Sim2D(cfg)
     a.reset_env(0)
     b = Sim2D(cfg)
     b.load_state_dict(a.state_dict())
     for sim in (a, b):
         sim.reset_env(1)
+        sim.step(np.full((2, sim.N, 2), 0.5))
     np.testing.assert_array_equal(a.pos, b.pos)
     np.testing.assert_array_equal(a.env_goals, b.env_goals)
+    np.testing.assert_array_equal(a.lidar, b.lidar)
+    for name in ("verts", "circ", "kind", "start", "bound"):
+        np.testing.assert_array_equal(getattr(a.obstacles, name), getattr(b.obstacles, name))
 
 
 def test_a_negative_or_infinite_shift_is_refused_by_name(capsys: pytest.CaptureFixture[str]) -> None:

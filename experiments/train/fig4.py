@@ -1,4 +1,5 @@
-"""Fig. 4 from the shipped runs: training reward against episodes, CRL's two stages beside DRL
+"""Fig. 4 from the shipped runs (each method's `experiments/train/shipped.json` entry, else its own
+folder): training reward against episodes, CRL's two stages beside DRL
 (and PPO-NC), and the paper's comparison of final average rewards.
 
     python experiments/train/fig4.py [--last 20]  -> experiments/train/fig4.png, fig4.json
@@ -20,10 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
+from cacda_bench.policies.learned import shipped_run
 from cacda_bench.train.curves import load_metrics, plot_runs
 
 HERE = Path(__file__).resolve().parent
-RUNS = {"CACDA-CRL": "cacda-crl", "CACDA-DRL": "cacda-drl", "PPO-NC": "ppo-nc"}
+RUNS = {k: shipped_run(m).name for k, m in (("CACDA-CRL", "cacda-crl"), ("CACDA-DRL", "cacda-drl"),
+                                            ("PPO-NC", "ppo-nc"))}
 
 
 def main(argv: list[str] | None = None) -> int:
