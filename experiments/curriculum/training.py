@@ -1,6 +1,7 @@
-"""Stage 2 of the session-9 CRL runs, their session-10 continuations in turned layouts and their
-session-11 continuations in turned and shifted layouts, from their metrics: every model-selection
-evaluation.
+"""Stage 2 of the session-9 CRL runs, their session-10 continuations in turned layouts, their
+session-11 continuations in turned and shifted layouts, and the session-12 continuations (CRL, DRL and
+PPO-NC) with random obstacle fields, from their metrics: every model-selection evaluation of each
+run's own (last) stage.
 
     python experiments/curriculum/training.py   -> experiments/curriculum/training.md
 
@@ -9,7 +10,8 @@ one mean-action and two sampled episodes per UAV, score = arrivals - collisions 
 the rehearsing run also scores the crossing at k = 0.33, 0.665 and 1 (mean action) and its selection
 score is the mean of the two. In a turned-layout stage (`stage2_rotate`) the mean action flies four
 fixed turns of the stage-2 scene and the sampled episodes random ones; in a turned and shifted stage
-(`stage2_rotate_shift5`) likewise, four fixed turns-and-shifts.
+(`stage2_rotate_shift5`) likewise, four fixed turns-and-shifts, and with random fields
+(`..._randobst`) four fixed turns, shifts and fields.
 """
 
 from __future__ import annotations
@@ -20,20 +22,21 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 TRAIN = HERE.parent / "train"
 RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacda-crl-rehearse-rotate",
-        "cacda-crl-scale-shift", "cacda-crl-rehearse-shift")
-OWN = {"rotate": "stage2_rotate", "shift": "stage2_rotate_shift5"}  # each run's own stage-2 rows
-SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")
+        "cacda-crl-scale-shift", "cacda-crl-rehearse-shift", "cacda-crl-scale-randobst",
+        "cacda-drl-shift", "ppo-nc-shift", "cacda-drl-randobst", "ppo-nc-randobst")
+SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
 
 
 def main() -> None:
-    lines = ["# Stage 2 of CRL with and without rehearsal: the in-loop evaluations", "",
+    lines = ["# Stage 2 of CRL with and without rehearsal, and of the moved-layout continuations: "
+             "the in-loop evaluations", "",
              "`python experiments/curriculum/training.py` (from each run's metrics.jsonl)", ""]
     for run in RUNS:
         if not (TRAIN / run / "metrics.jsonl").is_file():
             continue
         rows = [json.loads(r) for r in (TRAIN / run / "metrics.jsonl").read_text().splitlines() if r]
-        own = OWN.get(run.rsplit("-", 1)[1], "stage2")
-        s2 = [r for r in rows if r["stage"] == own]
+        # a run copied from another holds the other's rows first: its own stage is its last
+        s2 = [r for r in rows if r["stage"] == rows[-1]["stage"]]
         if not s2:
             continue
         last = rows[-1]
@@ -61,7 +64,7 @@ def main() -> None:
                   f"Actor updates stopped early by the KL limit (4 KL_target, Algorithm 1): {early} of "
                   f"{len(s2)} "
                   f"stage-2 iterations, {short} of them after 1-2 of the 20 epochs.", ""]
-    lines += ["## For comparison: the shipped runs' first 60 stage-2 iterations", "",
+    lines += ["## For comparison: the session-8 runs' first 60 stage-2 iterations", "",
               "| run | actor updates stopped early by the KL limit | of them after 1-2 of the 20 epochs |",
               "|---|---|---|"]
     for run in SHIPPED:
