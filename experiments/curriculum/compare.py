@@ -23,7 +23,9 @@ RUNS = {"cacda-crl-scale": "stage 1 scaled, stage 2 as the paper",
         "cacda-crl-scale-shift": "`cacda-crl-scale-rotate` at 2.38 M samples, then stage 2 turned and "
                                  "shifted within 5 m",
         "cacda-crl-rehearse-shift": "`cacda-crl-rehearse-rotate` at 2.08 M samples, then stage 2 turned and "
-                                    "shifted within 5 m (still rehearsing)"}
+                                    "shifted within 5 m (still rehearsing)",
+        "cacda-crl-scale-randobst": "`cacda-crl-scale-shift` at 2.75 M samples, then stage 2 turned, shifted "
+                                    "and in random obstacle fields (Table 5's CRL since session 12)"}
 SCENES = ("scene1", "scene2", "scene3")
 
 
@@ -33,27 +35,31 @@ def _cell(m: dict, k: str) -> str:
 
 def main() -> None:
     runs = {r: w for r, w in RUNS.items() if (HERE / r / "scene3" / "results.json").is_file()}
-    lines = ["# CRL's stage 2, with and without stage-1 rehearsal and turned or shifted layouts, "
-             "on the bench", "",
+    lines = ["# CRL's stage 2, with and without stage-1 rehearsal, in turned or shifted layouts and random "
+             "obstacle fields, on the bench", "",
              "`bash experiments/curriculum/run.sh` (eval of each run's policy.pt, mean action, §4.1's "
              "height noise; then `python experiments/curriculum/compare.py`)", ""]
-    shipped = {s: json.loads((HERE.parent / "table5" / s / "results.json").read_text())["methods"]
-               ["cacda-crl"] for s in SCENES}
+    t5 = {s: json.loads((HERE.parent / "table5" / s / "results.json").read_text()) for s in SCENES}
+    shipped = {s: t5[s]["methods"]["cacda-crl"] for s in SCENES}
+    t5_path = str(t5["scene1"]["policies"]["cacda-crl"]["path"])
+    # Table 5's CRL gets its own row unless it is one of the runs here (session 12 on)
+    t5_run = next((r for r in runs if f"/{r}/" in t5_path), None)
     for run, what in runs.items():
         pol = json.loads((HERE / run / "scene1" / "results.json").read_text())["policies"]["cacda-crl"]
         sel = pol.get("selected") or {}
         lines.append(f"- `{run}` ({what}): `{pol['path']}`, selected iteration {sel.get('iteration')} "
                      f"({int(sel.get('samples') or 0):,} samples; run at {int(pol['samples']):,}, stage 2 "
                      f"{int(pol['stage_samples']):,} of {int(pol['stage_budget']):,})")
-    lines += ["- shipped CRL (`experiments/table5/`, Table 5's run): stage 1 unscaled, stage 2 as the paper",
-              "",
+    lines += ([f"- Table 5's CRL (`experiments/table5/`) is `{t5_run}`"] if t5_run else
+              [f"- shipped CRL (`experiments/table5/`, Table 5's run): `{t5_path}`"])
+    lines += ["",
               "| scene | actor | trials | ANC (std) | UAV–UAV | UAV–obstacle | arrived | time (s) | jerk "
               "| paper CRL: ANC, time |", "|---|---|---|---|---|---|---|---|---|---|"]
     for s in SCENES:
         p = PAPER[s]["cacda-crl"]
         paper = f"{p[0][0]:.2f}, {p[1][0]:.2f}"
         rows = [(f"`{run}`", json.loads((HERE / run / s / "results.json").read_text())["methods"]
-                 ["cacda-crl"]) for run in runs] + [("shipped CRL", shipped[s])]
+                 ["cacda-crl"]) for run in runs] + ([] if t5_run else [("shipped CRL", shipped[s])])
         for name, m in rows:
             n = len(m["trials"])
             uu = sum(t["uav_uav"] for t in m["trials"]) / n
