@@ -70,10 +70,10 @@ def shipped_run(method: str) -> Path:
         runs = json.loads(f.read_text())
     except ValueError as exc:
         raise UserInputError(f"{f}: not valid JSON ({exc})") from None
-    name = runs.get(method, method) if isinstance(runs, dict) else None
+    name = runs.get(method, method) if isinstance(runs, dict) else runs
     if not isinstance(name, str) or not name or Path(name).name != name:
         raise UserInputError(f"{f}: expected {{METHOD: run folder name in {POLICY_DIR.name}/}}, "
-                             f"got {runs.get(method) if isinstance(runs, dict) else runs!r} for {method}")
+                             f"got {name!r} for {method}")
     return POLICY_DIR / name
 
 

@@ -44,6 +44,12 @@ def centres(fs: FootprintSet) -> np.ndarray:
     return out
 
 
+def bounds(fs: FootprintSet) -> np.ndarray:
+    """(F, 3) m: each footprint's bounding circle (centre, radius), for range culling."""
+    return np.array([_bound(fs.kind[k], fs.circ[k], fs.verts[fs.start[k]:fs.start[k + 1]])
+                     for k in range(fs.size)]).reshape(fs.size, 3)
+
+
 def _bound(kind: int, circ: np.ndarray, verts: np.ndarray) -> tuple[float, float, float]:
     """A footprint's bounding circle (centre, radius), for range culling."""
     if kind == 0:
@@ -70,12 +76,11 @@ class EnvObstacles:
         v = max(slots, fs.verts.shape[0], 1)
         verts = np.zeros((n_envs, v, 2))
         verts[:, :fs.verts.shape[0]] = fs.verts
-        bound = np.array([_bound(fs.kind[k], fs.circ[k], fs.verts[fs.start[k]:fs.start[k + 1]])
-                          for k in range(fs.size)]).reshape(fs.size, 3)
+
         def copies(a: np.ndarray) -> np.ndarray:
             return np.repeat(a[None], n_envs, axis=0)
 
-        return EnvObstacles(copies(fs.kind), copies(fs.circ), verts, copies(fs.start), copies(bound))
+        return EnvObstacles(copies(fs.kind), copies(fs.circ), verts, copies(fs.start), copies(bounds(fs)))
 
     def draw(self, e: int, at: np.ndarray, rng: np.random.Generator) -> None:
         """Environment e's field redrawn: a random shape about each of the centres `at` (F, 2) m

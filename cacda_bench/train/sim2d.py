@@ -73,7 +73,7 @@ from cacda_bench.model.scene import SceneSpec, load_scene
 from cacda_bench.sensors.lidar import policy_beam_angles
 from cacda_bench.task.observation import LIDAR_FRAMES, LIDAR_RANGE
 from cacda_bench.task.reward import RewardConfig, angular_term_c, collision_term_c, goal_term_c
-from cacda_bench.train.obstacles import MAX_VERTS, EnvObstacles, centres
+from cacda_bench.train.obstacles import MAX_VERTS, EnvObstacles, bounds, centres
 
 UAV_HALF_SIZE = 0.235  # m, iris hull (assets/iris: collision box 0.47 x 0.47)
 ACTIVE, ARRIVED, COLLIDED = 0, 1, 2
@@ -394,7 +394,7 @@ class Sim2D:
         slots = MAX_VERTS * fs.size if cfg.random_obstacles else 0
         self.obstacles = EnvObstacles.fixed(fs, cfg.n_envs, slots)
         self.obstacle_centres = centres(fs)
-        self.bound = EnvObstacles.fixed(fs, 1).bound[0]
+        self.bound = bounds(fs)
         if self.verts.shape[0] == 0:
             self.verts = np.zeros((1, 2))
         self.angles = policy_beam_angles()

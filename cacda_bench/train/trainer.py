@@ -78,20 +78,18 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
          rotate: bool = False, shift: float = 0.0, random_obstacles: bool = False) -> list[StagePlan]:
     """The stages of a new run; `rotate`, `shift` and `random_obstacles` apply to the obstacle-field
     stage (stage 2)."""
+    layout: dict[str, Any] = dict(rotate=rotate, shift=shift, random_obstacles=random_obstacles)
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
         return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
-                          rehearsal_scale=scale if stage2_rehearsal else (1.0, 1.0), rotate=rotate,
-                          shift=shift, random_obstacles=random_obstacles)]
+                          rehearsal_scale=scale if stage2_rehearsal else (1.0, 1.0), **layout)]
     if method == "cacda-drl":
-        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, rotate=rotate,
-                          shift=shift, random_obstacles=random_obstacles)]
+        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, **layout)]
     if method == "ppo-nc":
-        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, rotate=rotate,
-                          shift=shift, random_obstacles=random_obstacles)]
+        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, **layout)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
