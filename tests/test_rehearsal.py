@@ -22,9 +22,10 @@ from cacda_bench.train.trainer import CHECKPOINT, METRICS, TrainConfig, Trainer
 
 def _cfg(**kw: object) -> TrainConfig:
     # stage 1: 1200 samples (3 iterations), then stage 2 with 1 of 3 environments rehearsing
-    return TrainConfig(method="cacda-crl", budget=2400, n_envs=3, checkpoint_every_iter=1, eval_every=0,
-                       max_steps=40, stage1_scale=(0.4, 0.8), stage2_rehearsal=1,
-                       ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1), **kw)  # type: ignore[arg-type]
+    base: dict[str, object] = dict(method="cacda-crl", budget=2400, n_envs=3, checkpoint_every_iter=1,
+                                   eval_every=0, max_steps=40, stage1_scale=(0.4, 0.8), stage2_rehearsal=1,
+                                   ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
+    return TrainConfig(**(base | kw))  # type: ignore[arg-type]
 
 
 def test_stage_2_splits_its_environments_and_samples_between_the_two_scenes(tmp_path: Path) -> None:
@@ -71,9 +72,29 @@ def test_a_rehearsing_stage_2_resumes_exactly(tmp_path: Path) -> None:
         return [{k: v for k, v in json.loads(r).items() if not k.endswith("_s")} for r in rows]
 
     assert strip(ra) == strip(rb)
-    with pytest.raises(UserInputError, match=r"--stage2-rehearsal 0 differs from the run's 1"):
-        Trainer(dataclasses.replace(_cfg(), stage2_rehearsal=0), tmp_path / "c").load(
-            tmp_path / "b" / CHECKPOINT)
+
+
+def test_resuming_with_another_rehearsal_trains_the_rest_as_a_new_stage(tmp_path: Path) -> None:
+    b = Trainer(_cfg(stage2_rehearsal=0), tmp_path / "b")
+    b.run(max_iterations=4)  # stage 2 without rehearsal: all 3 environments in the field
+    assert b.stage_idx == 1 and len(b.collectors) == 1
+    more = _cfg(stage2_rehearsal=2, rehearsal_scale=(0.5, 0.6), budget=3200)
+    c = Trainer(more, tmp_path / "b")
+    c.load(tmp_path / "b" / CHECKPOINT)
+    c.run(max_iterations=2)
+    assert [s.name for s in c.stages] == ["stage1", "stage2", "stage2_rehearse2"]
+    assert c.stages[1].budget == b.stage_samples and c.stage_idx == 2
+    own, reh = (col.sim for col in c.collectors)
+    assert (own.E, reh.E) == (1, 2) and reh.config.scale == (0.5, 0.6)
+    k = np.linalg.norm(reh.env_goals, axis=2) / np.linalg.norm(reh.goals, axis=1)
+    assert np.all((k >= 0.5) & (k <= 0.6))
+    stages = json.loads((tmp_path / "b" / "config.json").read_text())["stages"]
+    assert [(s["rehearsal"], s["rehearsal_scale"]) for s in stages][-1] == (2, [0.5, 0.6])
+    # a change inside stage 1 (not the run's last stage) is refused by its flag
+    d = Trainer(_cfg(), tmp_path / "d")
+    d.run(max_iterations=1)
+    with pytest.raises(UserInputError, match=r"--stage2-rehearsal 0 differs from the run's 1 \(scale 0.4-0.8\)"):
+        Trainer(_cfg(stage2_rehearsal=0), tmp_path / "d").load(tmp_path / "d" / CHECKPOINT)
 
 
 def test_the_cli_refuses_bad_rehearsals_by_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -82,7 +103,13 @@ def test_the_cli_refuses_bad_rehearsals_by_name(tmp_path: Path, capsys: pytest.C
     assert train_main(["cacda-crl", "--stage2-rehearsal", "8", "--out", str(tmp_path / "y")]) == 2
     assert "--stage2-rehearsal 8: expected 0 <= N < --envs (8)" in capsys.readouterr().err
     assert train_main(["cacda-crl", "--stage2-rehearsal", "-1", "--out", str(tmp_path / "z")]) == 2
-    assert not any((tmp_path / d).exists() for d in "xyz")
+    capsys.readouterr()
+    assert train_main(["cacda-crl", "--rehearsal-scale", "0.5", "1", "--out", str(tmp_path / "u")]) == 2
+    assert "--rehearsal-scale: only with --stage2-rehearsal N > 0" in capsys.readouterr().err
+    assert train_main(["cacda-crl", "--stage2-rehearsal", "2", "--rehearsal-scale", "0.8", "0.5",
+                       "--out", str(tmp_path / "v")]) == 2
+    assert "--rehearsal-scale 0.8 0.5: expected 0 < LO <= HI" in capsys.readouterr().err
+    assert not any((tmp_path / d).exists() for d in "xyzuv")
 
 
 def test_model_selection_scores_the_rehearsed_crossing_as_much_as_the_stages_scene(tmp_path: Path) -> None:

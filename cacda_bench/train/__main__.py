@@ -51,7 +51,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--stage2-rehearsal", type=int, default=0, metavar="N",
                     help="cacda-crl: N of the --envs environments fly stage 1's crossing (scaled as "
                          "--stage1-scale, with LiDAR) throughout stage 2, so that stage 2 keeps stage 1's "
-                         "skill (ours; default 0, stage 2 on its own scene only, as the paper)")
+                         "skill (ours; default 0, stage 2 on its own scene only, as the paper). Resuming a "
+                         "run with a change of it trains the rest of the budget as a new stage")
+    ap.add_argument("--rehearsal-scale", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                    help="cacda-crl with --stage2-rehearsal: scale the rehearsed crossing by U(LO, HI) "
+                         "instead of --stage1-scale's range")
     ap.add_argument("--rotate-layout", action="store_true",
                     help="stage 2: turn the starts, goals and headings about the obstacle field's centre "
                          "by a random angle at every reset, so no layout can be learned by heart (ours; "
@@ -101,7 +105,9 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       ray_workers=args.ray_workers, ray_address=args.address,
                       collision_terminal=not args.collisions_continue, motion=args.motion,
                       visibility=args.visibility, stage1_scale=tuple(args.stage1_scale),
-                      stage2_rehearsal=args.stage2_rehearsal, rotate_layout=args.rotate_layout,
+                      stage2_rehearsal=args.stage2_rehearsal,
+                      rehearsal_scale=None if args.rehearsal_scale is None else tuple(args.rehearsal_scale),
+                      rotate_layout=args.rotate_layout,
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       eval_every=args.eval_every,
                       snapshots=args.snapshots,

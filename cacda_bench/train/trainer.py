@@ -25,7 +25,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -75,9 +75,10 @@ class StagePlan:
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
          stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
-         rotate: bool = False, shift: float = 0.0, random_obstacles: bool = False) -> list[StagePlan]:
+         rotate: bool = False, shift: float = 0.0, random_obstacles: bool = False,
+         rehearsal_scale: tuple[float, float] | None = None) -> list[StagePlan]:
     """The stages of a new run; `rotate`, `shift` and `random_obstacles` apply to the obstacle-field
-    stage (stage 2)."""
+    stage (stage 2), whose rehearsed crossing is scaled by `rehearsal_scale` (None: as stage 1's)."""
     layout: dict[str, Any] = dict(rotate=rotate, shift=shift, random_obstacles=random_obstacles)
     if method == "cacda-crl":
         half = budget // 2
@@ -85,12 +86,31 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
         return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
-                          rehearsal_scale=scale if stage2_rehearsal else (1.0, 1.0), **layout)]
+                          rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
+                          **layout)]
     if method == "cacda-drl":
         return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, **layout)]
     if method == "ppo-nc":
         return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, **layout)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+
+
+class Rehearsal(NamedTuple):
+    """A stage's rehearsal of stage 1's crossing: environments and scale (as flags in messages)."""
+
+    n: int
+    scale: tuple[float, float]
+
+    def __str__(self) -> str:
+        return f"{self.n} (scale {self.scale[0]:g}-{self.scale[1]:g})" if self.n else "0"
+
+
+def _rehearsal_scale(rehearsal: int, requested: tuple[float, float] | None,
+                     stage1_scale: tuple[float, float]) -> tuple[float, float]:
+    if not rehearsal:
+        return (1.0, 1.0)
+    lo, hi = requested if requested is not None else stage1_scale
+    return (float(lo), float(hi))
 
 
 @dataclass(frozen=True)
@@ -115,8 +135,11 @@ class TrainConfig:
     # ours, the paper trains at the fixed scale); fixed for a run
     stage1_scale: tuple[float, float] = (1.0, 1.0)
     # CRL's stage 2 flies this many of its n_envs environments in stage 1's (scaled) crossing, with
-    # LiDAR (StagePlan.rehearsal; ours, the paper's stage 2 is the obstacle field only)
+    # LiDAR (StagePlan.rehearsal; ours, the paper's stage 2 is the obstacle field only), that crossing
+    # scaled by U(lo, hi) of `rehearsal_scale` (None: as stage 1's); resuming with another rehearsal
+    # ends the current stage where it is and trains the rest of the budget in a new stage "_rehearseN"
     stage2_rehearsal: int = 0
+    rehearsal_scale: tuple[float, float] | None = None
     # stage 2's obstacle field turned by a random angle at every reset (Sim2DConfig.rotate; ours, the
     # paper trains in the fixed layout); resuming with another value ends the current stage where it
     # is and trains the rest of the budget in a new stage "<stage>_rotate" (or "_fixed")
@@ -138,7 +161,7 @@ class TrainConfig:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
                                  self.stage2_rehearsal, self.rotate_layout, self.layout_shift,
-                                 self.random_obstacles)
+                                 self.random_obstacles, self.rehearsal_scale)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -180,9 +203,15 @@ class Trainer:
                                  "some environments fly stage 2's own scene")
         if r and cfg.backend == "ray":
             raise UserInputError("--stage2-rehearsal runs with the local backend only, not --backend ray")
+        if cfg.rehearsal_scale is not None:
+            rlo, rhi = cfg.rehearsal_scale
+            if not r:
+                raise UserInputError("--rehearsal-scale: only with --stage2-rehearsal N > 0")
+            if not 0.0 < rlo <= rhi:
+                raise UserInputError(f"--rehearsal-scale {rlo} {rhi}: expected 0 < LO <= HI")
         check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.rotate_layout, cfg.layout_shift, cfg.random_obstacles)
+                           cfg.rotate_layout, cfg.layout_shift, cfg.random_obstacles, cfg.rehearsal_scale)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -473,16 +502,14 @@ class Trainer:
         self.stages = [StagePlan(**{**s, "scale": tuple(s.get("scale", (1.0, 1.0))),
                                     "rehearsal_scale": tuple(s.get("rehearsal_scale", (1.0, 1.0)))})
                        for s in ck["config"]["stages"]]
-        recorded_r = int(ck["config"].get("stage2_rehearsal", 0))
-        if self.cfg.stage2_rehearsal != recorded_r:
-            raise UserInputError(f"{path}: --stage2-rehearsal {self.cfg.stage2_rehearsal} differs from the "
-                                 f"run's {recorded_r}")
         recorded = tuple(ck["config"].get("stage1_scale", (1.0, 1.0)))
         if tuple(self.cfg.stage1_scale) != recorded:
             raise UserInputError(f"{path}: --stage1-scale {' '.join(map(str, self.cfg.stage1_scale))} "
                                  f"differs from the run's {' '.join(map(str, recorded))}")
         stage_idx, stage_samples = int(ck["stage_idx"]), int(ck["stage_samples"])
         last = self.stages[-1]
+        r = self.cfg.stage2_rehearsal
+        rehearsal = Rehearsal(r, _rehearsal_scale(r, self.cfg.rehearsal_scale, self.cfg.stage1_scale))
         # (flag, requested, the last stage's, its part of a new stage's name)
         models = (("motion", self.cfg.motion, last.motion, str),
                   ("visibility", self.cfg.visibility, last.visibility, str),
@@ -490,7 +517,9 @@ class Trainer:
                    lambda v: "rotate" if v else "fixed"),
                   ("shift-layout", float(self.cfg.layout_shift), float(last.shift), lambda v: f"shift{v:g}"),
                   ("random-obstacles", self.cfg.random_obstacles, last.random_obstacles,
-                   lambda v: "randobst" if v else "fixedobst"))
+                   lambda v: "randobst" if v else "fixedobst"),
+                  ("stage2-rehearsal", rehearsal, Rehearsal(last.rehearsal, last.rehearsal_scale),
+                   lambda v: f"rehearse{v.n}" if v.n else "norehearse"))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
         if changed:
             # the current stage ends where it is; the rest of the budget is a new stage in these models
@@ -505,7 +534,8 @@ class Trainer:
                 last, name="_".join([last.name, *(name(new) for _, new, _, name in changed)]),
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
                 visibility=self.cfg.visibility, rotate=self.cfg.rotate_layout,
-                shift=float(self.cfg.layout_shift), random_obstacles=self.cfg.random_obstacles))
+                shift=float(self.cfg.layout_shift), random_obstacles=self.cfg.random_obstacles,
+                rehearsal=rehearsal.n, rehearsal_scale=rehearsal.scale))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]
             self.stages[-1] = dataclasses.replace(last, budget=last.budget + self.cfg.budget - old_budget)
