@@ -132,7 +132,8 @@ class LearnedPolicy:
             "stage": ck.get("stage"), "motion": ck.get("motion", "unicycle"),
             "visibility": ck.get("visibility", "full"), "rotate": bool(ck.get("rotate", False)),
             "shift": float(ck.get("shift", 0.0)),
-            "random_obstacles": bool(ck.get("random_obstacles", False))}
+            "random_obstacles": bool(ck.get("random_obstacles", False)),
+            "moving_obstacles": int(ck.get("moving_obstacles", 0))}
 
     @torch.no_grad()
     def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:

@@ -72,6 +72,11 @@ def main(argv: list[str] | None = None) -> int:
                          "them) and a place jittered within 1 m (ours; default: the scene's fixed field, as "
                          "the paper). Resuming a run with a change of it trains the rest of the budget as a "
                          "new stage")
+    ap.add_argument("--moving-obstacles", type=int, default=0, metavar="K",
+                    help="stage 2: at every reset draw K discs (r 0.3-0.7 m, 0.5-1 m/s) that cross the UAVs' "
+                         "field on straight lines, as scenes 2-3's cylinders do (ours; default 0: Table 3's "
+                         "static field, as the paper). Resuming a run with a change of it trains the rest "
+                         "of the budget as a new stage")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -109,6 +114,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       rehearsal_scale=None if args.rehearsal_scale is None else tuple(args.rehearsal_scale),
                       rotate_layout=args.rotate_layout,
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
+                      moving_obstacles=args.moving_obstacles,
                       eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (

@@ -14,16 +14,28 @@ occur. Leaving obstacles out varies the field's density and, when the centre's d
 UAVs cross in the open, as in scene 1 (a stage-2 actor that met the centre's disc in every episode
 circles the centre of an open crossing in a ring too tight for six UAVs:
 experiments/curriculum/README.md, session 12). No obstacle of an evaluation scene is copied.
+
+Moving obstacles (`Movers`): discs in the last slots of every environment's footprints that move
+from a start towards an end at a speed from the episode's t = 0 and stop at the end, as the scenes'
+dynamic obstacles do on the bench (model.scene.DynamicObstacle). A scene's own dynamic obstacles
+(scenes 2-3's cylinders) are the same in every environment; random movers (ours; the paper's training
+scenes have none, but scenes 2-3 each have a cylinder crossing the UAVs' paths at 1 m/s) are drawn
+at every reset: a disc of radius U(MOVER_RADIUS) at speed U(MOVER_SPEED) on a straight line in a
+random direction that passes a point uniform in the disc of half the starts' radius about their
+centre (where the paths cross) at a time U(MOVER_MEET_TIME) after the start, and runs on
+MOVER_RUN_ON beyond it; it starts at least LAYOUT_CLEARANCE plus its radius from every UAV.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from cacda_bench.model.geometry import Circle, Footprint, FootprintSet, Polygon, _distances
+from cacda_bench.model.scene import DynamicObstacle
 
 MAX_VERTS = 6  # vertex slots per obstacle of a random field
 DROP_SHARE = 0.25  # of the scene's obstacles, left out of a random field
@@ -34,6 +46,11 @@ DISC_RADIUS = (0.4, 1.2)  # m
 POLY_RADIUS = (0.6, 2.0)  # m, the polygon's circumradius before the stretch
 STRETCH = (0.25, 1.0)  # factor on one axis (0.25 with the largest radius: walls up to 4 m x 1 m)
 MIN_GAP = 0.35  # rad, between neighbouring vertices on the circle
+MOVER_RADIUS = (0.3, 0.7)  # m (scenes 2-3's cylinders: 0.5)
+MOVER_SPEED = (0.5, 1.0)  # m/s (scenes 2-3's: 1; the UAVs fly at most 1)
+MOVER_MEET_TIME = (5.0, 30.0)  # s after the start (stage 2's UAVs cross the field from ~9 s to ~30 s)
+MOVER_RUN_ON = 40.0  # m beyond the meeting point, where the mover stops (out of the field)
+MOVER_DRAWS = 1000  # draws before a mover's start clear of the UAVs is declared impossible
 
 
 def centres(fs: FootprintSet) -> np.ndarray:
@@ -71,8 +88,9 @@ class EnvObstacles:
     bound: np.ndarray
 
     @staticmethod
-    def fixed(fs: FootprintSet, n_envs: int, slots: int = 0) -> EnvObstacles:
-        """`n_envs` copies of the scene's footprints, with room for `slots` vertices per environment."""
+    def fixed(fs: FootprintSet, n_envs: int, slots: int = 0, movers: int = 0) -> EnvObstacles:
+        """`n_envs` copies of the scene's footprints, with room for `slots` vertices per environment,
+        then `movers` disc slots (absent until `Movers.place` puts them)."""
         v = max(slots, fs.verts.shape[0], 1)
         verts = np.zeros((n_envs, v, 2))
         verts[:, :fs.verts.shape[0]] = fs.verts
@@ -80,7 +98,11 @@ class EnvObstacles:
         def copies(a: np.ndarray) -> np.ndarray:
             return np.repeat(a[None], n_envs, axis=0)
 
-        return EnvObstacles(copies(fs.kind), copies(fs.circ), verts, copies(fs.start), copies(bounds(fs)))
+        absent = np.broadcast_to(np.array(ABSENT), (movers, 3))
+        return EnvObstacles(copies(np.append(fs.kind, np.zeros(movers, dtype=fs.kind.dtype))),
+                            copies(np.vstack([fs.circ, absent])), verts,
+                            copies(np.append(fs.start, np.full(movers, fs.start[-1]))),
+                            copies(np.vstack([bounds(fs), absent])))
 
     def draw(self, e: int, at: np.ndarray, rng: np.random.Generator) -> None:
         """Environment e's field redrawn: a random shape about each of the centres `at` (F, 2) m
@@ -106,17 +128,17 @@ class EnvObstacles:
             self.verts[e, n:n + len(pts)] = pts
             n += len(pts)
             self.bound[e, k] = _bound(1, self.circ[e, k], pts)
-        self.start[e, at.shape[0]] = n
+        self.start[e, at.shape[0]:] = n  # and the movers' slots after them: discs, no vertices
 
-    def distances(self, e: int, xy: np.ndarray) -> np.ndarray:
-        """(n,) m: the distance from each point of xy (n, 2) to environment e's nearest footprint
-        (0 inside one; inf without obstacles)."""
-        f = self.kind.shape[1]
+    def distances(self, e: int, xy: np.ndarray, slots: int | None = None) -> np.ndarray:
+        """(n,) m: the distance from each point of xy (n, 2) to environment e's nearest footprint among
+        its first `slots` (all: None) (0 inside one; inf without obstacles)."""
+        f = self.kind.shape[1] if slots is None else slots
         if f == 0:
             return np.full(xy.shape[0], math.inf)
         out = np.empty((xy.shape[0], f))
-        _distances(np.ascontiguousarray(xy, dtype=float), self.kind[e], self.circ[e], self.verts[e],
-                   self.start[e], np.zeros((f, 2)), out)
+        _distances(np.ascontiguousarray(xy, dtype=float), self.kind[e, :f], self.circ[e, :f], self.verts[e],
+                   self.start[e, :f + 1], np.zeros((f, 2)), out)
         return out.min(axis=1)
 
     def present(self, e: int) -> np.ndarray:
@@ -141,6 +163,83 @@ class EnvObstacles:
     def load_state_dict(self, d: dict) -> None:
         for k in ("kind", "circ", "verts", "start", "bound"):
             getattr(self, k)[...] = d[f"obst_{k}"]
+
+
+@dataclass
+class Movers:
+    """Discs that move from `start` towards `end` at `speed` from an episode's t = 0 and stop at `end`
+    (model.scene.DynamicObstacle's law): slots first.. of an EnvObstacles, per environment. The first
+    `fixed` of them are the scene's dynamic obstacles, the rest random (module docstring)."""
+
+    first: int
+    fixed: int
+    start: np.ndarray  # (E, D, 2) m
+    end: np.ndarray  # (E, D, 2) m
+    speed: np.ndarray  # (E, D) m/s
+    radius: np.ndarray  # (E, D) m
+
+    @staticmethod
+    def of_scene(dynamic: Sequence[DynamicObstacle], n_random: int, n_envs: int, first: int) -> Movers:
+        """The scene's dynamic obstacles in every environment, then `n_random` random movers (drawn by
+        `draw`). Raises ValueError for a dynamic obstacle that is not a disc."""
+        for k, d in enumerate(dynamic):
+            if not isinstance(d.shape, Circle):
+                raise ValueError(f"dynamic_obstacles[{k}]: the 2-D trainer moves discs only, not "
+                                 f"{type(d.shape).__name__.lower()}s")
+        n = len(dynamic) + n_random
+        m = Movers(first, len(dynamic), np.zeros((n_envs, n, 2)), np.zeros((n_envs, n, 2)),
+                   np.zeros((n_envs, n)), np.zeros((n_envs, n)))
+        for k, d in enumerate(dynamic):
+            assert isinstance(d.shape, Circle)
+            m.start[:, k], m.end[:, k] = d.start, d.end
+            m.speed[:, k], m.radius[:, k] = d.speed, d.shape.radius
+        return m
+
+    @property
+    def size(self) -> int:
+        return self.speed.shape[1]
+
+    def draw(self, e: int, starts: np.ndarray, rng: np.random.Generator, clearance: float) -> None:
+        """Environment e's random movers drawn anew for UAVs starting at `starts` (N, 2) m."""
+        centre = starts.mean(axis=0)
+        reach = 0.5 * float(np.max(np.hypot(*(starts - centre).T)))
+        for k in range(self.fixed, self.size):
+            for _ in range(MOVER_DRAWS):
+                r, v = rng.uniform(*MOVER_RADIUS), rng.uniform(*MOVER_SPEED)
+                rho, phi = reach * math.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * math.pi)
+                meet = centre + rho * np.array([math.cos(phi), math.sin(phi)])
+                th = rng.uniform(0.0, 2.0 * math.pi)
+                u = np.array([math.cos(th), math.sin(th)])
+                a = meet - u * v * rng.uniform(*MOVER_MEET_TIME)
+                if np.min(np.hypot(*(starts - a).T)) >= clearance + r:
+                    self.start[e, k], self.end[e, k] = a, meet + MOVER_RUN_ON * u
+                    self.speed[e, k], self.radius[e, k] = v, r
+                    break
+            else:
+                raise ValueError(f"no moving obstacle's start in {MOVER_DRAWS} draws keeps {clearance} m "
+                                 "from every UAV's start")
+
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        """(E, D, 2) m: the centres at times t (E,) s after each environment's start."""
+        seg = self.end - self.start
+        length = np.hypot(seg[..., 0], seg[..., 1])
+        run = np.maximum(t, 0.0)[:, None] * self.speed
+        frac = np.clip(run / np.where(length > 0.0, length, 1.0), 0.0, 1.0)
+        return self.start + seg * np.where(length > 0.0, frac, 0.0)[..., None]
+
+    def place(self, ob: EnvObstacles, t: np.ndarray) -> None:
+        """Every environment's movers put where they are at times t (E,) s."""
+        c = self.positions(t)
+        sl = slice(self.first, self.first + self.size)
+        ob.circ[:, sl, :2] = ob.bound[:, sl, :2] = c
+        ob.circ[:, sl, 2] = ob.bound[:, sl, 2] = self.radius
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {f"mover_{k}": getattr(self, k).copy() for k in ("start", "end", "speed", "radius")}
+
+    def load_state_dict(self, d: dict) -> None:
+        for k in ("start", "end", "speed", "radius"):
+            getattr(self, k)[...] = d[f"mover_{k}"]
 
 
 def random_convex_polygon(rng: np.random.Generator) -> np.ndarray:

@@ -1,8 +1,8 @@
 """A vectorized 2-D Stage-like simulator: many environments x the scene's UAVs, compiled.
 
 Shared with the bench (so that what is learned here is what is flown there):
-- the scene files (starts, goals, obstacle footprints; dynamic obstacles are not simulated here,
-  as the paper's training scenes have none);
+- the scene files (starts, goals, obstacle footprints, and dynamic obstacles as discs that move
+  by model.scene.DynamicObstacle's law from each episode's start: train/obstacles.py's Movers);
 - the LiDAR geometry: the 512 decimated beams of the UST-05LX ring (sensors.lidar), 270°,
   5 m, 3 frames stacked oldest first; other UAVs appear as the 0.47 m square hull of the iris
   (the only part of a level UAV the bench's ring plane cuts), turned by their heading;
@@ -52,7 +52,9 @@ off the field's diameters and the UAVs' common crossing point leaves the central
 keeps every straight path through the centre: scenes 2-3's obstacles beside paths and goals are never
 met), and `random_obstacles` (ours): every reset also leaves each obstacle out or gives it a new random
 shape about its jittered place (train/obstacles.py), so that neither the field nor its two shapes
-(discs and squares) can be learned by heart, and some crossings happen in the open. A draw (turn,
+(discs and squares) can be learned by heart, and some crossings happen in the open, and
+`moving_obstacles` = K (ours): every reset also draws K discs that cross the UAVs' field on straight
+lines at up to 1 m/s (train/obstacles.py's Movers), as scenes 2-3's cylinders do. A draw (turn,
 shift and field together) that puts a start or goal within LAYOUT_CLEARANCE of an obstacle is drawn
 again.
 """
@@ -73,7 +75,7 @@ from cacda_bench.model.scene import SceneSpec, load_scene
 from cacda_bench.sensors.lidar import policy_beam_angles
 from cacda_bench.task.observation import LIDAR_FRAMES, LIDAR_RANGE
 from cacda_bench.task.reward import RewardConfig, angular_term_c, collision_term_c, goal_term_c
-from cacda_bench.train.obstacles import MAX_VERTS, EnvObstacles, bounds, centres
+from cacda_bench.train.obstacles import MAX_VERTS, EnvObstacles, Movers, bounds, centres
 
 UAV_HALF_SIZE = 0.235  # m, iris hull (assets/iris: collision box 0.47 x 0.47)
 ACTIVE, ARRIVED, COLLIDED = 0, 1, 2
@@ -82,6 +84,7 @@ VISIBILITIES = ("full", "ring")  # Sim2DConfig.visibility
 G = 9.80665
 LAYOUT_CLEARANCE = 1.0  # m: a turned or shifted start or goal keeps this far from every obstacle
 LAYOUT_DRAWS = 1000  # draws before a layout is declared impossible
+MAX_MOVERS = 8  # random moving obstacles per environment
 PARK = 1.0e4  # m: where a collided UAV waits, out of everyone's sight, until its environment resets
 _LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
 _RING_FILE = _LAG_FILE.with_name("visibility.json")
@@ -163,7 +166,16 @@ class Sim2DConfig:
     # ours: each environment reset leaves every obstacle out or gives it a new random shape and a
     # jittered place (train/obstacles.py), so no field, and no shape, is learned by heart
     random_obstacles: bool = False
+    # ours: each environment reset draws this many moving discs that cross the UAVs' field (besides the
+    # scene's own dynamic obstacles, which every environment flies)
+    moving_obstacles: int = 0
     reward: RewardConfig = field(default_factory=RewardConfig)
+
+
+def check_moving(n: int, name: str) -> None:
+    """Sim2DConfig.moving_obstacles' domain; `name` as the caller's user wrote it."""
+    if not (isinstance(n, int) and 0 <= n <= MAX_MOVERS):
+        raise UserInputError(f"{name} {n}: expected a whole number of moving obstacles, 0 to {MAX_MOVERS}")
 
 
 def check_shift(shift: float, name: str) -> None:
@@ -374,8 +386,7 @@ class Sim2D:
             raise UserInputError(f"visibility model {cfg.visibility!r}: choose one of "
                                  f"{', '.join(VISIBILITIES)}")
         self.scene = scene or load_scene(cfg.scene)
-        if self.scene.dynamic_obstacles:
-            raise ValueError(f"{self.scene.id}: the 2-D trainer does not simulate dynamic obstacles")
+        check_moving(cfg.moving_obstacles, "moving obstacles")
         lo, hi = cfg.scale
         if not 0.0 < lo <= hi:
             raise UserInputError(f"scale {lo} {hi}: expected 0 < LO <= HI")
@@ -392,7 +403,12 @@ class Sim2D:
         # what the kernels fly: each environment's own footprints (a copy of the scene's when fixed);
         # the scene's own stay in kind/circ/verts/start/bound
         slots = MAX_VERTS * fs.size if cfg.random_obstacles else 0
-        self.obstacles = EnvObstacles.fixed(fs, cfg.n_envs, slots)
+        try:
+            self.movers = Movers.of_scene(self.scene.dynamic_obstacles, cfg.moving_obstacles, cfg.n_envs,
+                                          first=fs.size)
+        except ValueError as exc:
+            raise UserInputError(f"{self.scene.id}: {exc}") from None
+        self.obstacles = EnvObstacles.fixed(fs, cfg.n_envs, slots, movers=self.movers.size)
         self.obstacle_centres = centres(fs)
         self.bound = bounds(fs)
         if self.verts.shape[0] == 0:
@@ -414,6 +430,7 @@ class Sim2D:
         self.rotate_rng = np.random.default_rng([cfg.seed, 2])  # likewise: rotate=False draws none
         self.shift_rng = np.random.default_rng([cfg.seed, 3])  # likewise: shift=0 draws none
         self.obstacle_rng = np.random.default_rng([cfg.seed, 4])  # likewise: a fixed field draws none
+        self.mover_rng = np.random.default_rng([cfg.seed, 5])  # likewise: no random movers, no draws
         E, N = self.E, self.N
         self.env_goals = np.broadcast_to(self.goals, (E, N, 2)).copy()  # this episode's goals per env
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
@@ -444,6 +461,11 @@ class Sim2D:
         if self.config.rotate or self.config.shift > 0.0 or self.config.random_obstacles:
             starts, self.env_goals[e], th = self._moved_layout(e, starts, self.env_goals[e])
             yaw = self.start_yaw + th
+        if self.movers.size:
+            if self.movers.size > self.movers.fixed:
+                self.movers.draw(e, starts, self.mover_rng, LAYOUT_CLEARANCE)
+            self.t[e] = 0
+            self.movers.place(self.obstacles, self.t * self.config.dt)
         self.pos[e] = starts
         self.yaw[e] = yaw
         self.vel[e] = 0.0
@@ -488,7 +510,7 @@ class Sim2D:
                 d = r * np.array([math.cos(phi), math.sin(phi)])
             rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
             s, g = starts @ rot.T + d, goals @ rot.T + d
-            if self.obstacles.distances(e, np.vstack([s, g])).min() >= LAYOUT_CLEARANCE:
+            if self.obstacles.distances(e, np.vstack([s, g]), self.movers.first).min() >= LAYOUT_CLEARANCE:
                 return s, g, th
         raise UserInputError(f"{self.scene.id}: no turn/shift (shift {cfg.shift} m) or obstacle field in "
                              f"{LAYOUT_DRAWS} draws keeps every start and goal {LAYOUT_CLEARANCE} m from "
@@ -507,6 +529,8 @@ class Sim2D:
             self.alt_prev[...] = self.alt
             self.alt[...] = new
             self.slope[...] = self.rng.normal(0.0, rm.tilt_noise, self.slope.shape)
+        if self.movers.size:  # where the moving obstacles are when the UAVs have moved
+            self.movers.place(self.obstacles, (self.t + 1) * self.config.dt)
         _step(self.pos, self.yaw, self.vel, self.status, act, self.env_goals, self.prev_dist,
               self.prev_dn, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE, self.obstacles.kind,
               self.obstacles.circ, self.obstacles.verts, self.obstacles.start, self.obstacles.bound,
@@ -558,7 +582,9 @@ class Sim2D:
                                                        "rotate_rng": self.rotate_rng.bit_generator.state,
                                                        "shift_rng": self.shift_rng.bit_generator.state,
                                                        "obstacle_rng": self.obstacle_rng.bit_generator.state,
-                                                       **self.obstacles.state_dict()}
+                                                       "mover_rng": self.mover_rng.bit_generator.state,
+                                                       **self.obstacles.state_dict(),
+                                                       **self.movers.state_dict()}
 
     def load_state_dict(self, d: dict) -> None:
         for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
@@ -583,3 +609,6 @@ class Sim2D:
         if "obstacle_rng" in d:  # checkpoints before session 12 flew the scene's field only
             self.obstacle_rng.bit_generator.state = d["obstacle_rng"]
             self.obstacles.load_state_dict(d)
+        if "mover_rng" in d:  # checkpoints before session 13 had no moving obstacles
+            self.mover_rng.bit_generator.state = d["mover_rng"]
+            self.movers.load_state_dict(d)

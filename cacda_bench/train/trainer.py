@@ -36,7 +36,7 @@ from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compress
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
-from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, Sim2D, Sim2DConfig, check_shift
+from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, Sim2D, Sim2DConfig, check_moving, check_shift
 
 log = logging.getLogger(__name__)
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
@@ -46,11 +46,12 @@ SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
 ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a moved layout
 
 
-def mean_action_envs(rotate: bool, shift: float, random_obstacles: bool = False) -> int:
+def mean_action_envs(rotate: bool, shift: float, random_obstacles: bool = False,
+                     moving_obstacles: int = 0) -> int:
     """Mean-action episodes of a model-selection evaluation: one in a fixed layout; ROTATED_EVALS where
-    the layout is turned or shifted or the obstacle field redrawn (the same draws, from the evaluation's
-    fixed seed, every time)."""
-    return ROTATED_EVALS if rotate or shift > 0.0 or random_obstacles else 1
+    the layout is turned or shifted or the obstacle field redrawn or crossed by random movers (the same
+    draws, from the evaluation's fixed seed, every time)."""
+    return ROTATED_EVALS if rotate or shift > 0.0 or random_obstacles or moving_obstacles else 1
 
 
 @dataclass(frozen=True)
@@ -71,15 +72,19 @@ class StagePlan:
     shift: float = 0.0  # Sim2DConfig.shift of `scene`, m (ours; stages recorded before session 11: 0)
     # Sim2DConfig.random_obstacles of `scene` (ours; stages recorded before session 12: the fixed field)
     random_obstacles: bool = False
+    # Sim2DConfig.moving_obstacles of `scene` (ours; stages recorded before session 13: none)
+    moving_obstacles: int = 0
 
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
          stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
          rotate: bool = False, shift: float = 0.0, random_obstacles: bool = False,
-         rehearsal_scale: tuple[float, float] | None = None) -> list[StagePlan]:
-    """The stages of a new run; `rotate`, `shift` and `random_obstacles` apply to the obstacle-field
-    stage (stage 2), whose rehearsed crossing is scaled by `rehearsal_scale` (None: as stage 1's)."""
-    layout: dict[str, Any] = dict(rotate=rotate, shift=shift, random_obstacles=random_obstacles)
+         rehearsal_scale: tuple[float, float] | None = None, moving_obstacles: int = 0) -> list[StagePlan]:
+    """The stages of a new run; `rotate`, `shift`, `random_obstacles` and `moving_obstacles` apply to
+    the obstacle-field stage (stage 2), whose rehearsed crossing is scaled by `rehearsal_scale` (None:
+    as stage 1's)."""
+    layout: dict[str, Any] = dict(rotate=rotate, shift=shift, random_obstacles=random_obstacles,
+                                  moving_obstacles=moving_obstacles)
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
@@ -150,6 +155,9 @@ class TrainConfig:
     # stage 2's obstacles left out or given new random shapes and jittered places at every reset
     # (Sim2DConfig.random_obstacles; ours); a resume with another value starts a new stage "<stage>_randobst"
     random_obstacles: bool = False
+    # stage 2's field crossed by this many random moving discs, drawn at every reset (Sim2DConfig.
+    # moving_obstacles; ours); a resume with another value starts a new stage "<stage>_movingK"
+    moving_obstacles: int = 0
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -161,7 +169,7 @@ class TrainConfig:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
                                  self.stage2_rehearsal, self.rotate_layout, self.layout_shift,
-                                 self.random_obstacles, self.rehearsal_scale)
+                                 self.random_obstacles, self.rehearsal_scale, self.moving_obstacles)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -210,8 +218,10 @@ class Trainer:
             if not 0.0 < rlo <= rhi:
                 raise UserInputError(f"--rehearsal-scale {rlo} {rhi}: expected 0 < LO <= HI")
         check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
+        check_moving(cfg.moving_obstacles, "--moving-obstacles")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.rotate_layout, cfg.layout_shift, cfg.random_obstacles, cfg.rehearsal_scale)
+                           cfg.rotate_layout, cfg.layout_shift, cfg.random_obstacles, cfg.rehearsal_scale,
+                           cfg.moving_obstacles)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -236,13 +246,14 @@ class Trainer:
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
                               scale=st.scale, rotate=st.rotate, shift=st.shift,
-                              random_obstacles=st.random_obstacles)
+                              random_obstacles=st.random_obstacles, moving_obstacles=st.moving_obstacles)
         self.sim = Sim2D(sim_cfg)
         self.collectors = [Collector(self.sim, self.gen)]
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
             self.collectors.append(Collector(Sim2D(dataclasses.replace(
                 sim_cfg, scene="stage1", n_envs=st.rehearsal, scale=st.rehearsal_scale,
-                seed=self.cfg.seed + 1, rotate=False, shift=0.0, random_obstacles=False)), self.gen))
+                seed=self.cfg.seed + 1, rotate=False, shift=0.0, random_obstacles=False,
+                moving_obstacles=0)), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
             self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
@@ -377,14 +388,15 @@ class Trainer:
         """Model selection on the stage's own training scene; keeps the best actor of the stage."""
         self.model.eval()
         det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm,
-                              n_envs=mean_action_envs(st.rotate, st.shift, st.random_obstacles),
+                              n_envs=mean_action_envs(st.rotate, st.shift, st.random_obstacles,
+                                                      st.moving_obstacles),
                               max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
                               visibility=st.visibility, rotate=st.rotate, shift=st.shift,
-                              random_obstacles=st.random_obstacles)
+                              random_obstacles=st.random_obstacles, moving_obstacles=st.moving_obstacles)
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
                               max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration,
                               motion=st.motion, visibility=st.visibility, rotate=st.rotate, shift=st.shift,
-                              random_obstacles=st.random_obstacles)
+                              random_obstacles=st.random_obstacles, moving_obstacles=st.moving_obstacles)
         score = (det["success_rate"] - det["collision_rate"]
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
         extra: dict[str, float] = {}
@@ -431,7 +443,7 @@ class Trainer:
                            "scale": list(st.scale), "rehearsal": st.rehearsal,
                            "rehearsal_scale": list(st.rehearsal_scale), "rotate": st.rotate,
                            "shift": st.shift, "random_obstacles": st.random_obstacles,
-                           "actor": actor,
+                           "moving_obstacles": st.moving_obstacles, "actor": actor,
                            "samples": self.samples,
                            "iteration": self.iteration,
                            "selected": selected, "stage_budget": st.budget,
@@ -518,6 +530,8 @@ class Trainer:
                   ("shift-layout", float(self.cfg.layout_shift), float(last.shift), lambda v: f"shift{v:g}"),
                   ("random-obstacles", self.cfg.random_obstacles, last.random_obstacles,
                    lambda v: "randobst" if v else "fixedobst"),
+                  ("moving-obstacles", self.cfg.moving_obstacles, last.moving_obstacles,
+                   lambda v: f"moving{v}"),
                   ("stage2-rehearsal", rehearsal, Rehearsal(last.rehearsal, last.rehearsal_scale),
                    lambda v: f"rehearse{v.n}" if v.n else "norehearse"))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
@@ -535,7 +549,8 @@ class Trainer:
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
                 visibility=self.cfg.visibility, rotate=self.cfg.rotate_layout,
                 shift=float(self.cfg.layout_shift), random_obstacles=self.cfg.random_obstacles,
-                rehearsal=rehearsal.n, rehearsal_scale=rehearsal.scale))
+                moving_obstacles=self.cfg.moving_obstacles, rehearsal=rehearsal.n,
+                rehearsal_scale=rehearsal.scale))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]
             self.stages[-1] = dataclasses.replace(last, budget=last.budget + self.cfg.budget - old_budget)
@@ -584,12 +599,14 @@ def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, 
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
                     motion: str = "unicycle", visibility: str = "full",
                     scale: tuple[float, float] = (1.0, 1.0), rotate: bool = False,
-                    shift: float = 0.0, random_obstacles: bool = False) -> dict[str, float]:
+                    shift: float = 0.0, random_obstacles: bool = False,
+                    moving_obstacles: int = 0) -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
     (`deterministic`) or sampling as in training. Rates are per UAV episode."""
     sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
                             motion=motion, visibility=visibility, seed=seed, scale=scale, rotate=rotate,
-                            shift=shift, random_obstacles=random_obstacles))
+                            shift=shift, random_obstacles=random_obstacles,
+                            moving_obstacles=moving_obstacles))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         act = mean_actions(model, sim)

@@ -11,6 +11,8 @@
 #     exist yet, so the shipped run stays as it is.
 #   FROM=-shift LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles" SUFFIX=-randobst ...
 #     (the copy is made from experiments/train/METHOD$FROM instead: a continuation of a continuation)
+#   FROM=-randobst LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --moving-obstacles 2" \
+#     SUFFIX=-moving ...   (session 13: two random discs also cross the field at every reset)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."

@@ -16,17 +16,19 @@
 # stage "stage2_rotate_shift5_randobst" where every reset also redraws the obstacles' shapes:
 #   cacda-crl-scale-randobst
 # and the one of session 13, a copy of cacda-crl-scale-randobst at the end of session 12 (3.51 M samples)
-# resumed with --stage2-rehearsal 3 --rehearsal-scale 0.4 1 as well, whose rest is a new stage
-# "stage2_rotate_shift5_randobst_rehearse3" where 3 of the 8 environments fly stage 1's crossing scaled
-# by U(0.4, 1) (crossings below 0.4 are too dense for every actor: experiments/curriculum/crossing_scales.md):
-#   cacda-crl-randobst-rehearse
+# resumed with --moving-obstacles 2 --stage2-rehearsal 3 --rehearsal-scale 0.4 1 as well, whose rest is a
+# new stage "stage2_rotate_shift5_randobst_moving2_rehearse3" where every reset also sends two random
+# discs across the field (train/obstacles.py's Movers) and 3 of the 8 environments fly stage 1's crossing
+# scaled by U(0.4, 1) (crossings below 0.4 are too dense for every actor:
+# experiments/curriculum/crossing_scales.md):
+#   cacda-crl-rehearse-moving
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-13 run)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUDGET=${1:-3000000}
 shift || true
-RUNS=${*:-cacda-crl-randobst-rehearse}
+RUNS=${*:-cacda-crl-rehearse-moving}
 export OMP_WAIT_POLICY=PASSIVE
 for r in $RUNS; do
   base=""
@@ -39,11 +41,12 @@ for r in $RUNS; do
     cacda-crl-rehearse-shift) extra="--stage2-rehearsal 2 --rotate-layout --shift-layout 5" ;;
     cacda-crl-scale-randobst) extra="--rotate-layout --shift-layout 5 --random-obstacles"
       base=cacda-crl-scale-shift ;;
-    cacda-crl-randobst-rehearse)
-      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 3 --rehearsal-scale 0.4 1"
+    cacda-crl-rehearse-moving)
+      extra="--rotate-layout --shift-layout 5 --random-obstacles --moving-obstacles 2 --stage2-rehearsal 3"
+      extra="$extra --rehearsal-scale 0.4 1"
       base=cacda-crl-scale-randobst ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
-         "cacda-crl-scale-randobst or cacda-crl-randobst-rehearse)" >&2
+         "cacda-crl-scale-randobst or cacda-crl-rehearse-moving)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
