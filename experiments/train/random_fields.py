@@ -1,5 +1,6 @@
 """Four draws of stage 2's random obstacle field (`--random-obstacles`, with the session-11 turn and
-5 m shift), as the trainer's first four environments start them, beside Table 3's fixed field.
+5 m shift, and the session-13 `--moving-obstacles 2`: each mover drawn at its start, with its path over
+the first 40 s), as the trainer's first four environments start them, beside Table 3's fixed field.
 
     python experiments/train/random_fields.py     (-> experiments/train/random_fields.png, a few s)
 """
@@ -12,6 +13,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.axes import Axes
 
 from cacda_bench.model.geometry import Circle, Footprint
@@ -37,14 +39,23 @@ def _draw(ax: Axes, shapes: list[Footprint], starts, goals, title: str) -> None:
 
 def main() -> None:
     fixed = Sim2D(Sim2DConfig(scene="stage2", n_envs=1))
-    sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True))
+    sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True,
+                            moving_obstacles=2))
+    path = np.stack([sim.movers.positions(np.full(4, t)) for t in np.linspace(0.0, 40.0, 81)])  # (T, E, D, 2)
     fig, axs = plt.subplots(1, 5, figsize=(17, 3.8))
     _draw(axs[0], [o.shape for o in fixed.scene.obstacles], fixed.pos[0], fixed.env_goals[0],
           "stage 2 as Table 3 (our reconstruction)")
     for e in range(4):
-        n = int(sim.obstacles.present(e).sum())
-        _draw(axs[e + 1], sim.obstacles.footprints(e), sim.pos[e], sim.env_goals[e],
-              f"random field, environment {e} ({n} of {sim.obstacles.kind.shape[1]} obstacles)")
+        first = sim.movers.first
+        n = int(sim.obstacles.present(e)[:first].sum())
+        _draw(axs[e + 1], sim.obstacles.footprints(e)[:n], sim.pos[e], sim.env_goals[e],
+              f"random field, environment {e} ({n} of {first} obstacles)")
+        for j in range(sim.movers.size):
+            axs[e + 1].add_patch(plt.Circle(sim.movers.start[e, j], sim.movers.radius[e, j], fill=False,
+                                            color="tab:blue"))
+            axs[e + 1].plot(*path[:, e, j].T, "-", color="tab:blue", lw=1,
+                            label="moving obstacle, 0-40 s" if j == 0 else None)
+    axs[1].legend(fontsize=7, loc="lower left")
     axs[0].legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     fig.savefig(OUT, dpi=90)

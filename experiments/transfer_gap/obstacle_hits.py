@@ -7,14 +7,15 @@
 experiments/curriculum/compare.md: every CRL actor of session 9 collides with obstacles 4-6 times per
 trial in scenes 2 and 3 on the bench, while the stage-2 training scene's obstacle field is solved in
 the trainer. Scenes 2 and 3 add two things the training scene has not: a moving cylinder (1 m/s) and,
-in scene 3, shapes training never shows. The trainer cannot fly the cylinder, so each actor (a learned
-policy file, mean action) flies each scene
+in scene 3, shapes training never shows. So each actor (a learned policy file, mean action) flies each
+scene
 
 1. on the bench as eval flies it (--trials seeded trials, §4.1's height noise);
 2. on the bench without the dynamic obstacle (the same seeds);
 3. in the 2-D trainer (world_lag motion, ring visibility, as the runs train) without the dynamic
    obstacle, --trials episodes (the ring model's noise seeds 0..N-1), UAVs flying on after a
-   contact as on the bench, for the scene's time limit;
+   contact as on the bench, for the scene's time limit; and (since session 13, when the trainer
+   learned to move dynamic obstacles) with it, as case "trainer";
 
 4. in the trainer, the stage-2 training scene itself with its twelve starts, goals and headings
    turned about the centre by each angle of --turns (the obstacles staying), 4 mean-action episodes
@@ -85,13 +86,15 @@ def trainer_case(policy: LearnedPolicy, scene: SceneSpec, seed: int) -> dict:
     sim = Sim2D(Sim2DConfig(n_envs=1, lidar=True, comm=policy.comm, motion="world_lag", visibility="ring",
                             max_steps=steps, collision_terminal=False, seed=seed), scene=scene)
     mon = CollisionMonitor(scene)
-    none, no_contact = np.zeros((0, 2)), np.zeros(scene.n_uavs, dtype=bool)
-    t = 0.0
-    mon.update(t, sim.pos[0], none, no_contact, no_contact)
+    no_contact = np.zeros(scene.n_uavs, dtype=bool)
+
+    def movers() -> np.ndarray:  # where the trainer has the scene's dynamic obstacles now
+        return sim.movers.positions(sim.t * DT)[0, :sim.movers.fixed]
+
+    mon.update(0.0, sim.pos[0], movers(), no_contact, no_contact)
     while not sim.finished().all():
         sim.step(mean_actions(policy.model, sim))
-        t += DT
-        mon.update(t, sim.pos[0], none, no_contact, no_contact)
+        mon.update(float(sim.t[0]) * DT, sim.pos[0], movers(), no_contact, no_contact)
     events = [dataclasses.asdict(e) for e in mon.events]
     return _summary(events, obstacle_labels(scene), int(np.sum(sim.status[0] == ARRIVED)), scene.n_uavs)
 
@@ -147,6 +150,8 @@ def main(argv: list[str] | None = None) -> int:
             r[s] = {"bench": _total([bench_case(pol, full, k) for k in range(args.trials)]),
                     "bench_static": _total([bench_case(pol, static, k) for k in range(args.trials)]),
                     "trainer_static": _total([trainer_case(pol, static, k) for k in range(args.trials)])}
+            if full.dynamic_obstacles:
+                r[s]["trainer"] = _total([trainer_case(pol, full, k) for k in range(args.trials)])
             print(_shown(p), s, json.dumps(r[s]), flush=True)
         res["actors"][_shown(p)] = r
         res["turned"][_shown(p)] = {f"{d:g}": turned_case(pol, d) for d in args.turns}
@@ -160,7 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     lines = ["# Which obstacles the learned actors hit in scenes 2-3, bench and trainer", "", f"`{cmd}`", "",
              "Per run (bench trial or trainer episode), mean action: eq. 9 events (R_s = 0.5 m, one per "
              "entry). \"static\": the scene without its moving cylinder. Trainer: world_lag / ring, UAVs fly "
-             "on after a contact, the scene's time limit.", "",
+             "on after a contact, the scene's time limit; \"trainer\": with the cylinder (since session "
+             "13).", "",
              "| actor | scene | case | runs | UAV–obstacle | of which per obstacle | UAV–UAV | arrived |",
              "|---|---|---|---|---|---|---|---|"]
     for name, r in res["actors"].items():
