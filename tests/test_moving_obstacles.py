@@ -3,13 +3,12 @@ scene's own law (model.scene.DynamicObstacle.position) in every environment, are
 hit where they are; random movers (`python -m cacda_bench.train METHOD --moving-obstacles K`, ours) are
 fresh per reset, within their ranges, start clear of the UAVs and cross the UAVs' field; a field without
 them draws nothing and flies as before; they resume exactly; a non-disc dynamic obstacle and bad counts
-are refused by name; a resumed run that adds them trains on as a new stage."""
+are refused by name. (A resumed run that adds them trains on as a new stage: test_random_obstacles.py.)"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,13 +16,10 @@ import pytest
 from cacda_bench.errors import UserInputError
 from cacda_bench.model.geometry import Circle, FootprintSet, Polygon
 from cacda_bench.model.scene import load_scene
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.task.observation import LIDAR_RANGE
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.obstacles import MOVER_MEET_TIME, MOVER_RADIUS, MOVER_SPEED
-from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.sim2d import COLLIDED, LAYOUT_CLEARANCE, Sim2D, Sim2DConfig, _squares, cast
-from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
 
 
 def _hover(sim: Sim2D) -> np.ndarray:
@@ -137,27 +133,5 @@ def test_a_dynamic_polygon_and_bad_counts_are_refused_by_name(capsys: pytest.Cap
     with pytest.raises(UserInputError, match=r"moving obstacles -1: expected a whole number"):
         Sim2D(Sim2DConfig(scene="stage2", n_envs=1, moving_obstacles=-1))
     assert train_main(["ppo-nc", "--moving-obstacles", "99", "--out", "/nonexistent/x"]) == 2
-    assert "--moving-obstacles 99: expected a whole number of moving obstacles, 0 to 8" in capsys.readouterr().err
-
-
-def _cfg(**kw: object) -> TrainConfig:
-    base = TrainConfig(method="ppo-nc", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=1,
-                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
-
-
-def test_resume_with_moving_obstacles_trains_the_rest_as_a_new_stage(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = tmp_path / "run"
-    Trainer(_cfg(), out).run()
-    t = Trainer(_cfg(budget=1600, moving_obstacles=2), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.moving_obstacles) for s in t.stages] == [("stage2", 0), ("stage2_moving2", 2)]
-    t.run()
-    assert t.sim.config.moving_obstacles == 2 and t.sim.movers.size == 2
-    ck = read_checkpoint(out / "policy.pt")
-    assert (ck["stage"], ck["moving_obstacles"]) == ("stage2_moving2", 2)
-    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
-    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
-                       "--quiet"]) == 2
-    assert "--moving-obstacles 0 differs from the run's 2" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--moving-obstacles 99: expected a whole number of moving obstacles, 0 to 8" in err

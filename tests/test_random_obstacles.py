@@ -123,19 +123,24 @@ def _cfg(**kw: object) -> TrainConfig:
     return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
 
 
-def test_resume_with_random_obstacles_trains_the_rest_as_a_new_stage(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize("field, value, part, flag, default", [
+    ("random_obstacles", True, "randobst", "--random-obstacles", False),
+    ("moving_obstacles", 2, "moving2", "--moving-obstacles", 0)])
+def test_resume_with_a_changed_field_trains_the_rest_as_a_new_stage(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], field: str, value: object, part: str, flag: str,
+        default: object) -> None:
+    """Random fields here, and random movers (test_moving_obstacles.py): a new stage named by the change."""
     out = tmp_path / "run"
     Trainer(_cfg(), out).run()
-    t = Trainer(_cfg(budget=1600, random_obstacles=True), out)
+    t = Trainer(_cfg(budget=1600, **{field: value}), out)
     t.load(out / CHECKPOINT)
-    assert [(s.name, s.random_obstacles) for s in t.stages] == [("stage2", False), ("stage2_randobst", True)]
+    assert [(s.name, getattr(s, field)) for s in t.stages] == [("stage2", default), (f"stage2_{part}", value)]
     t.run()
-    assert t.sim.config.random_obstacles
+    assert getattr(t.sim.config, field) == value
     ck = read_checkpoint(out / "policy.pt")
-    assert (ck["stage"], ck["random_obstacles"]) == ("stage2_randobst", True)
+    assert (ck["stage"], ck[field]) == (f"stage2_{part}", value)
     # the CLI names the flag when the checkpoint's run cannot change it any more
     done = int(read_checkpoint(out / CHECKPOINT)["samples"])
     assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
                        "--quiet"]) == 2
-    assert "--random-obstacles False differs from the run's True" in capsys.readouterr().err
+    assert f"{flag} {default} differs from the run's {value}" in capsys.readouterr().err

@@ -93,7 +93,8 @@ def test_resuming_with_another_rehearsal_trains_the_rest_as_a_new_stage(tmp_path
     # a change inside stage 1 (not the run's last stage) is refused by its flag
     d = Trainer(_cfg(), tmp_path / "d")
     d.run(max_iterations=1)
-    with pytest.raises(UserInputError, match=r"--stage2-rehearsal 0 differs from the run's 1 \(scale 0.4-0.8\)"):
+    with pytest.raises(UserInputError,
+                       match=r"--stage2-rehearsal 0 differs from the run's 1 \(scale 0.4-0.8\)"):
         Trainer(_cfg(stage2_rehearsal=0), tmp_path / "d").load(tmp_path / "d" / CHECKPOINT)
 
 
