@@ -16,6 +16,7 @@ import torch
 from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import SELECTED, read_checkpoint
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
+from cacda_bench.train.sim2d import Layout
 
 POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
@@ -130,10 +131,7 @@ class LearnedPolicy:
             "finished": ck.get("finished"), "stage_budget": ck.get("stage_budget"),
             "stage_samples": ck.get("stage_samples"), "comm": self.comm,
             "stage": ck.get("stage"), "motion": ck.get("motion", "unicycle"),
-            "visibility": ck.get("visibility", "full"), "rotate": bool(ck.get("rotate", False)),
-            "shift": float(ck.get("shift", 0.0)),
-            "random_obstacles": bool(ck.get("random_obstacles", False)),
-            "moving_obstacles": int(ck.get("moving_obstacles", 0))}
+            "visibility": ck.get("visibility", "full"), **Layout.of(ck).fields()}
 
     @torch.no_grad()
     def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:

@@ -38,6 +38,7 @@ from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.learned import load_policy
 from cacda_bench.policies.network import ActorCritic
+from cacda_bench.train.sim2d import FIXED_LAYOUT, Layout
 from cacda_bench.train.trainer import evaluate_policy, mean_action_envs
 
 SELECTION = "selection.json"
@@ -74,12 +75,11 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
 
 
 def _fly(model: ActorCritic, comm: bool, scene: str, sampled: int, max_steps: int, motion: str,
-         visibility: str, layout: dict[str, Any], scale: float) -> dict[str, Any]:
-    """One scene's mean-action and sampled episodes, and its score (arrivals minus collisions); `layout`:
-    evaluate_policy's rotate, shift, random_obstacles and moving_obstacles."""
+         visibility: str, layout: Layout, scale: float) -> dict[str, Any]:
+    """One scene's mean-action and sampled episodes, and its score (arrivals minus collisions)."""
     kw: dict[str, Any] = dict(lidar=True, comm=comm, max_steps=max_steps, motion=motion,
-                              visibility=visibility, scale=(scale, scale), **layout)
-    det = evaluate_policy(model, scene, n_envs=mean_action_envs(**layout), deterministic=True, **kw)
+                              visibility=visibility, scale=(scale, scale), layout=layout)
+    det = evaluate_policy(model, scene, n_envs=mean_action_envs(layout), deterministic=True, **kw)
     smp = (evaluate_policy(model, scene, n_envs=sampled, deterministic=False, seed=1, **kw)
            if sampled else None)
     s = det["success_rate"] - det["collision_rate"]
@@ -90,21 +90,18 @@ def _fly(model: ActorCritic, comm: bool, scene: str, sampled: int, max_steps: in
 
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
                     max_steps: int, motion: str = "unicycle", visibility: str = "full",
-                    rotate: bool = False, shift: float = 0.0,
-                    random_obstacles: bool = False,
-                    crossing_scales: tuple[float, ...] = (1.0,), moving_obstacles: int = 0) -> dict[str, Any]:
+                    layout: Layout = FIXED_LAYOUT,
+                    crossing_scales: tuple[float, ...] = (1.0,)) -> dict[str, Any]:
     """The candidate's score summed over `scenes`; an obstacle-free scene (stage 1's crossing) scores the
     mean over its `crossing_scales`, the obstacle field as the run's last stage moved and redrew it."""
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
         moved = bool(load_scene(scene).obstacles)  # the stage that turned or shifted is the obstacle field's
-        layout = dict(rotate=rotate and moved, shift=shift if moved else 0.0,
-                      random_obstacles=random_obstacles and moved,
-                      moving_obstacles=moving_obstacles if moved else 0)
+        here = layout if moved else Layout()
         if moved or crossing_scales == (1.0,):
-            out[scene] = _fly(model, comm, scene, sampled, max_steps, motion, visibility, layout, 1.0)
+            out[scene] = _fly(model, comm, scene, sampled, max_steps, motion, visibility, here, 1.0)
         else:
-            by = {f"{k:g}": _fly(model, comm, scene, sampled, max_steps, motion, visibility, layout, k)
+            by = {f"{k:g}": _fly(model, comm, scene, sampled, max_steps, motion, visibility, here, k)
                   for k in crossing_scales}
             out[scene] = {"by_scale": by, "score": sum(r["score"] for r in by.values()) / len(by)}
         out["score"] += out[scene]["score"]
@@ -127,21 +124,18 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     snaps = [p for p in paths if p.parent.name == "snapshots"]
     last = read_checkpoint(run / "policy.pt" if (run / "policy.pt").is_file() else max(snaps or paths))
     motion, visibility = str(last.get("motion", "unicycle")), str(last.get("visibility", "full"))
-    rotate = bool(last.get("rotate", False))  # files before session 10: the fixed layout
-    shift = float(last.get("shift", 0.0))  # files before session 11: not shifted
-    random_obstacles = bool(last.get("random_obstacles", False))  # before session 12: the fixed field
-    moving = int(last.get("moving_obstacles", 0))  # before session 13: none
+    layout = Layout.of(last)  # files before sessions 10-13 hold the fixed layout's parts
     log(f"every candidate flies in the 2-D models {motion}/{visibility}"
-        + (", the obstacle field turned" if rotate else "")
-        + (f", the layout shifted within {shift:g} m" if shift else "")
-        + (", the obstacles redrawn" if random_obstacles else "")
-        + (f", {moving} moving obstacles" if moving else ""))
+        + (", the obstacle field turned" if layout.rotate else "")
+        + (f", the layout shifted within {layout.shift:g} m" if layout.shift else "")
+        + (", the obstacles redrawn" if layout.random_obstacles else "")
+        + (f", {layout.moving_obstacles} moving obstacles" if layout.moving_obstacles else ""))
     rows, best = [], None
     for p in paths:
         ck, model = load_policy(p)
         with torch.no_grad():
             r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
-                                visibility, rotate, shift, random_obstacles, crossing_scales, moving)
+                                visibility, layout, crossing_scales)
         row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
                "samples": ck["selected"]["samples"], **r}
         rows.append(row)
@@ -155,12 +149,10 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
     how = {"by": "train.select", "scenes": list(scenes), "motion": motion, "visibility": visibility,
-           "rotate": rotate, "shift": shift, "random_obstacles": random_obstacles,
-           "moving_obstacles": moving, "crossing_scales": list(crossing_scales)}
+           **layout.fields(), "crossing_scales": list(crossing_scales)}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
     result = {"scenes": list(scenes), "sampled_envs": sampled, "top": top, "max_steps": max_steps,
-              "motion": motion, "visibility": visibility, "rotate": rotate, "shift": shift,
-              "random_obstacles": random_obstacles, "moving_obstacles": moving,
+              "motion": motion, "visibility": visibility, **layout.fields(),
               "crossing_scales": list(crossing_scales),
               "selected": best[0]["file"], "selected_iteration": best[0]["iteration"],
               "candidates": rows}

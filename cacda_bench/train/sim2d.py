@@ -61,10 +61,13 @@ again.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numba import njit, prange
@@ -170,6 +173,34 @@ class Sim2DConfig:
     # scene's own dynamic obstacles, which every environment flies)
     moving_obstacles: int = 0
     reward: RewardConfig = field(default_factory=RewardConfig)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """How an obstacle field's episodes are moved and redrawn at every reset (ours; each field is the
+    Sim2DConfig field of the same name). Stage plans, policy files and selections record the fields flat."""
+
+    rotate: bool = False
+    shift: float = 0.0
+    random_obstacles: bool = False
+    moving_obstacles: int = 0
+
+    @staticmethod
+    def of(d: Mapping[str, Any]) -> Layout:
+        """From a recorded dict; a file older than a field holds that field's default (the fixed layout)."""
+        return Layout(bool(d.get("rotate", False)), float(d.get("shift", 0.0)),
+                      bool(d.get("random_obstacles", False)), int(d.get("moving_obstacles", 0)))
+
+    @property
+    def moved(self) -> bool:
+        """True where episodes differ from the scene's one fixed layout."""
+        return self.rotate or self.shift > 0.0 or self.random_obstacles or self.moving_obstacles > 0
+
+    def fields(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+FIXED_LAYOUT = Layout()  # the scene's own layout, as the paper trains
 
 
 def check_moving(n: int, name: str) -> None:

@@ -36,7 +36,17 @@ from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compress
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
-from cacda_bench.train.sim2d import ACTIVE, ARRIVED, COLLIDED, Sim2D, Sim2DConfig, check_moving, check_shift
+from cacda_bench.train.sim2d import (
+    ACTIVE,
+    ARRIVED,
+    COLLIDED,
+    FIXED_LAYOUT,
+    Layout,
+    Sim2D,
+    Sim2DConfig,
+    check_moving,
+    check_shift,
+)
 
 log = logging.getLogger(__name__)
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
@@ -46,12 +56,11 @@ SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
 ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a moved layout
 
 
-def mean_action_envs(rotate: bool, shift: float, random_obstacles: bool = False,
-                     moving_obstacles: int = 0) -> int:
+def mean_action_envs(layout: Layout) -> int:
     """Mean-action episodes of a model-selection evaluation: one in a fixed layout; ROTATED_EVALS where
     the layout is turned or shifted or the obstacle field redrawn or crossed by random movers (the same
     draws, from the evaluation's fixed seed, every time)."""
-    return ROTATED_EVALS if rotate or shift > 0.0 or random_obstacles or moving_obstacles else 1
+    return ROTATED_EVALS if layout.moved else 1
 
 
 @dataclass(frozen=True)
@@ -75,16 +84,18 @@ class StagePlan:
     # Sim2DConfig.moving_obstacles of `scene` (ours; stages recorded before session 13: none)
     moving_obstacles: int = 0
 
+    @property
+    def layout(self) -> Layout:
+        return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles)
+
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
          stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
-         rotate: bool = False, shift: float = 0.0, random_obstacles: bool = False,
-         rehearsal_scale: tuple[float, float] | None = None, moving_obstacles: int = 0) -> list[StagePlan]:
-    """The stages of a new run; `rotate`, `shift`, `random_obstacles` and `moving_obstacles` apply to
-    the obstacle-field stage (stage 2), whose rehearsed crossing is scaled by `rehearsal_scale` (None:
-    as stage 1's)."""
-    layout: dict[str, Any] = dict(rotate=rotate, shift=shift, random_obstacles=random_obstacles,
-                                  moving_obstacles=moving_obstacles)
+         layout: Layout = FIXED_LAYOUT,
+         rehearsal_scale: tuple[float, float] | None = None) -> list[StagePlan]:
+    """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
+    crossing is scaled by `rehearsal_scale` (None: as stage 1's)."""
+    moved = layout.fields()
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
@@ -92,11 +103,11 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
-                          **layout)]
+                          **moved)]
     if method == "cacda-drl":
-        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, **layout)]
+        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, **moved)]
     if method == "ppo-nc":
-        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, **layout)]
+        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, **moved)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
@@ -165,11 +176,15 @@ class TrainConfig:
     snapshots: bool = False  # also keep every evaluated LiDAR actor in OUT/snapshots (train/select.py)
     ppo: PPOConfig = field(default_factory=PPOConfig)
 
+    @property
+    def layout(self) -> Layout:
+        """Stage 2's layout options as one value (the fields above, named as their flags)."""
+        return Layout(self.rotate_layout, self.layout_shift, self.random_obstacles, self.moving_obstacles)
+
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
-                                 self.stage2_rehearsal, self.rotate_layout, self.layout_shift,
-                                 self.random_obstacles, self.rehearsal_scale, self.moving_obstacles)
+                                 self.stage2_rehearsal, self.layout, self.rehearsal_scale)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -220,8 +235,7 @@ class Trainer:
         check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
         check_moving(cfg.moving_obstacles, "--moving-obstacles")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.rotate_layout, cfg.layout_shift, cfg.random_obstacles, cfg.rehearsal_scale,
-                           cfg.moving_obstacles)
+                           cfg.layout, cfg.rehearsal_scale)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -245,15 +259,13 @@ class Trainer:
                               max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
-                              scale=st.scale, rotate=st.rotate, shift=st.shift,
-                              random_obstacles=st.random_obstacles, moving_obstacles=st.moving_obstacles)
+                              scale=st.scale, **st.layout.fields())
         self.sim = Sim2D(sim_cfg)
         self.collectors = [Collector(self.sim, self.gen)]
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
             self.collectors.append(Collector(Sim2D(dataclasses.replace(
                 sim_cfg, scene="stage1", n_envs=st.rehearsal, scale=st.rehearsal_scale,
-                seed=self.cfg.seed + 1, rotate=False, shift=0.0, random_obstacles=False,
-                moving_obstacles=0)), self.gen))
+                seed=self.cfg.seed + 1, **Layout().fields())), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
             self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
@@ -388,15 +400,12 @@ class Trainer:
         """Model selection on the stage's own training scene; keeps the best actor of the stage."""
         self.model.eval()
         det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm,
-                              n_envs=mean_action_envs(st.rotate, st.shift, st.random_obstacles,
-                                                      st.moving_obstacles),
-                              max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
-                              visibility=st.visibility, rotate=st.rotate, shift=st.shift,
-                              random_obstacles=st.random_obstacles, moving_obstacles=st.moving_obstacles)
+                              n_envs=mean_action_envs(st.layout), max_steps=self.cfg.max_steps,
+                              deterministic=True, motion=st.motion, visibility=st.visibility,
+                              layout=st.layout)
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, n_envs=2,
                               max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration,
-                              motion=st.motion, visibility=st.visibility, rotate=st.rotate, shift=st.shift,
-                              random_obstacles=st.random_obstacles, moving_obstacles=st.moving_obstacles)
+                              motion=st.motion, visibility=st.visibility, layout=st.layout)
         score = (det["success_rate"] - det["collision_rate"]
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
         extra: dict[str, float] = {}
@@ -441,9 +450,8 @@ class Trainer:
                            "network": self.model.describe(), "comm": st.comm,
                            "motion": st.motion, "visibility": st.visibility,
                            "scale": list(st.scale), "rehearsal": st.rehearsal,
-                           "rehearsal_scale": list(st.rehearsal_scale), "rotate": st.rotate,
-                           "shift": st.shift, "random_obstacles": st.random_obstacles,
-                           "moving_obstacles": st.moving_obstacles, "actor": actor,
+                           "rehearsal_scale": list(st.rehearsal_scale), **st.layout.fields(),
+                           "actor": actor,
                            "samples": self.samples,
                            "iteration": self.iteration,
                            "selected": selected, "stage_budget": st.budget,
@@ -547,9 +555,7 @@ class Trainer:
             self.stages.append(dataclasses.replace(
                 last, name="_".join([last.name, *(name(new) for _, new, _, name in changed)]),
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
-                visibility=self.cfg.visibility, rotate=self.cfg.rotate_layout,
-                shift=float(self.cfg.layout_shift), random_obstacles=self.cfg.random_obstacles,
-                moving_obstacles=self.cfg.moving_obstacles, rehearsal=rehearsal.n,
+                visibility=self.cfg.visibility, **self.cfg.layout.fields(), rehearsal=rehearsal.n,
                 rehearsal_scale=rehearsal.scale))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]
@@ -598,15 +604,12 @@ def mean_actions(model: ActorCritic, sim: Sim2D) -> np.ndarray:
 def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, n_envs: int = 2,
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
                     motion: str = "unicycle", visibility: str = "full",
-                    scale: tuple[float, float] = (1.0, 1.0), rotate: bool = False,
-                    shift: float = 0.0, random_obstacles: bool = False,
-                    moving_obstacles: int = 0) -> dict[str, float]:
+                    scale: tuple[float, float] = (1.0, 1.0),
+                    layout: Layout = FIXED_LAYOUT) -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
     (`deterministic`) or sampling as in training. Rates are per UAV episode."""
     sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
-                            motion=motion, visibility=visibility, seed=seed, scale=scale, rotate=rotate,
-                            shift=shift, random_obstacles=random_obstacles,
-                            moving_obstacles=moving_obstacles))
+                            motion=motion, visibility=visibility, seed=seed, scale=scale, **layout.fields()))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         act = mean_actions(model, sim)
