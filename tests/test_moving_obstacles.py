@@ -16,6 +16,7 @@ import pytest
 from cacda_bench.errors import UserInputError
 from cacda_bench.model.geometry import Circle, FootprintSet, Polygon
 from cacda_bench.model.scene import load_scene
+from cacda_bench.sim.world import Sim
 from cacda_bench.task.observation import LIDAR_RANGE
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.obstacles import MOVER_MEET_TIME, MOVER_RADIUS, MOVER_SPEED
@@ -41,6 +42,18 @@ def test_a_scenes_dynamic_obstacle_moves_by_the_scenes_law_in_every_environment(
             np.testing.assert_allclose(sim.obstacles.bound[e, k], [*want, dyn.shape.radius], atol=1e-9)
     # it stopped at its end
     np.testing.assert_allclose(sim.obstacles.circ[0, k, :2], dyn.position(1e6), atol=1e-9)
+
+
+def test_the_trainers_cylinder_is_where_the_benchs_is_at_every_policy_step() -> None:
+    """The same scene-2 cylinder in both simulators: MuJoCo's slide-joint body on the bench, the
+    trainer's disc slot; the UAVs hover (neither simulator lets them push it)."""
+    bench = Sim("scene2")
+    sim = Sim2D(Sim2DConfig(scene="scene2", n_envs=1, lidar=False))
+    k = len(sim.scene.obstacles)
+    for _ in range(220):  # 22 s: it crosses the grid's three lane crossings
+        bench.advance(bench.timing.policy_steps)
+        sim.step(_hover(sim))
+        np.testing.assert_allclose(sim.obstacles.circ[0, k, :2], bench.dynamic_positions()[0], atol=1e-6)
 
 
 def test_the_lidar_sees_a_mover_where_it_is_and_a_uav_in_its_path_is_hit_when_it_arrives() -> None:
