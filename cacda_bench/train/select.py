@@ -97,7 +97,7 @@ def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sam
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
         moved = bool(load_scene(scene).obstacles)  # the stage that turned or shifted is the obstacle field's
-        here = layout if moved else Layout()
+        here = layout if moved else FIXED_LAYOUT
         if moved or crossing_scales == (1.0,):
             out[scene] = _fly(model, comm, scene, sampled, max_steps, motion, visibility, here, 1.0)
         else:
