@@ -25,7 +25,10 @@ RUNS = {"cacda-crl-scale": "stage 1 scaled, stage 2 as the paper",
         "cacda-crl-rehearse-shift": "`cacda-crl-rehearse-rotate` at 2.08 M samples, then stage 2 turned and "
                                     "shifted within 5 m (still rehearsing)",
         "cacda-crl-scale-randobst": "`cacda-crl-scale-shift` at 2.75 M samples, then stage 2 turned, shifted "
-                                    "and in random obstacle fields (Table 5's CRL since session 12)"}
+                                    "and in random obstacle fields (Table 5's CRL in session 12)",
+        "cacda-crl-rehearse-moving": "`cacda-crl-scale-randobst` at 3.51 M samples, then also two random "
+                                     "moving obstacles and 3 of 8 envs rehearsing the crossing at U(0.4, 1) "
+                                     "(session 13)"}
 SCENES = ("scene1", "scene2", "scene3")
 
 
