@@ -7,8 +7,9 @@ For each learned method and scene, the share of UAVs that reach their goal witho
 (eq. 9, R_s = 0.5 m) and the share that collide, with the mean action: once in the trainer's
 2-D simulator (deterministic; a collision ends a UAV's episode there) and over --trials seeded
 trials on the bench (MuJoCo, the PX4 cascade, sensor and height noise; UAVs fly on after a
-collision, so "arrived clean" counts UAVs that arrived with no event). Scenes with a dynamic
-obstacle (2, 3) have no 2-D counterpart; scene 1 and the training scene stage 2 do.
+collision, so "arrived clean" counts UAVs that arrived with no event). The default scenes are scene 1
+and the training scene stage 2; since session 13 the trainer also moves scenes 2-3's cylinders, so
+`--scenes scene2 scene3` fly too (obstacle_hits.py attributes their events per obstacle).
 """
 
 from __future__ import annotations
