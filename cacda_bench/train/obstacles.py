@@ -182,15 +182,13 @@ class Movers:
     def of_scene(dynamic: Sequence[DynamicObstacle], n_random: int, n_envs: int, first: int) -> Movers:
         """The scene's dynamic obstacles in every environment, then `n_random` random movers (drawn by
         `draw`). Raises ValueError for a dynamic obstacle that is not a disc."""
-        for k, d in enumerate(dynamic):
-            if not isinstance(d.shape, Circle):
-                raise ValueError(f"dynamic_obstacles[{k}]: the 2-D trainer moves discs only, not "
-                                 f"{type(d.shape).__name__.lower()}s")
         n = len(dynamic) + n_random
         m = Movers(first, len(dynamic), np.zeros((n_envs, n, 2)), np.zeros((n_envs, n, 2)),
                    np.zeros((n_envs, n)), np.zeros((n_envs, n)))
         for k, d in enumerate(dynamic):
-            assert isinstance(d.shape, Circle)
+            if not isinstance(d.shape, Circle):
+                raise ValueError(f"dynamic_obstacles[{k}]: the 2-D trainer moves discs only, not "
+                                 f"{type(d.shape).__name__.lower()}s")
             m.start[:, k], m.end[:, k] = d.start, d.end
             m.speed[:, k], m.radius[:, k] = d.speed, d.shape.radius
         return m
@@ -200,7 +198,8 @@ class Movers:
         return self.speed.shape[1]
 
     def draw(self, e: int, starts: np.ndarray, rng: np.random.Generator, clearance: float) -> None:
-        """Environment e's random movers drawn anew for UAVs starting at `starts` (N, 2) m."""
+        """Environment e's random movers drawn anew for UAVs starting at `starts` (N, 2) m (none:
+        nothing drawn)."""
         centre = starts.mean(axis=0)
         reach = 0.5 * float(np.max(np.hypot(*(starts - centre).T)))
         for k in range(self.fixed, self.size):

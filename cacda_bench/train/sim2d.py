@@ -492,17 +492,15 @@ class Sim2D:
         if self.config.rotate or self.config.shift > 0.0 or self.config.random_obstacles:
             starts, self.env_goals[e], th = self._moved_layout(e, starts, self.env_goals[e])
             yaw = self.start_yaw + th
-        if self.movers.size:
-            if self.movers.size > self.movers.fixed:
-                self.movers.draw(e, starts, self.mover_rng, LAYOUT_CLEARANCE)
-            self.t[e] = 0
-            self.movers.place(self.obstacles, self.t * self.config.dt)
         self.pos[e] = starts
         self.yaw[e] = yaw
         self.vel[e] = 0.0
         self.vxy[e] = 0.0
         self.status[e] = ACTIVE
         self.t[e] = 0
+        if self.movers.size:  # the random movers drawn anew (the scene's stay), all placed at t = 0
+            self.movers.draw(e, starts, self.mover_rng, LAYOUT_CLEARANCE)
+            self.movers.place(self.obstacles, self.t * self.config.dt)
         self.prev_dist[e] = np.hypot(*(starts - self.env_goals[e]).T)
         d = np.hypot(starts[:, None, 0] - starts[None, :, 0], starts[:, None, 1] - starts[None, :, 1])
         np.fill_diagonal(d, np.inf)
