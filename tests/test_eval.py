@@ -161,17 +161,37 @@ def test_ray_backend_gives_the_same_bytes(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_writes_the_completed_trials_marked_partial(tmp_path: Path) -> None:
+    import re
     import signal
     import subprocess
     import sys
+    import threading
     import time
 
     out = tmp_path / "p"
     p = subprocess.Popen([sys.executable, "-m", "cacda_bench.eval", "scene3", "--trials", "50", "--methods",
-                          "nh-orca", "--workers", "1", "--quiet", "--out", str(out)])
-    time.sleep(20.0)  # a scene-3 trial takes ~3 s: several are done, far from all 50
+                          "nh-orca", "--workers", "1", "--out", str(out)], stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE)
+    assert p.stderr is not None
+    err = bytearray()
+
+    def read_stderr() -> None:
+        assert p.stderr is not None
+        while chunk := p.stderr.read1(256):
+            err.extend(chunk)
+
+    reader = threading.Thread(target=read_stderr, daemon=True)
+    reader.start()
+    # interrupt once the progress bar shows a finished trial (a scene-3 trial takes seconds, so far
+    # from all 50), however loaded the machine is
+    deadline = time.monotonic() + 600.0
+    while not re.search(rb"\b[1-9][0-9]*/50\b", bytes(err)) and time.monotonic() < deadline:
+        assert p.poll() is None, bytes(err).decode(errors="replace")
+        time.sleep(0.2)
     p.send_signal(signal.SIGINT)
-    assert p.wait(timeout=60) == 130
+    assert p.wait(timeout=120) == 130
+    reader.join(timeout=10)
+    assert b"interrupted: writing the completed trials, marked partial" in bytes(err)
     res = json.loads((out / "results.json").read_text())
     assert res["partial"] is True
     assert 0 < len(res["methods"]["nh-orca"]["trials"]) < 50
