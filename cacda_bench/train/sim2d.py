@@ -174,6 +174,10 @@ class Sim2DConfig:
     moving_obstacles: int = 0
     reward: RewardConfig = field(default_factory=RewardConfig)
 
+    @property
+    def layout(self) -> Layout:
+        return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles)
+
 
 @dataclass(frozen=True)
 class Layout:
@@ -194,7 +198,13 @@ class Layout:
     @property
     def moved(self) -> bool:
         """True where episodes differ from the scene's one fixed layout."""
-        return self.rotate or self.shift > 0.0 or self.random_obstacles or self.moving_obstacles > 0
+        return self.redrawn or self.moving_obstacles > 0
+
+    @property
+    def redrawn(self) -> bool:
+        """True where every reset draws the starts, goals and static obstacles anew (the moving
+        obstacles are drawn apart, and never move a start)."""
+        return self.rotate or self.shift > 0.0 or self.random_obstacles
 
     def fields(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -489,7 +499,7 @@ class Sim2D:
         else:
             starts, self.env_goals[e] = self.starts, self.goals
         yaw = self.start_yaw
-        if self.config.rotate or self.config.shift > 0.0 or self.config.random_obstacles:
+        if self.config.layout.redrawn:
             starts, self.env_goals[e], th = self._moved_layout(e, starts, self.env_goals[e])
             yaw = self.start_yaw + th
         self.pos[e] = starts
