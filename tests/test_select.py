@@ -76,6 +76,36 @@ def test_scaled_crossings_score_their_mean_each_flown_at_its_size(run: Path, tmp
         assert f"--crossing-scales {float(bad)}: expected factors in (0, 1]" in capsys.readouterr().err
 
 
+def test_sparse_crossings_fly_their_own_subsets_of_the_uavs(run: Path, tmp_path: Path,
+                                                            capsys: pytest.CaptureFixture,
+                                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    import cacda_bench.train.select as sel
+    from cacda_bench.train.trainer import ROTATED_EVALS, evaluate_policy
+
+    flown: list[dict] = []
+
+    def spy(model: object, scene: str, **kw: object) -> dict[str, float]:
+        flown.append({"scene": scene} | kw)
+        return evaluate_policy(model, scene, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(sel, "evaluate_policy", spy)
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy)
+    r = select(copy, ("stage1", "stage2"), sampled=1, top=1, max_steps=60, log=lambda s: None,
+               crossing_scales=(0.5, 1.0), crossing_uavs=(4, 6))
+    crossing = [f for f in flown if f["scene"] == "stage1"]
+    field = [f for f in flown if f["scene"] == "stage2"]
+    # every crossing episode sparse, ROTATED_EVALS mean-action draws at each size; the field as before
+    assert crossing and all(f["uavs"] == (4, 6) for f in crossing)
+    assert {(f["scale"], f["n_envs"]) for f in crossing if f["deterministic"]} == {
+        ((0.5, 0.5), ROTATED_EVALS), ((1.0, 1.0), ROTATED_EVALS)}
+    assert field and all(f["uavs"] is None for f in field)
+    assert r["crossing_uavs"] == [4, 6]
+    assert read_checkpoint(copy / SELECTED)["selected"]["crossing_uavs"] == [4, 6]
+    assert main([str(copy), "--crossing-uavs", "1", "6"]) == 2
+    assert "--crossing-uavs 1 6: expected whole numbers 2 <= LO <= HI <= 12" in capsys.readouterr().err
+
+
 def test_selection_refuses_evaluation_scenes_and_missing_runs(run: Path, tmp_path: Path,
                                                               capsys: pytest.CaptureFixture) -> None:
     assert main([str(run), "--scenes", "scene1"]) == 2

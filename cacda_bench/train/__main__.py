@@ -56,6 +56,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rehearsal-scale", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                     help="cacda-crl with --stage2-rehearsal: scale the rehearsed crossing by U(LO, HI) "
                          "instead of --stage1-scale's range")
+    ap.add_argument("--rehearsal-uavs", type=int, nargs=2, default=None, metavar=("LO", "HI"),
+                    help="cacda-crl with --stage2-rehearsal: every reset of a rehearsed crossing keeps a "
+                         "random LO..HI of its 12 UAVs (the others sit the episode out), so the crossing is "
+                         "also flown sparse (ours; default: all 12)")
     ap.add_argument("--rotate-layout", action="store_true",
                     help="stage 2: turn the starts, goals and headings about the obstacle field's centre "
                          "by a random angle at every reset, so no layout can be learned by heart (ours; "
@@ -112,6 +116,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       visibility=args.visibility, stage1_scale=tuple(args.stage1_scale),
                       stage2_rehearsal=args.stage2_rehearsal,
                       rehearsal_scale=None if args.rehearsal_scale is None else tuple(args.rehearsal_scale),
+                      rehearsal_uavs=None if args.rehearsal_uavs is None else tuple(args.rehearsal_uavs),
                       rotate_layout=args.rotate_layout,
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       moving_obstacles=args.moving_obstacles,

@@ -16,11 +16,12 @@ or redrew its obstacles (`--random-obstacles`), every candidate flies the obstac
 and redrawn, the mean action in the trainer's ROTATED_EVALS fixed draws. `--crossing-scales` flies
 stage 1's crossing at several sizes (its starts and goals scaled about the centre, as CRL's
 `--stage1-scale` trains it) and scores their mean: Table 3's 18 m circle alone never brings the close
-encounters of a small crossing, where stage-2 actors lose what stage 1 taught them.
+encounters of a small crossing, where stage-2 actors lose what stage 1 taught them; `--crossing-uavs`
+flies each of those sizes sparse too (random subsets of the 12 UAVs, as `--rehearsal-uavs` trains).
 The bench's evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
-        [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1]
+        [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1] [--crossing-uavs 4 12]
 """
 
 from __future__ import annotations
@@ -38,8 +39,8 @@ from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.learned import load_policy
 from cacda_bench.policies.network import ActorCritic
-from cacda_bench.train.sim2d import FIXED_LAYOUT, Layout
-from cacda_bench.train.trainer import evaluate_policy, mean_action_envs
+from cacda_bench.train.sim2d import FIXED_LAYOUT, Layout, check_uavs
+from cacda_bench.train.trainer import ROTATED_EVALS, evaluate_policy, mean_action_envs
 
 SELECTION = "selection.json"
 TRAINING_SCENES = ("stage1", "stage2")
@@ -75,11 +76,14 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
 
 
 def _fly(model: ActorCritic, comm: bool, scene: str, sampled: int, max_steps: int, motion: str,
-         visibility: str, layout: Layout, scale: float) -> dict[str, Any]:
-    """One scene's mean-action and sampled episodes, and its score (arrivals minus collisions)."""
+         visibility: str, layout: Layout, scale: float,
+         uavs: tuple[int, int] | None = None) -> dict[str, Any]:
+    """One scene's mean-action and sampled episodes, and its score (arrivals minus collisions); with
+    `uavs`, ROTATED_EVALS mean-action episodes, each with its own subset of the UAVs."""
     kw: dict[str, Any] = dict(lidar=True, comm=comm, max_steps=max_steps, motion=motion,
-                              visibility=visibility, scale=(scale, scale), layout=layout)
-    det = evaluate_policy(model, scene, n_envs=mean_action_envs(layout), deterministic=True, **kw)
+                              visibility=visibility, scale=(scale, scale), layout=layout, uavs=uavs)
+    n = mean_action_envs(layout) if uavs is None else ROTATED_EVALS
+    det = evaluate_policy(model, scene, n_envs=n, deterministic=True, **kw)
     smp = (evaluate_policy(model, scene, n_envs=sampled, deterministic=False, seed=1, **kw)
            if sampled else None)
     s = det["success_rate"] - det["collision_rate"]
@@ -90,18 +94,20 @@ def _fly(model: ActorCritic, comm: bool, scene: str, sampled: int, max_steps: in
 
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
                     max_steps: int, motion: str = "unicycle", visibility: str = "full",
-                    layout: Layout = FIXED_LAYOUT,
-                    crossing_scales: tuple[float, ...] = (1.0,)) -> dict[str, Any]:
+                    layout: Layout = FIXED_LAYOUT, crossing_scales: tuple[float, ...] = (1.0,),
+                    crossing_uavs: tuple[int, int] | None = None) -> dict[str, Any]:
     """The candidate's score summed over `scenes`; an obstacle-free scene (stage 1's crossing) scores the
-    mean over its `crossing_scales`, the obstacle field as the run's last stage moved and redrew it."""
+    mean over its `crossing_scales`, flown by `crossing_uavs` of its UAVs (None: all), the obstacle
+    field as the run's last stage moved and redrew it."""
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
         moved = bool(load_scene(scene).obstacles)  # the stage that turned or shifted is the obstacle field's
         here = layout if moved else FIXED_LAYOUT
+        uavs = None if moved else crossing_uavs
         if moved or crossing_scales == (1.0,):
-            out[scene] = _fly(model, comm, scene, sampled, max_steps, motion, visibility, here, 1.0)
+            out[scene] = _fly(model, comm, scene, sampled, max_steps, motion, visibility, here, 1.0, uavs)
         else:
-            by = {f"{k:g}": _fly(model, comm, scene, sampled, max_steps, motion, visibility, here, k)
+            by = {f"{k:g}": _fly(model, comm, scene, sampled, max_steps, motion, visibility, here, k, uavs)
                   for k in crossing_scales}
             out[scene] = {"by_scale": by, "score": sum(r["score"] for r in by.values()) / len(by)}
         out["score"] += out[scene]["score"]
@@ -110,13 +116,16 @@ def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sam
 
 def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 2, top: int = 8,
            max_steps: int = 1000, log: Any = print,
-           crossing_scales: tuple[float, ...] = (1.0,)) -> dict[str, Any]:
+           crossing_scales: tuple[float, ...] = (1.0,),
+           crossing_uavs: tuple[int, int] | None = None) -> dict[str, Any]:
     for s in scenes:
         if not s.startswith("stage"):
             raise UserInputError(f"--scenes {s}: selection uses training scenes only (stage1, stage2)")
     if not crossing_scales or not all(0.0 < k <= 1.0 for k in crossing_scales):
         raise UserInputError(f"--crossing-scales {' '.join(map(str, crossing_scales))}: expected factors "
                              "in (0, 1] (stage 1's scale randomization draws from within it)")
+    if "stage1" in scenes:
+        check_uavs(crossing_uavs, load_scene("stage1").n_uavs, "--crossing-uavs")
     paths = candidates(run, top)
     if not paths:
         raise UserInputError(f"{run}: no snapshots and no policy.pt to select from")
@@ -135,7 +144,7 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
         ck, model = load_policy(p)
         with torch.no_grad():
             r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
-                                visibility, layout, crossing_scales)
+                                visibility, layout, crossing_scales, crossing_uavs)
         row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
                "samples": ck["selected"]["samples"], **r}
         rows.append(row)
@@ -149,11 +158,13 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
     how = {"by": "train.select", "scenes": list(scenes), "motion": motion, "visibility": visibility,
-           **layout.fields(), "crossing_scales": list(crossing_scales)}
+           **layout.fields(), "crossing_scales": list(crossing_scales),
+           "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs)}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
     result = {"scenes": list(scenes), "sampled_envs": sampled, "top": top, "max_steps": max_steps,
               "motion": motion, "visibility": visibility, **layout.fields(),
               "crossing_scales": list(crossing_scales),
+              "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs),
               "selected": best[0]["file"], "selected_iteration": best[0]["iteration"],
               "candidates": rows}
     (run / SELECTION).write_text(json.dumps(result, indent=1) + "\n")
@@ -172,6 +183,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--crossing-scales", type=float, nargs="+", default=[1.0], metavar="K",
                     help="fly stage 1's crossing scaled by each factor K (its starts and goals about the "
                          "centre, as --stage1-scale trains) and score its mean (default: 1, Table 3's size)")
+    ap.add_argument("--crossing-uavs", type=int, nargs=2, default=None, metavar=("LO", "HI"),
+                    help=f"fly each of those crossings in {ROTATED_EVALS} mean-action episodes, each "
+                         "keeping its own random LO..HI of the 12 UAVs, as --rehearsal-uavs trains "
+                         "(default: one episode with all 12)")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -181,7 +196,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.sampled < 0 or args.top < 0:
             raise UserInputError(f"--sampled and --top must be >= 0, got {args.sampled}, {args.top}")
         r = select(args.run, tuple(args.scenes), args.sampled, args.top, args.max_steps,
-                   crossing_scales=tuple(args.crossing_scales))
+                   crossing_scales=tuple(args.crossing_scales),
+                   crossing_uavs=None if args.crossing_uavs is None else tuple(args.crossing_uavs))
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

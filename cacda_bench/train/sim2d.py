@@ -56,7 +56,10 @@ shape about its jittered place (train/obstacles.py), so that neither the field n
 `moving_obstacles` = K (ours): every reset also draws K discs that cross the UAVs' field on straight
 lines at up to 1 m/s (train/obstacles.py's Movers), as scenes 2-3's cylinders do. A draw (turn,
 shift and field together) that puts a start or goal within LAYOUT_CLEARANCE of an obstacle is drawn
-again.
+again. `uavs` = (lo, hi) (ours): every reset keeps a uniformly drawn subset of lo..hi of the scene's
+UAVs and parks the others (ABSENT) out of everyone's sight for the episode, so a crossing is also
+flown sparse: stage 1's 12-UAV crossing scaled to scene 1's 6 m is ~2x as crowded as scene 1's six
+UAVs, and every actor loses it (experiments/curriculum/crossing_scales.md).
 """
 
 from __future__ import annotations
@@ -82,6 +85,7 @@ from cacda_bench.train.obstacles import MAX_VERTS, EnvObstacles, Movers, bounds,
 
 UAV_HALF_SIZE = 0.235  # m, iris hull (assets/iris: collision box 0.47 x 0.47)
 ACTIVE, ARRIVED, COLLIDED = 0, 1, 2
+ABSENT = 3  # left out of the episode (Sim2DConfig.uavs): parked out of sight, never acts or counts
 MOTIONS = ("unicycle", "world_lag")  # Sim2DConfig.motion
 VISIBILITIES = ("full", "ring")  # Sim2DConfig.visibility
 G = 9.80665
@@ -172,6 +176,9 @@ class Sim2DConfig:
     # ours: each environment reset draws this many moving discs that cross the UAVs' field (besides the
     # scene's own dynamic obstacles, which every environment flies)
     moving_obstacles: int = 0
+    # ours: each environment reset keeps LO..HI of the scene's UAVs (the count uniform, then a uniformly
+    # drawn subset); the others are ABSENT for the episode. None: every UAV flies, as the paper
+    uavs: tuple[int, int] | None = None
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     @property
@@ -217,6 +224,16 @@ def check_moving(n: int, name: str) -> None:
     """Sim2DConfig.moving_obstacles' domain; `name` as the caller's user wrote it."""
     if not (isinstance(n, int) and 0 <= n <= MAX_MOVERS):
         raise UserInputError(f"{name} {n}: expected a whole number of moving obstacles, 0 to {MAX_MOVERS}")
+
+
+def check_uavs(uavs: tuple[int, int] | None, n: int, name: str) -> None:
+    """Sim2DConfig.uavs' domain for a scene of `n` UAVs; `name` as the caller's user wrote it."""
+    if uavs is None:
+        return
+    lo, hi = uavs
+    if not (isinstance(lo, int) and isinstance(hi, int) and 2 <= lo <= hi <= n):
+        raise UserInputError(f"{name} {lo} {hi}: expected whole numbers 2 <= LO <= HI <= {n} "
+                             "(the scene's UAVs)")
 
 
 def check_shift(shift: float, name: str) -> None:
@@ -439,6 +456,8 @@ class Sim2D:
         if cfg.random_obstacles and not self.scene.obstacles:
             raise UserInputError(f"random obstacles: {self.scene.id} has no obstacles to redraw")
         self.E, self.N = cfg.n_envs, self.scene.n_uavs
+        check_uavs(cfg.uavs, self.N, f"{self.scene.id}: uavs")
+        self.subset = cfg.uavs is not None and cfg.uavs[0] < self.N
         self.footprints = fs = FootprintSet([o.shape for o in self.scene.obstacles])
         self.kind, self.circ, self.verts, self.start = fs.kind, fs.circ, fs.verts, fs.start
         # what the kernels fly: each environment's own footprints (a copy of the scene's when fixed);
@@ -472,6 +491,7 @@ class Sim2D:
         self.shift_rng = np.random.default_rng([cfg.seed, 3])  # likewise: shift=0 draws none
         self.obstacle_rng = np.random.default_rng([cfg.seed, 4])  # likewise: a fixed field draws none
         self.mover_rng = np.random.default_rng([cfg.seed, 5])  # likewise: no random movers, no draws
+        self.uav_rng = np.random.default_rng([cfg.seed, 6])  # likewise: every UAV flying draws none
         E, N = self.E, self.N
         self.env_goals = np.broadcast_to(self.goals, (E, N, 2)).copy()  # this episode's goals per env
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
@@ -507,12 +527,19 @@ class Sim2D:
         self.vel[e] = 0.0
         self.vxy[e] = 0.0
         self.status[e] = ACTIVE
+        if self.subset:
+            lo, hi = self.config.uavs  # type: ignore[misc]
+            out = self.uav_rng.permutation(self.N)[int(self.uav_rng.integers(lo, hi + 1)):]
+            self.status[e, out] = ABSENT
+            self.pos[e, out, 0] = PARK + 3.0 * out  # where a collided UAV waits
+            self.pos[e, out, 1] = PARK
         self.t[e] = 0
         if self.movers.size:  # the random movers drawn anew (the scene's stay), all placed at t = 0
             self.movers.draw(e, starts, self.mover_rng, LAYOUT_CLEARANCE)
             self.movers.place(self.obstacles, self.t * self.config.dt)
         self.prev_dist[e] = np.hypot(*(starts - self.env_goals[e]).T)
-        d = np.hypot(starts[:, None, 0] - starts[None, :, 0], starts[:, None, 1] - starts[None, :, 1])
+        p = self.pos[e]  # the starts, the absent UAVs parked
+        d = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
         np.fill_diagonal(d, np.inf)
         self.prev_dn[e] = d.min(axis=1)
         ring = self.config.visibility == "ring"
@@ -622,6 +649,7 @@ class Sim2D:
                                                        "shift_rng": self.shift_rng.bit_generator.state,
                                                        "obstacle_rng": self.obstacle_rng.bit_generator.state,
                                                        "mover_rng": self.mover_rng.bit_generator.state,
+                                                       "uav_rng": self.uav_rng.bit_generator.state,
                                                        **self.obstacles.state_dict(),
                                                        **self.movers.state_dict()}
 
@@ -651,3 +679,5 @@ class Sim2D:
         if "mover_rng" in d:  # checkpoints before session 13 had no moving obstacles
             self.mover_rng.bit_generator.state = d["mover_rng"]
             self.movers.load_state_dict(d)
+        if "uav_rng" in d:  # checkpoints before session 14 flew every UAV
+            self.uav_rng.bit_generator.state = d["uav_rng"]

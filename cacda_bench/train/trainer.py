@@ -32,11 +32,13 @@ import numpy as np
 import torch
 
 from cacda_bench.errors import UserInputError
+from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
 from cacda_bench.train.sim2d import (
+    ABSENT,
     ACTIVE,
     ARRIVED,
     COLLIDED,
@@ -46,6 +48,7 @@ from cacda_bench.train.sim2d import (
     Sim2DConfig,
     check_moving,
     check_shift,
+    check_uavs,
 )
 
 log = logging.getLogger(__name__)
@@ -77,6 +80,8 @@ class StagePlan:
     # instead of `scene`, so that a later stage keeps what stage 1 taught (0: none, as the paper)
     rehearsal: int = 0
     rehearsal_scale: tuple[float, float] = (1.0, 1.0)
+    # Sim2DConfig.uavs of the rehearsed crossing (ours; None: all 12, as stages before session 14)
+    rehearsal_uavs: tuple[int, int] | None = None
     rotate: bool = False  # Sim2DConfig.rotate of `scene` (ours; stages recorded before session 10: no)
     shift: float = 0.0  # Sim2DConfig.shift of `scene`, m (ours; stages recorded before session 11: 0)
     # Sim2DConfig.random_obstacles of `scene` (ours; stages recorded before session 12: the fixed field)
@@ -92,9 +97,11 @@ class StagePlan:
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
          stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
          layout: Layout = FIXED_LAYOUT,
-         rehearsal_scale: tuple[float, float] | None = None) -> list[StagePlan]:
+         rehearsal_scale: tuple[float, float] | None = None,
+         rehearsal_uavs: tuple[int, int] | None = None) -> list[StagePlan]:
     """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
-    crossing is scaled by `rehearsal_scale` (None: as stage 1's)."""
+    crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
+    UAVs (None: all)."""
     moved = layout.fields()
     if method == "cacda-crl":
         half = budget // 2
@@ -103,7 +110,7 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
-                          **moved)]
+                          rehearsal_uavs=rehearsal_uavs if stage2_rehearsal else None, **moved)]
     if method == "cacda-drl":
         return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, **moved)]
     if method == "ppo-nc":
@@ -112,13 +119,23 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
 
 
 class Rehearsal(NamedTuple):
-    """A stage's rehearsal of stage 1's crossing: environments and scale (as flags in messages)."""
+    """A stage's rehearsal of stage 1's crossing: environments, scale and UAVs (as flags in messages)."""
 
     n: int
     scale: tuple[float, float]
+    uavs: tuple[int, int] | None = None
 
     def __str__(self) -> str:
-        return f"{self.n} (scale {self.scale[0]:g}-{self.scale[1]:g})" if self.n else "0"
+        if not self.n:
+            return "0"
+        u = f", {self.uavs[0]}-{self.uavs[1]} UAVs" if self.uavs is not None else ""
+        return f"{self.n} (scale {self.scale[0]:g}-{self.scale[1]:g}{u})"
+
+    def name(self) -> str:
+        """Its part of a new stage's name."""
+        if not self.n:
+            return "norehearse"
+        return f"rehearse{self.n}" + (f"u{self.uavs[0]}-{self.uavs[1]}" if self.uavs is not None else "")
 
 
 def _rehearsal_scale(rehearsal: int, requested: tuple[float, float] | None,
@@ -156,6 +173,9 @@ class TrainConfig:
     # ends the current stage where it is and trains the rest of the budget in a new stage "_rehearseN"
     stage2_rehearsal: int = 0
     rehearsal_scale: tuple[float, float] | None = None
+    # the rehearsed crossing keeps LO..HI of its 12 UAVs at every reset (Sim2DConfig.uavs; ours, None:
+    # all); a resume with another value starts a new stage as a rehearsal change does
+    rehearsal_uavs: tuple[int, int] | None = None
     # stage 2's obstacle field turned by a random angle at every reset (Sim2DConfig.rotate; ours, the
     # paper trains in the fixed layout); resuming with another value ends the current stage where it
     # is and trains the rest of the budget in a new stage "<stage>_rotate" (or "_fixed")
@@ -184,7 +204,8 @@ class TrainConfig:
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
-                                 self.stage2_rehearsal, self.layout, self.rehearsal_scale)
+                                 self.stage2_rehearsal, self.layout, self.rehearsal_scale,
+                                 self.rehearsal_uavs)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -232,10 +253,14 @@ class Trainer:
                 raise UserInputError("--rehearsal-scale: only with --stage2-rehearsal N > 0")
             if not 0.0 < rlo <= rhi:
                 raise UserInputError(f"--rehearsal-scale {rlo} {rhi}: expected 0 < LO <= HI")
+        if cfg.rehearsal_uavs is not None:
+            if not r:
+                raise UserInputError("--rehearsal-uavs: only with --stage2-rehearsal N > 0")
+            check_uavs(cfg.rehearsal_uavs, load_scene("stage1").n_uavs, "--rehearsal-uavs")
         check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
         check_moving(cfg.moving_obstacles, "--moving-obstacles")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.layout, cfg.rehearsal_scale)
+                           cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -265,7 +290,7 @@ class Trainer:
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
             self.collectors.append(Collector(Sim2D(dataclasses.replace(
                 sim_cfg, scene="stage1", n_envs=st.rehearsal, scale=st.rehearsal_scale,
-                seed=self.cfg.seed + 1, **FIXED_LAYOUT.fields())), self.gen))
+                uavs=st.rehearsal_uavs, seed=self.cfg.seed + 1, **FIXED_LAYOUT.fields())), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
             self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
@@ -413,7 +438,7 @@ class Trainer:
             lo, hi = st.rehearsal_scale
             reh = [evaluate_policy(self.model, "stage1", lidar=st.lidar, comm=st.comm, n_envs=1,
                                    max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
-                                   visibility=st.visibility, scale=(k, k))
+                                   visibility=st.visibility, scale=(k, k), uavs=st.rehearsal_uavs)
                    for k in sorted({lo, (lo + hi) / 2, hi})]
             r_score = float(np.mean([d["success_rate"] - d["collision_rate"] for d in reh]))
             extra = {"eval_rehearsal_success": float(np.mean([d["success_rate"] for d in reh])),
@@ -450,7 +475,9 @@ class Trainer:
                            "network": self.model.describe(), "comm": st.comm,
                            "motion": st.motion, "visibility": st.visibility,
                            "scale": list(st.scale), "rehearsal": st.rehearsal,
-                           "rehearsal_scale": list(st.rehearsal_scale), **st.layout.fields(),
+                           "rehearsal_scale": list(st.rehearsal_scale),
+                           "rehearsal_uavs": None if st.rehearsal_uavs is None else list(st.rehearsal_uavs),
+                           **st.layout.fields(),
                            "actor": actor,
                            "samples": self.samples,
                            "iteration": self.iteration,
@@ -520,7 +547,9 @@ class Trainer:
                                  f"{old_budget}; a resume may only extend a run")
         # the recorded stages stand; a larger budget extends the last stage only
         self.stages = [StagePlan(**{**s, "scale": tuple(s.get("scale", (1.0, 1.0))),
-                                    "rehearsal_scale": tuple(s.get("rehearsal_scale", (1.0, 1.0)))})
+                                    "rehearsal_scale": tuple(s.get("rehearsal_scale", (1.0, 1.0))),
+                                    "rehearsal_uavs": (None if s.get("rehearsal_uavs") is None
+                                                       else tuple(s["rehearsal_uavs"]))})
                        for s in ck["config"]["stages"]]
         recorded = tuple(ck["config"].get("stage1_scale", (1.0, 1.0)))
         if tuple(self.cfg.stage1_scale) != recorded:
@@ -529,7 +558,8 @@ class Trainer:
         stage_idx, stage_samples = int(ck["stage_idx"]), int(ck["stage_samples"])
         last = self.stages[-1]
         r = self.cfg.stage2_rehearsal
-        rehearsal = Rehearsal(r, _rehearsal_scale(r, self.cfg.rehearsal_scale, self.cfg.stage1_scale))
+        rehearsal = Rehearsal(r, _rehearsal_scale(r, self.cfg.rehearsal_scale, self.cfg.stage1_scale),
+                              self.cfg.rehearsal_uavs if r else None)
         # (flag, requested, the last stage's, its part of a new stage's name)
         models = (("motion", self.cfg.motion, last.motion, str),
                   ("visibility", self.cfg.visibility, last.visibility, str),
@@ -540,8 +570,8 @@ class Trainer:
                    lambda v: "randobst" if v else "fixedobst"),
                   ("moving-obstacles", self.cfg.moving_obstacles, last.moving_obstacles,
                    lambda v: f"moving{v}"),
-                  ("stage2-rehearsal", rehearsal, Rehearsal(last.rehearsal, last.rehearsal_scale),
-                   lambda v: f"rehearse{v.n}" if v.n else "norehearse"))
+                  ("stage2-rehearsal", rehearsal,
+                   Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
         if changed:
             # the current stage ends where it is; the rest of the budget is a new stage in these models
@@ -556,7 +586,7 @@ class Trainer:
                 last, name="_".join([last.name, *(name(new) for _, new, _, name in changed)]),
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
                 visibility=self.cfg.visibility, **self.cfg.layout.fields(), rehearsal=rehearsal.n,
-                rehearsal_scale=rehearsal.scale))
+                rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]
             self.stages[-1] = dataclasses.replace(last, budget=last.budget + self.cfg.budget - old_budget)
@@ -605,11 +635,12 @@ def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, 
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
                     motion: str = "unicycle", visibility: str = "full",
                     scale: tuple[float, float] = (1.0, 1.0),
-                    layout: Layout = FIXED_LAYOUT) -> dict[str, float]:
+                    layout: Layout = FIXED_LAYOUT, uavs: tuple[int, int] | None = None) -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
-    (`deterministic`) or sampling as in training. Rates are per UAV episode."""
+    (`deterministic`) or sampling as in training. Rates are per UAV episode (of the UAVs flying)."""
     sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
-                            motion=motion, visibility=visibility, seed=seed, scale=scale, **layout.fields()))
+                            motion=motion, visibility=visibility, seed=seed, scale=scale, uavs=uavs,
+                            **layout.fields()))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         act = mean_actions(model, sim)
@@ -618,7 +649,7 @@ def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool, 
             mean = torch.from_numpy(act[acted].astype(np.float32))
             act[acted] = (mean + model.sigma * torch.randn(mean.shape, generator=gen)).numpy()
         sim.step(act)
-    total = sim.E * sim.N
+    total = int(np.sum(sim.status != ABSENT))
     return {"success_rate": float(np.sum(sim.status == ARRIVED)) / total,
             "collision_rate": float(np.sum(sim.status == COLLIDED)) / total,
             "timeout_rate": float(np.sum(sim.status == ACTIVE)) / total,
