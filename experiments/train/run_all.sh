@@ -13,6 +13,9 @@
 #     (the copy is made from experiments/train/METHOD$FROM instead: a continuation of a continuation)
 #   FROM=-randobst LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --moving-obstacles 2" \
 #     SUFFIX=-moving ...   (session 13: two random discs also cross the field at every reset)
+#   FROM=-randobst LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles" SUFFIX=-long ...
+#     (session 14: the same stage, more samples; the copy takes the stage's snapshots too, so that
+#     train.select sees all of its candidates)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -33,6 +36,7 @@ for m in $METHODS; do
     mkdir -p "$out"
     cp "$src"/{checkpoint.pt,config.json,metrics.jsonl} "$out"/
     cp "$src"/policy*.pt "$out"/ 2>/dev/null || true
+    if [ -d "$src/snapshots" ]; then cp -r "$src/snapshots" "$out"/; fi
   fi
   mkdir -p "$out"
   resume=""

@@ -22,13 +22,18 @@
 # scaled by U(0.4, 1) (crossings below 0.4 are too dense for every actor:
 # experiments/curriculum/crossing_scales.md):
 #   cacda-crl-rehearse-moving
+# and the one of session 14, the same copy resumed with --stage2-rehearsal 3 --rehearsal-scale 0.33 1
+# --rehearsal-uavs 4 12 (no movers), a new stage "stage2_rotate_shift5_randobst_rehearse3u4-12" where 3 of
+# the 8 environments fly stage 1's crossing scaled by U(0.33, 1) with 4 to 12 of its UAVs (scene 1 is 6
+# UAVs on a 6 m circle; the 12-UAV crossing at that size is twice as crowded and no actor solves it):
+#   cacda-crl-rehearse-sparse
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
-#     (default 3000000 and the session-13 run)
+#     (default 3000000 and the session-14 run)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUDGET=${1:-3000000}
 shift || true
-RUNS=${*:-cacda-crl-rehearse-moving}
+RUNS=${*:-cacda-crl-rehearse-sparse}
 export OMP_WAIT_POLICY=PASSIVE
 for r in $RUNS; do
   base=""
@@ -45,8 +50,12 @@ for r in $RUNS; do
       extra="--rotate-layout --shift-layout 5 --random-obstacles --moving-obstacles 2 --stage2-rehearsal 3"
       extra="$extra --rehearsal-scale 0.4 1"
       base=cacda-crl-scale-randobst ;;
+    cacda-crl-rehearse-sparse)
+      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 3 --rehearsal-scale 0.33 1"
+      extra="$extra --rehearsal-uavs 4 12"
+      base=cacda-crl-scale-randobst ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
-         "cacda-crl-scale-randobst or cacda-crl-rehearse-moving)" >&2
+         "cacda-crl-scale-randobst, cacda-crl-rehearse-moving or cacda-crl-rehearse-sparse)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
