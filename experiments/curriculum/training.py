@@ -1,16 +1,18 @@
 """Stage 2 of the session-9 CRL runs, their session-10 continuations in turned layouts, their
 session-11 continuations in turned and shifted layouts, and the session-12 continuations (CRL, DRL and
 PPO-NC) with random obstacle fields, and the session-13 continuations of those (CRL also rehearsing
-the crossing) with two random moving obstacles, from their metrics: every model-selection evaluation
-of each run's own (last) stage.
+the crossing) with two random moving obstacles, and the session-14 ones (CRL rehearsing sparse
+crossings, DRL and PPO-NC going on in the session-12 stage), from their metrics: every model-selection
+evaluation of each run's own (last) stage (the -long runs' stage began in their -randobst runs).
 
     python experiments/curriculum/training.py   -> experiments/curriculum/training.md
 
 Evaluation (trainer, world_lag / ring, 12 UAVs; train/trainer.py `_select`): on the stage-2 scene
 one mean-action and two sampled episodes per UAV, score = arrivals - collisions (sampled weighted 2);
 a rehearsing run also scores the crossing at its rehearsal scale's ends and middle (k = 0.33, 0.665
-and 1; the session-13 run 0.4, 0.7 and 1; mean action) and its selection score is the mean of the
-two. In a turned-layout stage (`stage2_rotate`) the mean action flies four
+and 1; the session-13 run 0.4, 0.7 and 1; mean action; the session-14 run 0.33, 0.665 and 1, each
+with its own random 4 to 12 of the UAVs, the same draws every time) and its selection score is the
+mean of the two. In a turned-layout stage (`stage2_rotate`) the mean action flies four
 fixed turns of the stage-2 scene and the sampled episodes random ones; in a turned and shifted stage
 (`stage2_rotate_shift5`) likewise, four fixed turns-and-shifts, and with random fields
 (`..._randobst`) four fixed turns, shifts and fields, and with movers (`..._moving2`) their draws too.
@@ -26,7 +28,8 @@ TRAIN = HERE.parent / "train"
 RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacda-crl-rehearse-rotate",
         "cacda-crl-scale-shift", "cacda-crl-rehearse-shift", "cacda-crl-scale-randobst",
         "cacda-drl-shift", "ppo-nc-shift", "cacda-drl-randobst", "ppo-nc-randobst",
-        "cacda-crl-rehearse-moving", "cacda-drl-moving", "ppo-nc-moving")
+        "cacda-crl-rehearse-moving", "cacda-drl-moving", "ppo-nc-moving",
+        "cacda-crl-rehearse-sparse", "cacda-drl-long", "ppo-nc-long")
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
 
 
