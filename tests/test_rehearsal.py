@@ -1,7 +1,8 @@
 """Stage-1 rehearsal in CRL's stage 2 (`python -m cacda_bench.train cacda-crl --stage2-rehearsal N`):
 N of the run's environments fly stage 1's (scaled) crossing with LiDAR while the others fly stage 2's
 obstacle field; both feed every update in proportion to their environments, the run resumes exactly,
-and bad values are refused by name."""
+a change of the rehearsal (its environments, scale or UAVs, `--rehearsal-uavs`) on resume is a new
+stage, and bad values are refused by name."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.sim2d import ABSENT
 from cacda_bench.train.trainer import CHECKPOINT, METRICS, TrainConfig, Trainer
 
 
@@ -110,7 +112,12 @@ def test_the_cli_refuses_bad_rehearsals_by_name(tmp_path: Path, capsys: pytest.C
     assert train_main(["cacda-crl", "--stage2-rehearsal", "2", "--rehearsal-scale", "0.8", "0.5",
                        "--out", str(tmp_path / "v")]) == 2
     assert "--rehearsal-scale 0.8 0.5: expected 0 < LO <= HI" in capsys.readouterr().err
-    assert not any((tmp_path / d).exists() for d in "xyzuv")
+    assert train_main(["cacda-crl", "--rehearsal-uavs", "4", "6", "--out", str(tmp_path / "w")]) == 2
+    assert "--rehearsal-uavs: only with --stage2-rehearsal N > 0" in capsys.readouterr().err
+    assert train_main(["cacda-crl", "--stage2-rehearsal", "2", "--rehearsal-uavs", "6", "13",
+                       "--out", str(tmp_path / "t")]) == 2
+    assert "--rehearsal-uavs 6 13: expected whole numbers 2 <= LO <= HI <= 12" in capsys.readouterr().err
+    assert not any((tmp_path / d).exists() for d in "xyzuvwt")
 
 
 def test_model_selection_scores_the_rehearsed_crossing_as_much_as_the_stages_scene(tmp_path: Path) -> None:
@@ -121,3 +128,23 @@ def test_model_selection_scores_the_rehearsed_crossing_as_much_as_the_stages_sce
     assert s2["stage"] == "stage2" and "eval_rehearsal_score" not in s1
     assert s2["eval_score"] == pytest.approx((s2["eval_own_score"] + s2["eval_rehearsal_score"]) / 2)
     assert 0.0 <= s2["eval_rehearsal_success"] <= 1.0 and 0.0 <= s2["eval_rehearsal_collision"] <= 1.0
+
+
+def test_resuming_with_sparse_rehearsal_trains_the_rest_as_a_new_stage(tmp_path: Path) -> None:
+    b = Trainer(_cfg(), tmp_path / "b")
+    b.run(max_iterations=4)  # in stage 2, rehearsing with all 12
+    assert b.stage_idx == 1 and b.collectors[1].sim.config.uavs is None
+    c = Trainer(_cfg(rehearsal_uavs=(4, 6), budget=3200), tmp_path / "b")
+    c.load(tmp_path / "b" / CHECKPOINT)
+    c.run(max_iterations=2)
+    assert [s.name for s in c.stages] == ["stage1", "stage2", "stage2_rehearse1u4-6"]
+    reh = c.collectors[1].sim
+    assert reh.config.uavs == (4, 6) and 4 <= int(np.sum(reh.status[0] != ABSENT)) <= 6
+    stages = json.loads((tmp_path / "b" / "config.json").read_text())["stages"]
+    assert [s["rehearsal_uavs"] for s in stages] == [None, None, [4, 6]]
+    c._save_policy("policy.pt")
+    assert read_checkpoint(tmp_path / "b" / "policy.pt")["rehearsal_uavs"] == [4, 6]
+    # resumed again with the same subset: the same stage goes on
+    d = Trainer(_cfg(rehearsal_uavs=(4, 6), budget=3600), tmp_path / "b")
+    d.load(tmp_path / "b" / CHECKPOINT)
+    assert [s.name for s in d.stages] == ["stage1", "stage2", "stage2_rehearse1u4-6"]

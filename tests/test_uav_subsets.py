@@ -1,23 +1,18 @@
 """Sparse crossings (`Sim2DConfig.uavs`, `python -m cacda_bench.train cacda-crl --stage2-rehearsal N
 --rehearsal-uavs LO HI`): every reset keeps a random LO..HI of the scene's UAVs and parks the others out
 of sight; the absent never act, are never seen or counted, the draws are fresh per reset and resume
-exactly, every UAV flying draws nothing, and bad values are refused by name."""
+exactly, every UAV flying draws nothing, and bad values are refused by name (the rehearsal's flag:
+tests/test_rehearsal.py)."""
 
 from __future__ import annotations
-
-import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.task.observation import LIDAR_RANGE
-from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.sim2d import ABSENT, ACTIVE, PARK, Sim2D, Sim2DConfig
-from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer, evaluate_policy
+from cacda_bench.train.trainer import evaluate_policy
 
 
 def _sim(uavs: tuple[int, int] | None, n_envs: int = 6, **kw: object) -> Sim2D:
@@ -114,40 +109,3 @@ def test_bad_subsets_are_refused_by_name(uavs: tuple[int, int]) -> None:
     with pytest.raises(UserInputError, match=rf"stage1_v1: uavs {uavs[0]} {uavs[1]}: expected whole numbers "
                                              r"2 <= LO <= HI <= 12"):
         _sim(uavs)
-
-
-def _cfg(**kw: object) -> TrainConfig:
-    base: dict[str, object] = dict(method="cacda-crl", budget=2400, n_envs=3, checkpoint_every_iter=1,
-                                   eval_every=0, max_steps=40, stage1_scale=(0.4, 0.8), stage2_rehearsal=1,
-                                   ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return TrainConfig(**(base | kw))  # type: ignore[arg-type]
-
-
-def test_resuming_with_sparse_rehearsal_trains_the_rest_as_a_new_stage(tmp_path: Path) -> None:
-    b = Trainer(_cfg(), tmp_path / "b")
-    b.run(max_iterations=4)  # in stage 2, rehearsing with all 12
-    assert b.stage_idx == 1 and b.collectors[1].sim.config.uavs is None
-    c = Trainer(_cfg(rehearsal_uavs=(4, 6), budget=3200), tmp_path / "b")
-    c.load(tmp_path / "b" / CHECKPOINT)
-    c.run(max_iterations=2)
-    assert [s.name for s in c.stages] == ["stage1", "stage2", "stage2_rehearse1u4-6"]
-    reh = c.collectors[1].sim
-    assert reh.config.uavs == (4, 6) and 4 <= int(np.sum(reh.status[0] != ABSENT)) <= 6
-    stages = json.loads((tmp_path / "b" / "config.json").read_text())["stages"]
-    assert [s["rehearsal_uavs"] for s in stages] == [None, None, [4, 6]]
-    c._save_policy("policy.pt")
-    assert read_checkpoint(tmp_path / "b" / "policy.pt")["rehearsal_uavs"] == [4, 6]
-    # resumed again with the same subset: the same stage goes on
-    d = Trainer(_cfg(rehearsal_uavs=(4, 6), budget=3600), tmp_path / "b")
-    d.load(tmp_path / "b" / CHECKPOINT)
-    assert [s.name for s in d.stages] == ["stage1", "stage2", "stage2_rehearse1u4-6"]
-
-
-def test_the_cli_refuses_bad_rehearsal_uavs_by_name(tmp_path: Path,
-                                                    capsys: pytest.CaptureFixture[str]) -> None:
-    assert train_main(["cacda-crl", "--rehearsal-uavs", "4", "6", "--out", str(tmp_path / "x")]) == 2
-    assert "--rehearsal-uavs: only with --stage2-rehearsal N > 0" in capsys.readouterr().err
-    assert train_main(["cacda-crl", "--stage2-rehearsal", "2", "--rehearsal-uavs", "6", "13",
-                       "--out", str(tmp_path / "y")]) == 2
-    assert "--rehearsal-uavs 6 13: expected whole numbers 2 <= LO <= HI <= 12" in capsys.readouterr().err
-    assert not any((tmp_path / d).exists() for d in "xy")
