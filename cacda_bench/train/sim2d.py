@@ -457,7 +457,8 @@ class Sim2D:
             raise UserInputError(f"random obstacles: {self.scene.id} has no obstacles to redraw")
         self.E, self.N = cfg.n_envs, self.scene.n_uavs
         check_uavs(cfg.uavs, self.N, f"{self.scene.id}: uavs")
-        self.subset = cfg.uavs is not None and cfg.uavs[0] < self.N
+        # the subsets' range, where some UAVs may sit an episode out
+        self.subset = cfg.uavs if cfg.uavs is not None and cfg.uavs[0] < self.N else None
         self.footprints = fs = FootprintSet([o.shape for o in self.scene.obstacles])
         self.kind, self.circ, self.verts, self.start = fs.kind, fs.circ, fs.verts, fs.start
         # what the kernels fly: each environment's own footprints (a copy of the scene's when fixed);
@@ -527,8 +528,8 @@ class Sim2D:
         self.vel[e] = 0.0
         self.vxy[e] = 0.0
         self.status[e] = ACTIVE
-        if self.subset:
-            lo, hi = self.config.uavs  # type: ignore[misc]
+        if self.subset is not None:
+            lo, hi = self.subset
             out = self.uav_rng.permutation(self.N)[int(self.uav_rng.integers(lo, hi + 1)):]
             self.status[e, out] = ABSENT
             self.pos[e, out, 0] = PARK + 3.0 * out  # where a collided UAV waits
