@@ -28,7 +28,11 @@ RUNS = {"cacda-crl-scale": "stage 1 scaled, stage 2 as the paper",
                                     "and in random obstacle fields (Table 5's CRL in session 12)",
         "cacda-crl-rehearse-moving": "`cacda-crl-scale-randobst` at 3.51 M samples, then also two random "
                                      "moving obstacles and 3 of 8 envs rehearsing the crossing at U(0.4, 1) "
-                                     "(session 13)"}
+                                     "(session 13)",
+        "cacda-crl-rehearse-sparse": "`cacda-crl-scale-randobst` at 3.51 M samples, then 3 of 8 envs "
+                                     "rehearsing the crossing at U(0.33, 1) with 4-12 of its UAVs "
+                                     "(session 14; Table 5's CRL is its train.select choice, this its "
+                                     "in-loop one)"}
 SCENES = ("scene1", "scene2", "scene3")
 
 
@@ -45,8 +49,15 @@ def main() -> None:
     t5 = {s: json.loads((HERE.parent / "table5" / s / "results.json").read_text()) for s in SCENES}
     shipped = {s: t5[s]["methods"]["cacda-crl"] for s in SCENES}
     t5_path = str(t5["scene1"]["policies"]["cacda-crl"]["path"])
-    # Table 5's CRL gets its own row unless it is one of the runs here (session 12 on)
-    t5_run = next((r for r in runs if f"/{r}/" in t5_path), None)
+    # Table 5's CRL gets its own row unless one of the runs here flew the same actor (its run and
+    # selected iteration: session 12's selected.pt was its policy.pt; session 14's is not)
+    t5_iter = (t5["scene1"]["policies"]["cacda-crl"].get("selected") or {}).get("iteration")
+
+    def same_actor(run: str) -> bool:
+        pol = json.loads((HERE / run / "scene1" / "results.json").read_text())["policies"]["cacda-crl"]
+        return f"/{run}/" in t5_path and (pol.get("selected") or {}).get("iteration") == t5_iter
+
+    t5_run = next((r for r in runs if same_actor(r)), None)
     for run, what in runs.items():
         pol = json.loads((HERE / run / "scene1" / "results.json").read_text())["policies"]["cacda-crl"]
         sel = pol.get("selected") or {}
@@ -54,7 +65,8 @@ def main() -> None:
                      f"({int(sel.get('samples') or 0):,} samples; run at {int(pol['samples']):,}, stage 2 "
                      f"{int(pol['stage_samples']):,} of {int(pol['stage_budget']):,})")
     lines += ([f"- Table 5's CRL (`experiments/table5/`) is `{t5_run}`"] if t5_run else
-              [f"- shipped CRL (`experiments/table5/`, Table 5's run): `{t5_path}`"])
+              [f"- shipped CRL (`experiments/table5/`, Table 5's run): "
+               f"`{Path(t5_path).relative_to(HERE.parents[1]) if Path(t5_path).is_absolute() else t5_path}`"])
     lines += ["",
               "| scene | actor | trials | ANC (std) | UAV–UAV | UAV–obstacle | arrived | time (s) | jerk "
               "| paper CRL: ANC, time |", "|---|---|---|---|---|---|---|---|---|---|"]

@@ -23,7 +23,7 @@ HERE = Path(__file__).resolve().parent
 TRAIN = HERE.parent / "train"
 RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacda-crl-rehearse-rotate",
         "cacda-crl-scale-shift", "cacda-crl-rehearse-shift", "cacda-crl-scale-randobst",
-        "cacda-crl-rehearse-moving")
+        "cacda-crl-rehearse-moving", "cacda-crl-rehearse-sparse")
 SCALES = (0.33, 0.4, 0.5, 0.55, 0.75, 1.0)
 SAMPLED = 4
 MODELS = {"motion": "world_lag", "visibility": "ring"}

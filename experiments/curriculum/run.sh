@@ -8,13 +8,15 @@
 # them resumed with --rotate-layout: cacda-crl-scale-rotate, cacda-crl-rehearse-rotate, and (session 11)
 # those resumed with --shift-layout 5 as well: cacda-crl-scale-shift, cacda-crl-rehearse-shift, and
 # (session 12) the first of them resumed with --random-obstacles: cacda-crl-scale-randobst, and (session
-# 13) that one resumed with --moving-obstacles 2 --stage2-rehearsal 3: cacda-crl-rehearse-moving.
+# 13) that one resumed with --moving-obstacles 2 --stage2-rehearsal 3: cacda-crl-rehearse-moving, and
+# (session 14) with --stage2-rehearsal 3 --rehearsal-scale 0.33 1 --rehearsal-uavs 4 12: cacda-crl-rehearse-sparse.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 TRIALS=${1:-20}
 shift || true
 RUNS=${*:-cacda-crl-scale cacda-crl-rehearse cacda-crl-scale-rotate cacda-crl-rehearse-rotate
-  cacda-crl-scale-shift cacda-crl-rehearse-shift cacda-crl-scale-randobst cacda-crl-rehearse-moving}
+  cacda-crl-scale-shift cacda-crl-rehearse-shift cacda-crl-scale-randobst cacda-crl-rehearse-moving
+  cacda-crl-rehearse-sparse}
 for run in $RUNS; do
   for s in scene1 scene2 scene3; do
     python -m cacda_bench.eval "$s" --trials "$TRIALS" --quiet --methods cacda-crl \
