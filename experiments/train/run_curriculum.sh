@@ -27,6 +27,9 @@
 # the 8 environments fly stage 1's crossing scaled by U(0.33, 1) with 4 to 12 of its UAVs (scene 1 is 6
 # UAVs on a 6 m circle; the 12-UAV crossing at that size is twice as crowded and no actor solves it):
 #   cacda-crl-rehearse-sparse
+# and its continuation (made here from cacda-crl-rehearse-sparse at 4.41 M samples) with 1 of the 8
+# environments rehearsing instead of 3, so that the obstacle field gets 7/8 of the samples again:
+#   cacda-crl-rehearse1-sparse
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -54,8 +57,13 @@ for r in $RUNS; do
       extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 3 --rehearsal-scale 0.33 1"
       extra="$extra --rehearsal-uavs 4 12"
       base=cacda-crl-scale-randobst ;;
+    cacda-crl-rehearse1-sparse)
+      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
+      extra="$extra --rehearsal-uavs 4 12"
+      base=cacda-crl-rehearse-sparse ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
-         "cacda-crl-scale-randobst, cacda-crl-rehearse-moving or cacda-crl-rehearse-sparse)" >&2
+         "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse or" \
+         "cacda-crl-rehearse1-sparse)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
