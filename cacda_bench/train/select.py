@@ -82,8 +82,7 @@ def _fly(model: ActorCritic, comm: bool, scene: str, sampled: int, max_steps: in
     `uavs`, ROTATED_EVALS mean-action episodes, each with its own subset of the UAVs."""
     kw: dict[str, Any] = dict(lidar=True, comm=comm, max_steps=max_steps, motion=motion,
                               visibility=visibility, scale=(scale, scale), layout=layout, uavs=uavs)
-    n = mean_action_envs(layout) if uavs is None else ROTATED_EVALS
-    det = evaluate_policy(model, scene, n_envs=n, deterministic=True, **kw)
+    det = evaluate_policy(model, scene, n_envs=mean_action_envs(layout, uavs), deterministic=True, **kw)
     smp = (evaluate_policy(model, scene, n_envs=sampled, deterministic=False, seed=1, **kw)
            if sampled else None)
     s = det["success_rate"] - det["collision_rate"]

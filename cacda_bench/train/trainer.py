@@ -59,11 +59,12 @@ SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
 ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a moved layout
 
 
-def mean_action_envs(layout: Layout) -> int:
-    """Mean-action episodes of a model-selection evaluation: one in a fixed layout; ROTATED_EVALS where
-    the layout is turned or shifted or the obstacle field redrawn or crossed by random movers (the same
-    draws, from the evaluation's fixed seed, every time)."""
-    return ROTATED_EVALS if layout.moved else 1
+def mean_action_envs(layout: Layout, uavs: tuple[int, int] | None = None) -> int:
+    """Mean-action episodes of a model-selection evaluation: one in a fixed layout with every UAV;
+    ROTATED_EVALS where the layout is turned or shifted or the obstacle field redrawn or crossed by
+    random movers, or where each episode flies its own subset of the UAVs (`uavs`; the same draws,
+    from the evaluation's fixed seed, every time)."""
+    return ROTATED_EVALS if layout.moved or uavs is not None else 1
 
 
 @dataclass(frozen=True)

@@ -52,21 +52,19 @@ def main() -> None:
     # Table 5's CRL gets its own row unless one of the runs here flew the same actor (its run and
     # selected iteration: session 12's selected.pt was its policy.pt; session 14's is not)
     t5_iter = (t5["scene1"]["policies"]["cacda-crl"].get("selected") or {}).get("iteration")
-
-    def same_actor(run: str) -> bool:
-        pol = json.loads((HERE / run / "scene1" / "results.json").read_text())["policies"]["cacda-crl"]
-        return f"/{run}/" in t5_path and (pol.get("selected") or {}).get("iteration") == t5_iter
-
-    t5_run = next((r for r in runs if same_actor(r)), None)
+    pols = {r: json.loads((HERE / r / "scene1" / "results.json").read_text())["policies"]["cacda-crl"]
+            for r in runs}
+    t5_run = next((r for r in runs if f"/{r}/" in t5_path
+                   and (pols[r].get("selected") or {}).get("iteration") == t5_iter), None)
     for run, what in runs.items():
-        pol = json.loads((HERE / run / "scene1" / "results.json").read_text())["policies"]["cacda-crl"]
+        pol = pols[run]
         sel = pol.get("selected") or {}
         lines.append(f"- `{run}` ({what}): `{pol['path']}`, selected iteration {sel.get('iteration')} "
                      f"({int(sel.get('samples') or 0):,} samples; run at {int(pol['samples']):,}, stage 2 "
                      f"{int(pol['stage_samples']):,} of {int(pol['stage_budget']):,})")
+    shown = Path(t5_path).relative_to(HERE.parents[1]) if Path(t5_path).is_absolute() else t5_path
     lines += ([f"- Table 5's CRL (`experiments/table5/`) is `{t5_run}`"] if t5_run else
-              [f"- shipped CRL (`experiments/table5/`, Table 5's run): "
-               f"`{Path(t5_path).relative_to(HERE.parents[1]) if Path(t5_path).is_absolute() else t5_path}`"])
+              [f"- shipped CRL (`experiments/table5/`, Table 5's run): `{shown}`"])
     lines += ["",
               "| scene | actor | trials | ANC (std) | UAV–UAV | UAV–obstacle | arrived | time (s) | jerk "
               "| paper CRL: ANC, time |", "|---|---|---|---|---|---|---|---|---|---|"]
