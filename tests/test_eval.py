@@ -269,8 +269,8 @@ def test_the_main_job_flies_every_shipped_policy(tmp_path: Path) -> None:
     res = json.loads((out / "results.json").read_text())
     assert set(res["methods"]) == set(ALL_METHODS)
     for m, info in res["policies"].items():
-        assert Path(info["path"]) == default_checkpoint(m) and info["samples"] > 0
-        assert len(res["methods"][m]["trials"]) == 1
-        # results.md names the file as the repository holds it, not this machine's absolute path
+        # results.json and .md name the file as the repository holds it, not this machine's absolute path
         shown = default_checkpoint(m).relative_to(POLICY_DIR.parents[1])  # experiments/train/RUN/FILE
+        assert info["path"] == str(shown) and info["samples"] > 0
+        assert len(res["methods"][m]["trials"]) == 1
         assert f"`{shown}`" in (out / "results.md").read_text()

@@ -76,10 +76,12 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
 
     torch.set_num_threads(1)
     args.policy_info = {}
+    args.policy_files = {}  # absolute, for the trial workers; the info records the file as shown
     for m in args.methods:
         if m != "nh-orca":  # a missing, untrained or mismatched policy fails here, before any trial
             f = args.policy_paths.get(m)
-            args.policy_info[m] = LearnedPolicy(m, Path(f) if f else None).info
+            pol = LearnedPolicy(m, Path(f) if f else None)
+            args.policy_info[m], args.policy_files[m] = pol.info, str(pol.path.resolve())
     bands = load_check(args.check) if args.check else None
     kinds = tuple(k for k in args.log.split(",") if k)
     for k in kinds:
@@ -117,7 +119,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = BenchConfig()
     log_dir = str(out / "logs") if args.log_kinds else None
     specs = [TrialSpec(scene.id, m, args.seed + i, i, log_dir, args.log_kinds, args.rerun,
-                       args.log_full_scans, args.policy_info.get(m, {}).get("path"))
+                       args.log_full_scans, args.policy_files.get(m))
              for m in args.methods for i in range(args.trials)]
     write_json(out / "config.json", {"scene": scene.id, "trials": args.trials, "seed": args.seed,
                                      "methods": args.methods, "policies": args.policy_info,

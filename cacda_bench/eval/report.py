@@ -73,20 +73,9 @@ def table_md(res: dict[str, Any]) -> str:
         how = (f" (by train.select on {'+'.join(sel.get('scenes', []))})"
                if sel.get("by") == "train.select" else "")
         it = sel.get("iteration", info.get("iteration"))
-        lines.append(f"- {m}: `{_shown(info['path'])}` (sha256 {info['sha256'][:12]}), {info['samples']:,} "
+        lines.append(f"- {m}: `{info['path']}` (sha256 {info['sha256'][:12]}), {info['samples']:,} "
                      f"samples, selected iteration {it}{how}; {state}")
     return "\n".join(lines) + "\n"
-
-
-def _shown(path: str) -> str:
-    """A policy file as the reader of results.md can find it: relative to the repository."""
-    from cacda_bench.policies.learned import POLICY_DIR
-
-    p = Path(path)
-    for root in (POLICY_DIR.parents[1], Path.cwd()):
-        if p.is_relative_to(root.resolve()):
-            return str(p.relative_to(root.resolve()))
-    return path
 
 
 def load_check(path: Path) -> dict[str, dict[str, dict[str, float]]]:

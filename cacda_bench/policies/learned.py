@@ -115,6 +115,16 @@ def load_policy(path: Path, method: str | None = None) -> tuple[dict[str, Any], 
     return ck, model
 
 
+def shown_path(path: Path) -> str:
+    """A policy file as a reader of the results can find it: relative to the repository (or else to
+    the working folder) where it lies inside one, absolute otherwise."""
+    p = path.resolve()
+    for root in (POLICY_DIR.parents[1], Path.cwd().resolve()):
+        if p.is_relative_to(root):
+            return str(p.relative_to(root))
+    return str(p)
+
+
 class LearnedPolicy:
     def __init__(self, method: str, path: Path | None = None):
         if method not in METHODS:
@@ -126,7 +136,7 @@ class LearnedPolicy:
         self.path = path
         self.samples = int(ck.get("samples", 0))
         self.info: dict[str, Any] = {
-            "path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+            "path": shown_path(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
             "samples": self.samples, "iteration": ck.get("iteration"), "selected": ck.get("selected"),
             "finished": ck.get("finished"), "stage_budget": ck.get("stage_budget"),
             "stage_samples": ck.get("stage_samples"), "comm": self.comm,
