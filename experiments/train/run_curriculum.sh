@@ -70,6 +70,8 @@ for r in $RUNS; do
   if [ -n "$base" ] && [ ! -d "$out" ]; then  # a continuation of $base in its own folder
     mkdir -p "$out"
     cp experiments/train/"$base"/{checkpoint.pt,config.json,metrics.jsonl} experiments/train/"$base"/policy*.pt "$out"/
+    # the base's snapshots too, so that train.select sees every candidate of the run's lineage
+    if [ -d experiments/train/"$base"/snapshots ]; then cp -r experiments/train/"$base"/snapshots "$out"/; fi
   fi
   mkdir -p "$out"
   resume=""
