@@ -31,8 +31,9 @@ RUNS = {"cacda-crl-scale": "stage 1 scaled, stage 2 as the paper",
                                      "(session 13)",
         "cacda-crl-rehearse-sparse": "`cacda-crl-scale-randobst` at 3.51 M samples, then 3 of 8 envs "
                                      "rehearsing the crossing at U(0.33, 1) with 4-12 of its UAVs "
-                                     "(session 14; Table 5's CRL is its train.select choice, this its "
-                                     "in-loop one)"}
+                                     "(session 14; session 14's Table 5 flew its train.select choice, "
+                                     "iteration 525, this is its in-loop one; session 15's Table 5 flies "
+                                     "its continuation `cacda-crl-rehearse1-sparse`)"}
 SCENES = ("scene1", "scene2", "scene3")
 
 
