@@ -63,9 +63,8 @@ def main() -> None:
         lines.append(f"- `{run}` ({what}): `{pol['path']}`, selected iteration {sel.get('iteration')} "
                      f"({int(sel.get('samples') or 0):,} samples; run at {int(pol['samples']):,}, stage 2 "
                      f"{int(pol['stage_samples']):,} of {int(pol['stage_budget']):,})")
-    shown = Path(t5_path).relative_to(HERE.parents[1]) if Path(t5_path).is_absolute() else t5_path
     lines += ([f"- Table 5's CRL (`experiments/table5/`) is `{t5_run}`"] if t5_run else
-              [f"- shipped CRL (`experiments/table5/`, Table 5's run): `{shown}`"])
+              [f"- shipped CRL (`experiments/table5/`, Table 5's run): `{t5_path}`"])
     lines += ["",
               "| scene | actor | trials | ANC (std) | UAV–UAV | UAV–obstacle | arrived | time (s) | jerk "
               "| paper CRL: ANC, time |", "|---|---|---|---|---|---|---|---|---|---|"]

@@ -29,7 +29,7 @@ import numpy as np
 
 from cacda_bench.eval.runner import TrialSpec, make_policy, run_trial
 from cacda_bench.model.scene import load_scene
-from cacda_bench.policies.learned import LearnedPolicy, shown_path
+from cacda_bench.policies.learned import LearnedPolicy
 from cacda_bench.sim.bench import Bench
 from cacda_bench.train.sim2d import ARRIVED, Sim2D, Sim2DConfig
 from cacda_bench.train.trainer import mean_actions
@@ -53,19 +53,23 @@ def _per_uav(track: np.ndarray, cmd: np.ndarray, start: np.ndarray, goal: np.nda
             "v_cmd": float(np.mean(cmd[:k, 0])), "v_flown": path / t_arr}
 
 
-def bench_case(method: str, scene: str, seed: int) -> list[dict]:
-    bench = Bench(scene)
-    policy = make_policy(method, bench)
+def bench_case(method: str, scene: str, seed: int, policy: LearnedPolicy | None = None) -> list[dict]:
+    """One eval trial with every policy command recorded; `policy`: a learned method's loaded actor
+    (else a fresh NH-ORCA)."""
+    pol = policy or make_policy(method, Bench(scene))
     cmds: list[np.ndarray] = []
-    act = policy.act
+    act = pol.act
 
     def recording(*args: object, **kwargs: object) -> np.ndarray:
         a = np.asarray(act(*args, **kwargs))  # type: ignore[arg-type]
         cmds.append(a.copy())
         return a
 
-    policy.act = recording  # type: ignore[method-assign]
-    o = run_trial(TrialSpec(scene, method, seed, seed), policy=policy)
+    pol.act = recording  # type: ignore[method-assign]
+    try:
+        o = run_trial(TrialSpec(scene, method, seed, seed), policy=pol)
+    finally:
+        del pol.act  # the instance's own method again
     sc = load_scene(scene)
     t_arr = np.array(o.metrics["arrival_times"], dtype=float)
     cmd = np.array(cmds)
@@ -92,7 +96,7 @@ def trainer_case(policy: LearnedPolicy, scene: str) -> list[dict]:
 
 
 def _summary(rows: list[dict], uavs: int) -> dict:
-    s = {"arrived": len(rows), "uavs": uavs}
+    s: dict[str, float] = {"arrived": len(rows), "uavs": uavs}
     for k in ("time", "ideal", "detour", "v_cmd", "v_flown"):
         s[k] = float(np.mean([r[k] for r in rows])) if rows else float("nan")
     return s
@@ -106,16 +110,15 @@ def main() -> None:
     args = ap.parse_args()
     res: dict = {"trials": args.trials, "policies": {}, "cases": []}
     for m in args.methods:
-        learned = m != "nh-orca"
-        if learned:
-            pol = LearnedPolicy(m)
-            res["policies"][m] = {"path": shown_path(pol.path), "sha256": pol.info["sha256"]}
+        pol = LearnedPolicy(m) if m != "nh-orca" else None
+        if pol is not None:
+            res["policies"][m] = {"path": pol.info["path"], "sha256": pol.info["sha256"]}
         for scene in args.scenes:
             n = load_scene(scene).n_uavs
-            rows = [r for s in range(args.trials) for r in bench_case(m, scene, s)]
+            rows = [r for s in range(args.trials) for r in bench_case(m, scene, s, pol)]
             res["cases"].append({"method": m, "scene": scene, "where": f"bench ({args.trials} trials)",
                                  **_summary(rows, n * args.trials)})
-            if learned:
+            if pol is not None:
                 res["cases"].append({"method": m, "scene": scene, "where": "trainer (1 episode)",
                                      **_summary(trainer_case(pol, scene), n)})
             print(res["cases"][-1], flush=True)
