@@ -123,16 +123,18 @@ def _cfg(**kw: object) -> TrainConfig:
     return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
 
 
-@pytest.mark.parametrize("field, value, part, flag, default", [
-    ("random_obstacles", True, "randobst", "--random-obstacles", False),
-    ("moving_obstacles", 2, "moving2", "--moving-obstacles", 0)])
+@pytest.mark.parametrize("field, value, part, flag, default, base", [
+    ("random_obstacles", True, "randobst", "--random-obstacles", False, {}),
+    ("moving_obstacles", 2, "moving2", "--moving-obstacles", 0, {}),
+    ("goal_obstacles", 2, "goal2", "--goal-obstacles", 0, {"random_obstacles": True})])
 def test_resume_with_a_changed_field_trains_the_rest_as_a_new_stage(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], field: str, value: object, part: str, flag: str,
-        default: object) -> None:
-    """Random fields here, and random movers (test_moving_obstacles.py): a new stage named by the change."""
+        default: object, base: dict) -> None:
+    """Random fields here, random movers (test_moving_obstacles.py) and goal obstacles
+    (test_goal_obstacles.py, on random fields from the start): a new stage named by the change."""
     out = tmp_path / "run"
-    Trainer(_cfg(), out).run()
-    t = Trainer(_cfg(budget=1600, **{field: value}), out)
+    Trainer(_cfg(**base), out).run()
+    t = Trainer(_cfg(budget=1600, **base, **{field: value}), out)
     t.load(out / CHECKPOINT)
     assert [(s.name, getattr(s, field)) for s in t.stages] == [("stage2", default), (f"stage2_{part}", value)]
     t.run()
@@ -142,5 +144,5 @@ def test_resume_with_a_changed_field_trains_the_rest_as_a_new_stage(
     # the CLI names the flag when the checkpoint's run cannot change it any more
     done = int(read_checkpoint(out / CHECKPOINT)["samples"])
     assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
-                       "--quiet"]) == 2
+                       "--quiet", *(["--random-obstacles"] if base else [])]) == 2
     assert f"{flag} {default} differs from the run's {value}" in capsys.readouterr().err

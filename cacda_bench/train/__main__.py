@@ -81,6 +81,11 @@ def main(argv: list[str] | None = None) -> int:
                          "field on straight lines, as scenes 2-3's cylinders do (ours; default 0: Table 3's "
                          "static field, as the paper). Resuming a run with a change of it trains the rest "
                          "of the budget as a new stage")
+    ap.add_argument("--goal-obstacles", type=int, default=0, metavar="K",
+                    help="stage 2 with --random-obstacles: at every reset also put K random obstacles 2-6 m "
+                         "before random UAVs' goals, as scenes 2-3 have obstacles 1.7-5 m from goals where "
+                         "the random fields have almost none (ours; default 0). Resuming a run with a change "
+                         "of it trains the rest of the budget as a new stage")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -119,7 +124,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       rehearsal_uavs=None if args.rehearsal_uavs is None else tuple(args.rehearsal_uavs),
                       rotate_layout=args.rotate_layout,
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
-                      moving_obstacles=args.moving_obstacles,
+                      moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
                       eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (

@@ -10,9 +10,10 @@ of the scene's obstacles is left out (DROP_SHARE of them) or keeps its place up 
 a new shape, a disc (DISC_SHARE of the rest) or a convex polygon of 3 to MAX_VERTS vertices: points
 on a circle at random angles (in convex position, no two closer than MIN_GAP rad), stretched along
 one axis and turned at random, so that triangles, walls, diamonds and pentagons of many sizes all
-occur. Leaving obstacles out varies the field's density and, when the centre's disc is out, makes the
-UAVs cross in the open, as in scene 1 (a stage-2 actor that met the centre's disc in every episode
-circles the centre of an open crossing in a ring too tight for six UAVs:
+occur (Sim2DConfig.goal_obstacles draws more such shapes, none left out, before the goals, in the
+slots after the field's). Leaving obstacles out varies the field's density and, when the centre's
+disc is out, makes the UAVs cross in the open, as in scene 1 (a stage-2 actor that met the centre's
+disc in every episode circles the centre of an open crossing in a ring too tight for six UAVs:
 experiments/curriculum/README.md, session 12). No obstacle of an evaluation scene is copied.
 
 Moving obstacles (`Movers`): discs in the last slots of every environment's footprints that move
@@ -104,15 +105,18 @@ class EnvObstacles:
                             copies(np.append(fs.start, np.full(movers, fs.start[-1]))),
                             copies(np.vstack([bounds(fs), absent])))
 
-    def draw(self, e: int, at: np.ndarray, rng: np.random.Generator) -> None:
-        """Environment e's field redrawn: a random shape about each of the centres `at` (F, 2) m
-        (module docstring); needs MAX_VERTS vertex slots per obstacle."""
-        n = 0
-        for k in range(at.shape[0]):
+    def draw(self, e: int, at: np.ndarray, rng: np.random.Generator, first: int = 0,
+             drop: bool = True) -> None:
+        """Environment e's obstacles `first`.. redrawn: a random shape about each of the centres `at`
+        (F, 2) m (module docstring), each left out by DROP_SHARE where `drop`; needs MAX_VERTS vertex
+        slots per obstacle. The slots before `first` keep theirs (the field's, under the goal obstacles)."""
+        n = int(self.start[e, first]) if first else 0
+        for j in range(at.shape[0]):
+            k = first + j
             r, phi = JITTER * math.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * math.pi)
-            c = at[k] + r * np.array([math.cos(phi), math.sin(phi)])
+            c = at[j] + r * np.array([math.cos(phi), math.sin(phi)])
             self.start[e, k] = n
-            u = rng.uniform()
+            u = rng.uniform() if drop else DROP_SHARE + (1.0 - DROP_SHARE) * rng.uniform()
             if u < DROP_SHARE:
                 self.kind[e, k] = 0
                 self.circ[e, k] = self.bound[e, k] = ABSENT
@@ -128,7 +132,7 @@ class EnvObstacles:
             self.verts[e, n:n + len(pts)] = pts
             n += len(pts)
             self.bound[e, k] = _bound(1, self.circ[e, k], pts)
-        self.start[e, at.shape[0]:] = n  # and the movers' slots after them: discs, no vertices
+        self.start[e, first + at.shape[0]:] = n  # and the movers' slots after them: discs, no vertices
 
     def distances(self, e: int, xy: np.ndarray, slots: int | None = None) -> np.ndarray:
         """(n,) m: the distance from each point of xy (n, 2) to environment e's nearest footprint among

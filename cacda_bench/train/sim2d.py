@@ -54,12 +54,17 @@ met), and `random_obstacles` (ours): every reset also leaves each obstacle out o
 shape about its jittered place (train/obstacles.py), so that neither the field nor its two shapes
 (discs and squares) can be learned by heart, and some crossings happen in the open, and
 `moving_obstacles` = K (ours): every reset also draws K discs that cross the UAVs' field on straight
-lines at up to 1 m/s (train/obstacles.py's Movers), as scenes 2-3's cylinders do. A draw (turn,
+lines at up to 1 m/s (train/obstacles.py's Movers), as scenes 2-3's cylinders do, and
+`goal_obstacles` = K (ours, with random fields): every reset also puts K more random shapes 2-6 m
+before random UAVs' goals (GOAL_OBSTACLE_DIST, within GOAL_OBSTACLE_SPREAD of the way back to the
+start), as scenes 2-3 have obstacles 1.7-5 m from their goals where the random fields, drawn about
+stage 2's places, have almost none (experiments/transfer_gap/README.md, session 16). A draw (turn,
 shift and field together) that puts a start or goal within LAYOUT_CLEARANCE of an obstacle is drawn
-again. `uavs` = (lo, hi) (ours): every reset keeps a uniformly drawn subset of lo..hi of the scene's
-UAVs and parks the others (ABSENT) out of everyone's sight for the episode, so a crossing is also
-flown sparse: stage 1's 12-UAV crossing scaled to scene 1's 6 m is ~2x as crowded as scene 1's six
-UAVs, and every actor loses it (experiments/curriculum/crossing_scales.md).
+again (the goal obstacles up to GOAL_OBSTACLE_DRAWS times first). `uavs` = (lo, hi) (ours): every
+reset keeps a uniformly drawn subset of lo..hi of the scene's UAVs and parks the others (ABSENT) out
+of everyone's sight for the episode, so a crossing is also flown sparse: stage 1's 12-UAV crossing
+scaled to scene 1's 6 m is ~2x as crowded as scene 1's six UAVs, and every actor loses it
+(experiments/curriculum/crossing_scales.md).
 """
 
 from __future__ import annotations
@@ -92,6 +97,10 @@ G = 9.80665
 LAYOUT_CLEARANCE = 1.0  # m: a turned or shifted start or goal keeps this far from every obstacle
 LAYOUT_DRAWS = 1000  # draws before a layout is declared impossible
 MAX_MOVERS = 8  # random moving obstacles per environment
+MAX_GOAL_OBSTACLES = 6  # random obstacles near the goals per environment
+GOAL_OBSTACLE_DIST = (2.0, 6.0)  # m, a goal obstacle's centre from the goal it stands before
+GOAL_OBSTACLE_SPREAD = math.radians(45.0)  # about the way from that goal back to its start
+GOAL_OBSTACLE_DRAWS = 20  # per layout, before the layout itself is drawn again
 PARK = 1.0e4  # m: where a collided UAV waits, out of everyone's sight, until its environment resets
 _LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
 _RING_FILE = _LAG_FILE.with_name("visibility.json")
@@ -176,6 +185,10 @@ class Sim2DConfig:
     # ours: each environment reset draws this many moving discs that cross the UAVs' field (besides the
     # scene's own dynamic obstacles, which every environment flies)
     moving_obstacles: int = 0
+    # ours: each environment reset also puts this many random obstacles (random_obstacles' shapes) near
+    # the goals: each 2-6 m from a random UAV's goal, within 45 deg of the way back to its start, as
+    # scenes 2-3 have obstacles 1.7-5 m from goals where the random fields have almost none
+    goal_obstacles: int = 0
     # ours: each environment reset keeps LO..HI of the scene's UAVs (the count uniform, then a uniformly
     # drawn subset); the others are ABSENT for the episode. None: every UAV flies, as the paper
     uavs: tuple[int, int] | None = None
@@ -183,7 +196,8 @@ class Sim2DConfig:
 
     @property
     def layout(self) -> Layout:
-        return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles)
+        return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles,
+                      self.goal_obstacles)
 
 
 @dataclass(frozen=True)
@@ -195,12 +209,14 @@ class Layout:
     shift: float = 0.0
     random_obstacles: bool = False
     moving_obstacles: int = 0
+    goal_obstacles: int = 0
 
     @staticmethod
     def of(d: Mapping[str, Any]) -> Layout:
         """From a recorded dict; a file older than a field holds that field's default (the fixed layout)."""
         return Layout(bool(d.get("rotate", False)), float(d.get("shift", 0.0)),
-                      bool(d.get("random_obstacles", False)), int(d.get("moving_obstacles", 0)))
+                      bool(d.get("random_obstacles", False)), int(d.get("moving_obstacles", 0)),
+                      int(d.get("goal_obstacles", 0)))
 
     @property
     def moved(self) -> bool:
@@ -211,7 +227,7 @@ class Layout:
     def redrawn(self) -> bool:
         """True where every reset draws the starts, goals and static obstacles anew (the moving
         obstacles are drawn apart, and never move a start)."""
-        return self.rotate or self.shift > 0.0 or self.random_obstacles
+        return self.rotate or self.shift > 0.0 or self.random_obstacles or self.goal_obstacles > 0
 
     def fields(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -224,6 +240,16 @@ def check_moving(n: int, name: str) -> None:
     """Sim2DConfig.moving_obstacles' domain; `name` as the caller's user wrote it."""
     if not (isinstance(n, int) and 0 <= n <= MAX_MOVERS):
         raise UserInputError(f"{name} {n}: expected a whole number of moving obstacles, 0 to {MAX_MOVERS}")
+
+
+def check_goal_obstacles(n: int, random_obstacles: bool, name: str) -> None:
+    """Sim2DConfig.goal_obstacles' domain; `name` as the caller's user wrote it."""
+    if not (isinstance(n, int) and 0 <= n <= MAX_GOAL_OBSTACLES):
+        raise UserInputError(f"{name} {n}: expected a whole number of goal obstacles, "
+                             f"0 to {MAX_GOAL_OBSTACLES}")
+    if n and not random_obstacles:
+        raise UserInputError(f"{name} {n}: only with random obstacle fields (--random-obstacles), whose "
+                             "shapes the goal obstacles take")
 
 
 def check_uavs(uavs: tuple[int, int] | None, n: int, name: str) -> None:
@@ -445,6 +471,7 @@ class Sim2D:
                                  f"{', '.join(VISIBILITIES)}")
         self.scene = scene or load_scene(cfg.scene)
         check_moving(cfg.moving_obstacles, "moving obstacles")
+        check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "goal obstacles")
         lo, hi = cfg.scale
         if not 0.0 < lo <= hi:
             raise UserInputError(f"scale {lo} {hi}: expected 0 < LO <= HI")
@@ -463,13 +490,14 @@ class Sim2D:
         self.kind, self.circ, self.verts, self.start = fs.kind, fs.circ, fs.verts, fs.start
         # what the kernels fly: each environment's own footprints (a copy of the scene's when fixed);
         # the scene's own stay in kind/circ/verts/start/bound
-        slots = MAX_VERTS * fs.size if cfg.random_obstacles else 0
+        K = cfg.goal_obstacles  # slots fs.size.. (absent discs until drawn), between the field and movers
+        slots = MAX_VERTS * (fs.size + K) if cfg.random_obstacles else 0
         try:
             self.movers = Movers.of_scene(self.scene.dynamic_obstacles, cfg.moving_obstacles, cfg.n_envs,
-                                          first=fs.size)
+                                          first=fs.size + K)
         except ValueError as exc:
             raise UserInputError(f"{self.scene.id}: {exc}") from None
-        self.obstacles = EnvObstacles.fixed(fs, cfg.n_envs, slots, movers=self.movers.size)
+        self.obstacles = EnvObstacles.fixed(fs, cfg.n_envs, slots, movers=K + self.movers.size)
         self.obstacle_centres = centres(fs)
         self.bound = bounds(fs)
         if self.verts.shape[0] == 0:
@@ -493,6 +521,7 @@ class Sim2D:
         self.obstacle_rng = np.random.default_rng([cfg.seed, 4])  # likewise: a fixed field draws none
         self.mover_rng = np.random.default_rng([cfg.seed, 5])  # likewise: no random movers, no draws
         self.uav_rng = np.random.default_rng([cfg.seed, 6])  # likewise: every UAV flying draws none
+        self.goal_obstacle_rng = np.random.default_rng([cfg.seed, 7])  # likewise: none asked, none drawn
         E, N = self.E, self.N
         self.env_goals = np.broadcast_to(self.goals, (E, N, 2)).copy()  # this episode's goals per env
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
@@ -577,11 +606,31 @@ class Sim2D:
                 d = r * np.array([math.cos(phi), math.sin(phi)])
             rot = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
             s, g = starts @ rot.T + d, goals @ rot.T + d
-            if self.obstacles.distances(e, np.vstack([s, g]), self.movers.first).min() >= LAYOUT_CLEARANCE:
+            ends = np.vstack([s, g])
+            n_field = self.footprints.size
+            if self.obstacles.distances(e, ends, n_field).min() < LAYOUT_CLEARANCE:
+                continue
+            if not cfg.goal_obstacles:
                 return s, g, th
+            for _ in range(GOAL_OBSTACLE_DRAWS):
+                self.obstacles.draw(e, self._goal_obstacle_centres(s, g), self.goal_obstacle_rng,
+                                    first=n_field, drop=False)
+                if self.obstacles.distances(e, ends, self.movers.first).min() >= LAYOUT_CLEARANCE:
+                    return s, g, th
         raise UserInputError(f"{self.scene.id}: no turn/shift (shift {cfg.shift} m) or obstacle field in "
                              f"{LAYOUT_DRAWS} draws keeps every start and goal {LAYOUT_CLEARANCE} m from "
                              "the obstacles")
+
+    def _goal_obstacle_centres(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """(goal_obstacles, 2) m: each 2-6 m from a random UAV's goal, within 45 deg of the way back."""
+        rng = self.goal_obstacle_rng
+        out = np.empty((self.config.goal_obstacles, 2))
+        for k in range(out.shape[0]):
+            i = int(rng.integers(self.N))
+            back = starts[i] - goals[i]
+            a = math.atan2(back[1], back[0]) + rng.uniform(-GOAL_OBSTACLE_SPREAD, GOAL_OBSTACLE_SPREAD)
+            out[k] = goals[i] + rng.uniform(*GOAL_OBSTACLE_DIST) * np.array([math.cos(a), math.sin(a)])
+        return out
 
     def step(self, actions: np.ndarray) -> np.ndarray:
         """Advance every environment by one policy step with actions (E, N, 2) (clipped to
@@ -651,6 +700,8 @@ class Sim2D:
                                                        "obstacle_rng": self.obstacle_rng.bit_generator.state,
                                                        "mover_rng": self.mover_rng.bit_generator.state,
                                                        "uav_rng": self.uav_rng.bit_generator.state,
+                                                       "goal_obstacle_rng":
+                                                           self.goal_obstacle_rng.bit_generator.state,
                                                        **self.obstacles.state_dict(),
                                                        **self.movers.state_dict()}
 
@@ -682,3 +733,5 @@ class Sim2D:
             self.movers.load_state_dict(d)
         if "uav_rng" in d:  # checkpoints before session 14 flew every UAV
             self.uav_rng.bit_generator.state = d["uav_rng"]
+        if "goal_obstacle_rng" in d:  # checkpoints before session 16 had no goal obstacles
+            self.goal_obstacle_rng.bit_generator.state = d["goal_obstacle_rng"]

@@ -46,6 +46,7 @@ from cacda_bench.train.sim2d import (
     Layout,
     Sim2D,
     Sim2DConfig,
+    check_goal_obstacles,
     check_moving,
     check_shift,
     check_uavs,
@@ -89,10 +90,13 @@ class StagePlan:
     random_obstacles: bool = False
     # Sim2DConfig.moving_obstacles of `scene` (ours; stages recorded before session 13: none)
     moving_obstacles: int = 0
+    # Sim2DConfig.goal_obstacles of `scene` (ours; stages recorded before session 16: none)
+    goal_obstacles: int = 0
 
     @property
     def layout(self) -> Layout:
-        return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles)
+        return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles,
+                      self.goal_obstacles)
 
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
@@ -190,6 +194,9 @@ class TrainConfig:
     # stage 2's field crossed by this many random moving discs, drawn at every reset (Sim2DConfig.
     # moving_obstacles; ours); a resume with another value starts a new stage "<stage>_movingK"
     moving_obstacles: int = 0
+    # stage 2's random fields given this many more random obstacles near the goals at every reset
+    # (Sim2DConfig.goal_obstacles; ours); a resume with another value starts a new stage "<stage>_goalK"
+    goal_obstacles: int = 0
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -200,7 +207,8 @@ class TrainConfig:
     @property
     def layout(self) -> Layout:
         """Stage 2's layout options as one value (the fields above, named as their flags)."""
-        return Layout(self.rotate_layout, self.layout_shift, self.random_obstacles, self.moving_obstacles)
+        return Layout(self.rotate_layout, self.layout_shift, self.random_obstacles, self.moving_obstacles,
+                      self.goal_obstacles)
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -260,6 +268,7 @@ class Trainer:
             check_uavs(cfg.rehearsal_uavs, load_scene("stage1").n_uavs, "--rehearsal-uavs")
         check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
         check_moving(cfg.moving_obstacles, "--moving-obstacles")
+        check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "--goal-obstacles")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
                            cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs)
         torch.set_num_threads(cfg.threads)
@@ -571,6 +580,7 @@ class Trainer:
                    lambda v: "randobst" if v else "fixedobst"),
                   ("moving-obstacles", self.cfg.moving_obstacles, last.moving_obstacles,
                    lambda v: f"moving{v}"),
+                  ("goal-obstacles", self.cfg.goal_obstacles, last.goal_obstacles, lambda v: f"goal{v}"),
                   ("stage2-rehearsal", rehearsal,
                    Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]

@@ -16,6 +16,8 @@
 #   FROM=-randobst LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles" SUFFIX=-long ...
 #     (session 14: the same stage, more samples; the copy takes the stage's snapshots too, so that
 #     train.select sees all of its candidates)
+#   FROM=-long LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --goal-obstacles 3" SUFFIX=-goal ...
+#     (session 16: three random obstacles also stand 2-6 m before random UAVs' goals at every reset)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."

@@ -30,6 +30,11 @@
 # and its continuation (made here from cacda-crl-rehearse-sparse at 4.41 M samples) with 1 of the 8
 # environments rehearsing instead of 3, so that the obstacle field gets 7/8 of the samples again:
 #   cacda-crl-rehearse1-sparse
+# and the one of session 16, a copy of that one at 5.07 M samples resumed with --goal-obstacles 3 as well,
+# whose rest is a new stage "..._goal3" where every reset also puts three random obstacles 2-6 m before
+# random UAVs' goals (scenes 2-3's obstacles stand 1.7-5 m from goals, where the random fields have
+# almost none, and most of the trainer's own scene 2-3 obstacle hits are 2.6-5 m from the goal):
+#   cacda-crl-goal
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -61,9 +66,13 @@ for r in $RUNS; do
       extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
       extra="$extra --rehearsal-uavs 4 12"
       base=cacda-crl-rehearse-sparse ;;
+    cacda-crl-goal)
+      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
+      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3"
+      base=cacda-crl-rehearse1-sparse ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
-         "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse or" \
-         "cacda-crl-rehearse1-sparse)" >&2
+         "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
+         "cacda-crl-rehearse1-sparse or cacda-crl-goal)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
