@@ -81,7 +81,9 @@ def bench_case(policy: LearnedPolicy, scene: SceneSpec, seed: int) -> dict:
     return _summary(o.events, obstacle_labels(scene), arrived, scene.n_uavs)
 
 
-def trainer_case(policy: LearnedPolicy, scene: SceneSpec, seed: int) -> dict:
+def trainer_run(policy: LearnedPolicy, scene: SceneSpec, seed: int) -> tuple[list[dict], int]:
+    """Case 3: the trainer's episode of `scene` (ring noise seed `seed`): its eq. 9 events, each with
+    the UAV's distance to its own goal then ("goal_distance", m), and the UAVs arrived."""
     steps = round(scene.time_limit / DT)
     sim = Sim2D(Sim2DConfig(n_envs=1, lidar=True, comm=policy.comm, motion="world_lag", visibility="ring",
                             max_steps=steps, collision_terminal=False, seed=seed), scene=scene)
@@ -91,12 +93,24 @@ def trainer_case(policy: LearnedPolicy, scene: SceneSpec, seed: int) -> dict:
     def movers() -> np.ndarray:  # where the trainer has the scene's dynamic obstacles now
         return sim.movers.positions(sim.t * DT)[0, :sim.movers.fixed]
 
-    mon.update(0.0, sim.pos[0], movers(), no_contact, no_contact)
+    events: list[dict] = []
+
+    def update() -> None:
+        mon.update(float(sim.t[0]) * DT, sim.pos[0], movers(), no_contact, no_contact)
+        for e in mon.events[len(events):]:
+            gd = float(np.hypot(*(sim.pos[0, e.uav] - sim.env_goals[0, e.uav])))
+            events.append(dataclasses.asdict(e) | {"goal_distance": gd})
+
+    update()
     while not sim.finished().all():
         sim.step(mean_actions(policy.model, sim))
-        mon.update(float(sim.t[0]) * DT, sim.pos[0], movers(), no_contact, no_contact)
-    events = [dataclasses.asdict(e) for e in mon.events]
-    return _summary(events, obstacle_labels(scene), int(np.sum(sim.status[0] == ARRIVED)), scene.n_uavs)
+        update()
+    return events, int(np.sum(sim.status[0] == ARRIVED))
+
+
+def trainer_case(policy: LearnedPolicy, scene: SceneSpec, seed: int) -> dict:
+    events, arrived = trainer_run(policy, scene, seed)
+    return _summary(events, obstacle_labels(scene), arrived, scene.n_uavs)
 
 
 def turned(scene: SceneSpec, deg: float) -> SceneSpec:
