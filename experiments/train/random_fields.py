@@ -1,6 +1,8 @@
 """Four draws of stage 2's random obstacle field (`--random-obstacles`, with the session-11 turn and
 5 m shift, and the session-13 `--moving-obstacles 2`: each mover drawn at its start, with its path over
-the first 40 s), as the trainer's first four environments start them, beside Table 3's fixed field.
+the first 40 s), as the trainer's first four environments start them, beside Table 3's fixed field;
+below, four draws of session 16's layout (the same field with `--goal-obstacles 3`: three more random
+shapes 2-6 m before random UAVs' goals, in orange; no movers).
 
     python experiments/train/random_fields.py     (-> experiments/train/random_fields.png, a few s)
 """
@@ -22,12 +24,12 @@ from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
 OUT = Path(__file__).with_name("random_fields.png")
 
 
-def _draw(ax: Axes, shapes: list[Footprint], starts, goals, title: str) -> None:
+def _draw(ax: Axes, shapes: list[Footprint], starts, goals, title: str, color: str = "0.15") -> None:
     for sh in shapes:
         if isinstance(sh, Circle):
-            ax.add_patch(plt.Circle(sh.center, sh.radius, color="0.15"))
+            ax.add_patch(plt.Circle(sh.center, sh.radius, color=color))
         else:
-            ax.add_patch(plt.Polygon(sh.vertices, color="0.15"))
+            ax.add_patch(plt.Polygon(sh.vertices, color=color))
     ax.plot(*starts.T, "o", color="tab:green", ms=4, label="start")
     ax.plot(*goals.T, "x", color="tab:red", ms=5, label="goal")
     ax.set_title(title, fontsize=9)
@@ -42,7 +44,8 @@ def main() -> None:
     sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True,
                             moving_obstacles=2))
     path = np.stack([sim.movers.positions(np.full(4, t)) for t in np.linspace(0.0, 40.0, 81)])  # (T, E, D, 2)
-    fig, axs = plt.subplots(1, 5, figsize=(17, 3.8))
+    fig, grid = plt.subplots(2, 5, figsize=(17, 7.6))
+    axs = grid[0]
     _draw(axs[0], [o.shape for o in fixed.scene.obstacles], fixed.pos[0], fixed.env_goals[0],
           "stage 2 as Table 3 (our reconstruction)")
     for e in range(4):
@@ -57,6 +60,17 @@ def main() -> None:
                             label="moving obstacle, 0-40 s" if j == 0 else None)
     axs[1].legend(fontsize=7, loc="lower left")
     axs[0].legend(fontsize=7, loc="lower left")
+    goal = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True,
+                             goal_obstacles=3))
+    n_field = goal.footprints.size
+    grid[1, 0].axis("off")
+    for e in range(4):
+        n = int(goal.obstacles.present(e)[:n_field].sum())
+        shapes = goal.obstacles.footprints(e)
+        _draw(grid[1, e + 1], shapes[:n], goal.pos[e], goal.env_goals[e],
+              f"with --goal-obstacles 3, environment {e}")
+        _draw(grid[1, e + 1], shapes[n:], goal.pos[e], goal.env_goals[e],
+              f"with --goal-obstacles 3, environment {e}", color="tab:orange")
     fig.tight_layout()
     fig.savefig(OUT, dpi=90)
     print(f"wrote {OUT}")
