@@ -2,8 +2,10 @@
 session-11 continuations in turned and shifted layouts, and the session-12 continuations (CRL, DRL and
 PPO-NC) with random obstacle fields, and the session-13 continuations of those (CRL also rehearsing
 the crossing) with two random moving obstacles, and the session-14 ones (CRL rehearsing sparse
-crossings, DRL and PPO-NC going on in the session-12 stage), from their metrics: every model-selection
-evaluation of each run's own (last) stage (the -long runs' stage began in their -randobst runs).
+crossings, DRL and PPO-NC going on in the session-12 stage), the session-15 CRL (1 of 8 rehearsing)
+and the session-16 -goal runs (all three with 3 random obstacles before the goals, `--goal-obstacles
+3`), from their metrics: every model-selection evaluation of each run's own (last) stage (the -long
+runs' stage began in their -randobst runs).
 
     python experiments/curriculum/training.py   -> experiments/curriculum/training.md
 
@@ -15,7 +17,8 @@ with its own random 4 to 12 of the UAVs, the same draws every time) and its sele
 mean of the two. In a turned-layout stage (`stage2_rotate`) the mean action flies four
 fixed turns of the stage-2 scene and the sampled episodes random ones; in a turned and shifted stage
 (`stage2_rotate_shift5`) likewise, four fixed turns-and-shifts, and with random fields
-(`..._randobst`) four fixed turns, shifts and fields, and with movers (`..._moving2`) their draws too.
+(`..._randobst`) four fixed turns, shifts and fields, and with movers (`..._moving2`) or goal obstacles
+(`..._goal3`) their draws too.
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacd
         "cacda-crl-scale-shift", "cacda-crl-rehearse-shift", "cacda-crl-scale-randobst",
         "cacda-drl-shift", "ppo-nc-shift", "cacda-drl-randobst", "ppo-nc-randobst",
         "cacda-crl-rehearse-moving", "cacda-drl-moving", "ppo-nc-moving",
-        "cacda-crl-rehearse-sparse", "cacda-drl-long", "ppo-nc-long", "cacda-crl-rehearse1-sparse")
+        "cacda-crl-rehearse-sparse", "cacda-drl-long", "ppo-nc-long", "cacda-crl-rehearse1-sparse",
+        "cacda-crl-goal", "cacda-drl-goal", "ppo-nc-goal")
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
 
 
