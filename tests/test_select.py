@@ -11,7 +11,7 @@ import torch
 
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.train.ppo import PPOConfig
-from cacda_bench.train.select import main, select
+from cacda_bench.train.select import beats, main, select
 from cacda_bench.train.trainer import SNAPSHOTS, TrainConfig, Trainer
 
 
@@ -44,13 +44,24 @@ def test_selection_picks_the_best_candidate_on_the_training_scenes(run: Path) ->
         assert c["score"] == pytest.approx(c["stage1"]["score"] + c["stage2"]["score"])
     best = max(c["score"] for c in r["candidates"])
     chosen = next(c for c in r["candidates"] if c["file"] == r["selected"])
-    assert chosen["score"] == best
+    assert chosen["score"] == pytest.approx(best, abs=1e-9)
     sel, src = read_checkpoint(run / SELECTED), read_checkpoint(run / r["selected"])
     assert all(torch.equal(sel["actor"][k], src["actor"][k]) for k in src["actor"])
     pol = read_checkpoint(run / "policy.pt")
     assert sel["samples"] == pol["samples"] and sel["finished"] == pol["finished"]  # the run's state
     assert sel["selected"]["iteration"] == chosen["iteration"] and sel["selected"]["by"] == "train.select"
     assert json.loads((run / "selection.json").read_text())["selected"] == r["selected"]
+
+
+def test_equal_scores_go_to_the_later_iteration_whatever_the_rounding_of_their_sums() -> None:
+    # session 17's two PPO-NC candidates: crossing -49/72 and field +1/96 (iteration 580), crossing
+    # -13/18 and field +5/96 (iteration 670), both -193/288, which the float sums miss by one bit
+    early = {"iteration": 580, "score": -0.6805555555555555 + 0.01041666666666663}
+    late = {"iteration": 670, "score": -0.7222222222222223 + 0.05208333333333337}
+    assert early["score"] != late["score"]
+    assert beats(late, early) and not beats(early, late)
+    better = {"iteration": 10, "score": early["score"] + 1 / 48}  # one more UAV of 48 arriving
+    assert beats(better, late) and not beats(late, better)
 
 
 def test_scaled_crossings_score_their_mean_each_flown_at_its_size(run: Path, tmp_path: Path,

@@ -113,6 +113,14 @@ def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sam
     return out
 
 
+def beats(row: dict[str, Any], best: dict[str, Any]) -> bool:
+    """Whether candidate `row` displaces `best`: a higher score, or an equal one from a later iteration.
+    Scores are sums of rates with denominators of a few dozen episodes, so two candidates with the same
+    rates can differ in the last bits by the order of the sums; they compare to 1e-9."""
+    a, b = round(float(row["score"]), 9), round(float(best["score"]), 9)
+    return a > b or (a == b and int(row["iteration"]) >= int(best["iteration"]))
+
+
 def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 2, top: int = 8,
            max_steps: int = 1000, log: Any = print,
            crossing_scales: tuple[float, ...] = (1.0,),
@@ -150,8 +158,7 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
         rows.append(row)
         log(f"{row['file']}: iteration {row['iteration']}, score {row['score']:+.3f} "
             + " ".join(f"{s} {r[s]['score']:+.2f}" for s in scenes))
-        if best is None or row["score"] > best[0]["score"] or (
-                row["score"] == best[0]["score"] and row["iteration"] >= best[0]["iteration"]):
+        if best is None or beats(row, best[0]):
             best = (row, ck)
     assert best is not None
     # the run's state as policy.pt records it (how far it got), with the chosen actor
