@@ -27,10 +27,11 @@ from pathlib import Path
 
 import numpy as np
 
-from cacda_bench.eval.runner import TrialSpec, make_policy, run_trial
+from cacda_bench.eval.runner import TrialSpec, run_trial
 from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.learned import LearnedPolicy
-from cacda_bench.sim.bench import Bench
+from cacda_bench.policies.orca import NhOrcaPolicy
+from cacda_bench.sim.bench import BenchConfig
 from cacda_bench.train.sim2d import ARRIVED, Sim2D, Sim2DConfig
 from cacda_bench.train.trainer import mean_actions
 
@@ -56,7 +57,7 @@ def _per_uav(track: np.ndarray, cmd: np.ndarray, start: np.ndarray, goal: np.nda
 def bench_case(method: str, scene: str, seed: int, policy: LearnedPolicy | None = None) -> list[dict]:
     """One eval trial with every policy command recorded; `policy`: a learned method's loaded actor
     (else a fresh NH-ORCA)."""
-    pol = policy or make_policy(method, Bench(scene))
+    pol = policy or NhOrcaPolicy(load_scene(scene), dt=BenchConfig().timing.policy_dt)
     cmds: list[np.ndarray] = []
     act = pol.act
 
