@@ -11,7 +11,7 @@ import torch
 
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.train.ppo import PPOConfig
-from cacda_bench.train.select import beats, main, select
+from cacda_bench.train.select import beats, candidates, main, select
 from cacda_bench.train.trainer import SNAPSHOTS, TrainConfig, Trainer
 
 
@@ -62,6 +62,23 @@ def test_equal_scores_go_to_the_later_iteration_whatever_the_rounding_of_their_s
     assert beats(late, early) and not beats(early, late)
     better = {"iteration": 10, "score": early["score"] + 1 / 48}  # one more UAV of 48 arriving
     assert beats(better, late) and not beats(late, better)
+
+
+def test_the_last_selections_choice_stays_a_candidate_when_the_in_loop_ranking_drops_it(
+        tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    (run / "snapshots").mkdir(parents=True)
+    for i in (5, 10, 15, 20):
+        (run / "snapshots" / f"iter{i:05d}.pt").write_bytes(b"")
+    rows = [{"iteration": i, "stage": "stage2", "eval_score": s} for i, s in ((5, 0.1), (10, 0.4),
+                                                                              (15, 0.3), (20, 0.2))]
+    (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    names = lambda: [p.name for p in candidates(run, top=1)]  # noqa: E731
+    assert names() == ["iter00010.pt"]  # the in-loop best only
+    for it, kept in ((5, ["iter00005.pt", "iter00010.pt"]), (10, ["iter00010.pt"]), (99, ["iter00010.pt"])):
+        # the choice by iteration (its file may be policy.pt then), oldest first, once each; 99: gone
+        (run / "selection.json").write_text(json.dumps({"selected": "policy.pt", "selected_iteration": it}))
+        assert names() == kept
 
 
 def test_scaled_crossings_score_their_mean_each_flown_at_its_size(run: Path, tmp_path: Path,

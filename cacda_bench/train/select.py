@@ -48,8 +48,9 @@ TRAINING_SCENES = ("stage1", "stage2")
 
 def candidates(run: Path, top: int = 0) -> list[Path]:
     """The run's snapshots (when `top` > 0, the `top` best of each stage by the trainer's in-loop
-    score), oldest first, the in-loop selected actors of its earlier LiDAR stages, and its in-loop
-    selected policy."""
+    score, and the snapshot that the run's last selection chose, so that a run trained on never loses
+    the candidate already found best to the noisy in-loop ranking), oldest first, the in-loop selected
+    actors of its earlier LiDAR stages, and its in-loop selected policy."""
     snaps = sorted((run / "snapshots").glob("iter*.pt"))
     if top > 0 and len(snaps) > top:
         scores: dict[int, tuple[str, float]] = {}
@@ -67,6 +68,11 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
             ranked = sorted(group, key=lambda p: (scores.get(int(p.stem[4:]), ("?", -1e9))[1], p.stem),
                             reverse=True)
             kept += ranked[:top]
+        last = run / "selection.json"  # its file may be policy.pt, since rewritten: go by iteration
+        if last.is_file() and "selected_iteration" in (prev := json.loads(last.read_text())):
+            chosen = run / "snapshots" / f"iter{int(prev['selected_iteration']):05d}.pt"
+            if chosen in snaps and chosen not in kept:
+                kept.append(chosen)
         snaps = sorted(kept)
     # the in-loop selected actors of earlier LiDAR stages (e.g. policy_stage2.pt before a stage in
     # another 2-D model; not CRL's policy_stage1.pt, the partial network), then the run's own
