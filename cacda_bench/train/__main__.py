@@ -86,6 +86,10 @@ def main(argv: list[str] | None = None) -> int:
                          "before random UAVs' goals, as scenes 2-3 have obstacles 1.7-5 m from goals where "
                          "the random fields have almost none (ours; default 0). Resuming a run with a change "
                          "of it trains the rest of the budget as a new stage")
+    ap.add_argument("--sigma", type=float, default=0.3,
+                    help="the exploration noise's standard deviation, of both actions (the paper's fixed "
+                         "\"set sigma\"; default 0.3). Resuming a run with a change of it trains the rest "
+                         "of the budget as a new stage (ours)")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -125,7 +129,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       rotate_layout=args.rotate_layout,
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
-                      eval_every=args.eval_every,
+                      sigma=args.sigma, eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (
                           args.precision == "auto" and fast_bf16(args.device))))

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import math
 import signal
 import time
 from collections.abc import Callable
@@ -92,6 +93,9 @@ class StagePlan:
     moving_obstacles: int = 0
     # Sim2DConfig.goal_obstacles of `scene` (ours; stages recorded before session 16: none)
     goal_obstacles: int = 0
+    # the exploration noise's standard deviation of the stage (the paper's fixed "set sigma"; stages
+    # recorded before session 18 all flew 0.3)
+    sigma: float = 0.3
 
     @property
     def layout(self) -> Layout:
@@ -103,15 +107,15 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
          stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
          layout: Layout = FIXED_LAYOUT,
          rehearsal_scale: tuple[float, float] | None = None,
-         rehearsal_uavs: tuple[int, int] | None = None) -> list[StagePlan]:
+         rehearsal_uavs: tuple[int, int] | None = None, sigma: float = 0.3) -> list[StagePlan]:
     """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
     crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
-    UAVs (None: all)."""
-    moved = layout.fields()
+    UAVs (None: all); every stage explores with `sigma`."""
+    moved = {**layout.fields(), "sigma": sigma}
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
-        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale),
+        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale, sigma=sigma),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
@@ -158,6 +162,9 @@ class TrainConfig:
     seed: int = 0
     n_envs: int = 8
     max_steps: int = 1000
+    # the exploration noise's standard deviation (the paper's "set sigma"; 0.3, training_notes.md);
+    # a resume with another value ends the current stage where it is and trains the rest of the budget
+    # in a new stage "<stage>_sigmaS" (ours: the paper keeps one sigma)
     sigma: float = 0.3
     threads: int = 1
     device: str = "cpu"
@@ -214,7 +221,7 @@ class TrainConfig:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
                                  self.stage2_rehearsal, self.layout, self.rehearsal_scale,
-                                 self.rehearsal_uavs)
+                                 self.rehearsal_uavs, self.sigma)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -269,8 +276,11 @@ class Trainer:
         check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
         check_moving(cfg.moving_obstacles, "--moving-obstacles")
         check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "--goal-obstacles")
+        if not (math.isfinite(cfg.sigma) and 0.0 < cfg.sigma <= 1.0):
+            raise UserInputError(f"--sigma {cfg.sigma}: expected a standard deviation in (0, 1] "
+                                 "(the actions are speeds of at most 1 m/s and 1 rad/s)")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs)
+                           cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -303,7 +313,8 @@ class Trainer:
                 uavs=st.rehearsal_uavs, seed=self.cfg.seed + 1, **FIXED_LAYOUT.fields())), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
-            self.model = ActorCritic(lidar=st.lidar, sigma=self.cfg.sigma).to(self.cfg.device)
+            self.model = ActorCritic(lidar=st.lidar, sigma=st.sigma).to(self.cfg.device)
+        self.model.sigma = st.sigma
         self.opt_pi = torch.optim.Adam(self.model.actor.parameters(), lr=self.cfg.ppo.lr_pi)
         self.opt_v = torch.optim.Adam(self.model.critic.parameters(), lr=self.cfg.ppo.lr_v)
 
@@ -581,6 +592,7 @@ class Trainer:
                   ("moving-obstacles", self.cfg.moving_obstacles, last.moving_obstacles,
                    lambda v: f"moving{v}"),
                   ("goal-obstacles", self.cfg.goal_obstacles, last.goal_obstacles, lambda v: f"goal{v}"),
+                  ("sigma", float(self.cfg.sigma), float(last.sigma), lambda v: f"sigma{v:g}"),
                   ("stage2-rehearsal", rehearsal,
                    Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
@@ -596,7 +608,8 @@ class Trainer:
             self.stages.append(dataclasses.replace(
                 last, name="_".join([last.name, *(name(new) for _, new, _, name in changed)]),
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
-                visibility=self.cfg.visibility, **self.cfg.layout.fields(), rehearsal=rehearsal.n,
+                visibility=self.cfg.visibility, **self.cfg.layout.fields(), sigma=float(self.cfg.sigma),
+                rehearsal=rehearsal.n,
                 rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]

@@ -35,6 +35,12 @@
 # random UAVs' goals (scenes 2-3's obstacles stand 1.7-5 m from goals, where the random fields have
 # almost none, and most of the trainer's own scene 2-3 obstacle hits are 2.6-5 m from the goal):
 #   cacda-crl-goal
+# and the one of session 18, a copy of that one at 6.55 M samples resumed with --goal-obstacles 6, whose
+# rest is a new stage "..._goal6" with six goal obstacles per reset instead of three:
+#   cacda-crl-goal6
+# and a second copy at 6.55 M samples resumed with --sigma 0.15 (the same three goal obstacles), whose rest
+# is a new stage "..._sigma0.15" exploring with half the paper's-style fixed sigma of 0.3 (ours):
+#   cacda-crl-sigma
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -70,9 +76,17 @@ for r in $RUNS; do
       extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
       extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3"
       base=cacda-crl-rehearse1-sparse ;;
+    cacda-crl-goal6)
+      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
+      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 6"
+      base=cacda-crl-goal ;;
+    cacda-crl-sigma)
+      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
+      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15"
+      base=cacda-crl-goal ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
-         "cacda-crl-rehearse1-sparse or cacda-crl-goal)" >&2
+         "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6 or cacda-crl-sigma)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r

@@ -1,0 +1,77 @@
+"""The exploration noise (`python -m cacda_bench.train METHOD --sigma S`): the paper's fixed "set sigma"
+(0.3 by default) is the spread of the sampled actions about the actor's mean; a resume with another S
+ends the stage where it is and trains the rest of the budget as a new stage "<stage>_sigmaS" whose
+rollouts spread by S and whose shipped network records it; stages recorded before the option read as
+0.3; a sigma outside (0, 1] is refused by name."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+import torch
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.policies.files import read_checkpoint
+from cacda_bench.train.__main__ import main as train_main
+from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.trainer import CHECKPOINT, StagePlan, TrainConfig, Trainer
+
+
+def _cfg(**kw: object) -> TrainConfig:
+    base = TrainConfig(method="ppo-nc", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=0,
+                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
+    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+
+
+@torch.no_grad()
+def _spread(t: Trainer) -> float:
+    """The standard deviation of one rollout's sampled actions about the actor's mean."""
+    batch, _ = t.rollout()
+    mean = t.model.mean(batch.lidar, batch.low)
+    return float((batch.action - mean).std())
+
+
+def test_the_rollouts_spread_by_sigma(tmp_path: Path) -> None:
+    for sigma in (0.3, 0.1):
+        t = Trainer(_cfg(sigma=sigma), tmp_path / f"s{sigma}")
+        assert t.model.sigma == sigma
+        assert _spread(t) == pytest.approx(sigma, rel=0.1)
+
+
+def test_resume_with_another_sigma_trains_the_rest_as_a_new_stage(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run"
+    Trainer(_cfg(), out).run()
+    t = Trainer(_cfg(budget=1600, sigma=0.15), out)
+    t.load(out / CHECKPOINT)
+    assert [(s.name, s.sigma) for s in t.stages] == [("stage2", 0.3), ("stage2_sigma0.15", 0.15)]
+    t.run()
+    assert t.model.sigma == 0.15
+    assert _spread(t) == pytest.approx(0.15, rel=0.1)
+    ck = read_checkpoint(out / "policy.pt")
+    assert (ck["stage"], ck["network"]["sigma"]) == ("stage2_sigma0.15", 0.15)
+    stages = read_checkpoint(out / CHECKPOINT)["config"]["stages"]
+    assert [s["sigma"] for s in stages] == [0.3, 0.15]
+    # a resume that goes on with the new sigma extends that stage; the old one is named when refused
+    t2 = Trainer(_cfg(budget=2000, sigma=0.15), out)
+    t2.load(out / CHECKPOINT)
+    assert [s.name for s in t2.stages] == ["stage2", "stage2_sigma0.15"]
+    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
+    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
+                       "--quiet"]) == 2
+    assert "--sigma 0.3 differs from the run's 0.15" in capsys.readouterr().err
+
+
+def test_stages_recorded_before_the_option_read_as_0_3() -> None:
+    recorded = {"name": "stage2", "scene": "stage2", "lidar": True, "comm": True, "budget": 10}
+    assert StagePlan(**recorded).sigma == 0.3  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("sigma", [0.0, -0.1, 1.5, float("nan")])
+def test_bad_sigma_is_refused_by_name(sigma: float, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(UserInputError, match=r"--sigma .*: expected a standard deviation in \(0, 1\]"):
+        Trainer(_cfg(sigma=sigma), Path("/nonexistent/x"))
+    assert train_main(["ppo-nc", "--sigma", str(sigma), "--out", "/nonexistent/x"]) == 2
+    assert f"--sigma {sigma}: expected a standard deviation" in capsys.readouterr().err
