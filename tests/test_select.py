@@ -204,3 +204,35 @@ def test_every_candidate_flies_in_the_last_stages_models_and_each_stage_gets_its
                                 deterministic=True, motion="world_lag", visibility="ring")
     assert first["stage2"]["mean_action"] == again  # the unicycle stage's actor, flown in the ring model
     assert read_checkpoint(out / SELECTED)["selected"]["visibility"] == "ring"
+
+
+
+def test_sampled_episodes_draw_every_candidate_with_the_same_sigma(run: Path, tmp_path: Path,
+                                                                   monkeypatch: pytest.MonkeyPatch,
+                                                                   capsys: pytest.CaptureFixture) -> None:
+    """A candidate trained with less noise (train --sigma) is sampled with the selection's sigma, not
+    the one its file records."""
+    import cacda_bench.train.select as sel_mod
+
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy)
+    ck = read_checkpoint(copy / "policy.pt")
+    write_compressed(ck | {"network": ck["network"] | {"sigma": 0.05}}, copy / "policy.pt")
+    flown: list[tuple[bool, float]] = []
+    real = sel_mod.evaluate_policy
+
+    def spy(model, *a, **kw):  # type: ignore[no-untyped-def]
+        flown.append((bool(kw["deterministic"]), float(model.sigma)))
+        return real(model, *a, **kw)
+
+    monkeypatch.setattr(sel_mod, "evaluate_policy", spy)
+    for sigma in (0.3, 0.2):
+        flown.clear()
+        r = select(copy, ("stage1",), sampled=1, top=1, max_steps=60, log=lambda s: None, sigma=sigma)
+        sampled = [s for det, s in flown if not det]
+        assert len(sampled) == len(r["candidates"]) and set(sampled) == {sigma}
+        assert r["sigma"] == sigma and read_checkpoint(copy / SELECTED)["selected"]["sigma"] == sigma
+    assert read_checkpoint(copy / "policy.pt")["network"]["sigma"] == 0.05  # the file is left as it was
+    for bad in ("0", "2"):
+        assert main([str(copy), "--sigma", bad]) == 2
+        assert f"--sigma {float(bad)}: expected a standard deviation in (0, 1]" in capsys.readouterr().err

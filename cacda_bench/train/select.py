@@ -18,16 +18,20 @@ stage 1's crossing at several sizes (its starts and goals scaled about the centr
 `--stage1-scale` trains it) and scores their mean: Table 3's 18 m circle alone never brings the close
 encounters of a small crossing, where stage-2 actors lose what stage 1 taught them; `--crossing-uavs`
 flies each of those sizes sparse too (random subsets of the 12 UAVs, as `--rehearsal-uavs` trains).
+The sampled episodes draw every candidate's actions with the same `--sigma` (default 0.3, the noise
+every run trained with before session 18), whatever noise it trained with (`train --sigma`), so that a
+candidate's score does not rise merely because it trained, and so is sampled, with less noise.
 The bench's evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
-        [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1] [--crossing-uavs 4 12]
+        [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1] [--crossing-uavs 4 12] [--sigma 0.3]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -43,6 +47,7 @@ from cacda_bench.train.sim2d import FIXED_LAYOUT, Layout, check_uavs
 from cacda_bench.train.trainer import ROTATED_EVALS, evaluate_policy, mean_action_envs
 
 SELECTION = "selection.json"
+DEFAULT_SIGMA = 0.3  # TrainConfig.sigma's default
 TRAINING_SCENES = ("stage1", "stage2")
 
 
@@ -130,7 +135,9 @@ def beats(row: dict[str, Any], best: dict[str, Any]) -> bool:
 def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 2, top: int = 8,
            max_steps: int = 1000, log: Any = print,
            crossing_scales: tuple[float, ...] = (1.0,),
-           crossing_uavs: tuple[int, int] | None = None) -> dict[str, Any]:
+           crossing_uavs: tuple[int, int] | None = None, sigma: float = DEFAULT_SIGMA) -> dict[str, Any]:
+    if not (math.isfinite(sigma) and 0.0 < sigma <= 1.0):
+        raise UserInputError(f"--sigma {sigma}: expected a standard deviation in (0, 1]")
     for s in scenes:
         if not s.startswith("stage"):
             raise UserInputError(f"--scenes {s}: selection uses training scenes only (stage1, stage2)")
@@ -156,6 +163,7 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     rows, best = [], None
     for p in paths:
         ck, model = load_policy(p)
+        model.sigma = sigma  # the sampled episodes' noise, the same for every candidate
         with torch.no_grad():
             r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
                                 visibility, layout, crossing_scales, crossing_uavs)
@@ -170,11 +178,13 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     # the run's state as policy.pt records it (how far it got), with the chosen actor
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
-    how = {"by": "train.select", "scenes": list(scenes), "motion": motion, "visibility": visibility,
+    how = {"by": "train.select", "scenes": list(scenes), "sigma": sigma, "motion": motion,
+           "visibility": visibility,
            **layout.fields(), "crossing_scales": list(crossing_scales),
            "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs)}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
-    result = {"scenes": list(scenes), "sampled_envs": sampled, "top": top, "max_steps": max_steps,
+    result = {"scenes": list(scenes), "sampled_envs": sampled, "sigma": sigma, "top": top,
+              "max_steps": max_steps,
               "motion": motion, "visibility": visibility, **layout.fields(),
               "crossing_scales": list(crossing_scales),
               "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs),
@@ -200,6 +210,8 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"fly each of those crossings in {ROTATED_EVALS} mean-action episodes, each "
                          "keeping its own random LO..HI of the 12 UAVs, as --rehearsal-uavs trains "
                          "(default: one episode with all 12)")
+    ap.add_argument("--sigma", type=float, default=DEFAULT_SIGMA,
+                    help="the sampled episodes' action noise, the same for every candidate (default 0.3)")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -210,7 +222,8 @@ def main(argv: list[str] | None = None) -> int:
             raise UserInputError(f"--sampled and --top must be >= 0, got {args.sampled}, {args.top}")
         r = select(args.run, tuple(args.scenes), args.sampled, args.top, args.max_steps,
                    crossing_scales=tuple(args.crossing_scales),
-                   crossing_uavs=None if args.crossing_uavs is None else tuple(args.crossing_uavs))
+                   crossing_uavs=None if args.crossing_uavs is None else tuple(args.crossing_uavs),
+                   sigma=args.sigma)
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
