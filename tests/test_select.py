@@ -176,7 +176,8 @@ def test_the_eval_flies_the_selection_and_a_resumed_run_drops_it(run: Path, tmp_
     assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl" / "policy.pt"
 
 
-def test_every_candidate_flies_in_the_last_stages_models_and_each_stage_gets_its_top(tmp_path: Path) -> None:
+def test_every_candidate_flies_in_the_last_stages_models_and_each_stage_gets_its_top(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     from cacda_bench.policies.learned import load_policy
     from cacda_bench.train.trainer import evaluate_policy
 
@@ -204,7 +205,17 @@ def test_every_candidate_flies_in_the_last_stages_models_and_each_stage_gets_its
                                 deterministic=True, motion="world_lag", visibility="ring")
     assert first["stage2"]["mean_action"] == again  # the unicycle stage's actor, flown in the ring model
     assert read_checkpoint(out / SELECTED)["selected"]["visibility"] == "ring"
-
+    # --like: every candidate flies in another file's stage's models instead (here the first stage's)
+    like = out / "policy_stage2.pt"
+    r = select(out, ("stage2",), sampled=0, top=1, max_steps=40, log=lambda s: None, like=like)
+    assert (r["motion"], r["visibility"], r["like"]) == ("unicycle", "full", str(like))
+    first = next(c for c in r["candidates"] if c["iteration"] == first["iteration"])
+    with torch.no_grad():
+        again = evaluate_policy(model, "stage2", lidar=True, comm=True, n_envs=1, max_steps=40,
+                                deterministic=True)
+    assert first["stage2"]["mean_action"] == again
+    assert main([str(out), "--like", str(tmp_path / "nope.pt")]) == 2
+    assert f"--like {tmp_path / 'nope.pt'}: no such policy file" in capsys.readouterr().err
 
 
 def test_sampled_episodes_draw_every_candidate_with_the_same_sigma(run: Path, tmp_path: Path,

@@ -10,7 +10,8 @@ in-loop scores of stages in different 2-D models do not compare), and writes `RU
 (the best by arrivals minus collisions, summed over the scenes; the mean action and the sampled
 ones weigh equally; later wins ties) with `RUN/selection.json` (every candidate's rates). Every
 candidate flies in the motion and visibility models of the run's last stage (train/sim2d.py), the
-most bench-like it trained in, so that actors of earlier stages (e.g. the unicycle's) compete on
+most bench-like it trained in (or `--like FILE`'s stage, another run's, so that runs whose last stages
+differ compare on the same terms), so that actors of earlier stages (e.g. the unicycle's) compete on
 the same terms; where that stage turned or shifted its layout (`--rotate-layout`, `--shift-layout`)
 or redrew its obstacles (`--random-obstacles`), every candidate flies the obstacle scenes so moved
 and redrawn, the mean action in the trainer's ROTATED_EVALS fixed draws. `--crossing-scales` flies
@@ -135,7 +136,8 @@ def beats(row: dict[str, Any], best: dict[str, Any]) -> bool:
 def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 2, top: int = 8,
            max_steps: int = 1000, log: Any = print,
            crossing_scales: tuple[float, ...] = (1.0,),
-           crossing_uavs: tuple[int, int] | None = None, sigma: float = DEFAULT_SIGMA) -> dict[str, Any]:
+           crossing_uavs: tuple[int, int] | None = None, sigma: float = DEFAULT_SIGMA,
+           like: Path | None = None) -> dict[str, Any]:
     if not (math.isfinite(sigma) and 0.0 < sigma <= 1.0):
         raise UserInputError(f"--sigma {sigma}: expected a standard deviation in (0, 1]")
     for s in scenes:
@@ -149,9 +151,13 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     paths = candidates(run, top)
     if not paths:
         raise UserInputError(f"{run}: no snapshots and no policy.pt to select from")
-    # the models of the run's last stage (files before session 6: unicycle, before 7: full)
+    # the models of the run's last stage (files before session 6: unicycle, before 7: full), or of
+    # `like`'s, so that runs whose last stages differ compare on the same terms
     snaps = [p for p in paths if p.parent.name == "snapshots"]
-    last = read_checkpoint(run / "policy.pt" if (run / "policy.pt").is_file() else max(snaps or paths))
+    if like is not None and not like.is_file():
+        raise UserInputError(f"--like {like}: no such policy file")
+    last = read_checkpoint(like if like is not None else
+                           run / "policy.pt" if (run / "policy.pt").is_file() else max(snaps or paths))
     motion, visibility = str(last.get("motion", "unicycle")), str(last.get("visibility", "full"))
     layout = Layout.of(last)  # files before sessions 10-13 hold the fixed layout's parts
     log(f"every candidate flies in the 2-D models {motion}/{visibility}"
@@ -178,12 +184,14 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     # the run's state as policy.pt records it (how far it got), with the chosen actor
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
-    how = {"by": "train.select", "scenes": list(scenes), "sigma": sigma, "motion": motion,
+    how = {"by": "train.select", "like": None if like is None else str(like), "scenes": list(scenes),
+           "sigma": sigma, "motion": motion,
            "visibility": visibility,
            **layout.fields(), "crossing_scales": list(crossing_scales),
            "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs)}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
-    result = {"scenes": list(scenes), "sampled_envs": sampled, "sigma": sigma, "top": top,
+    result = {"scenes": list(scenes), "like": None if like is None else str(like), "sampled_envs": sampled,
+              "sigma": sigma, "top": top,
               "max_steps": max_steps,
               "motion": motion, "visibility": visibility, **layout.fields(),
               "crossing_scales": list(crossing_scales),
@@ -212,6 +220,9 @@ def main(argv: list[str] | None = None) -> int:
                          "(default: one episode with all 12)")
     ap.add_argument("--sigma", type=float, default=DEFAULT_SIGMA,
                     help="the sampled episodes' action noise, the same for every candidate (default 0.3)")
+    ap.add_argument("--like", type=Path, default=None, metavar="FILE",
+                    help="fly every candidate in the 2-D models and layout of FILE's stage (a policy file of "
+                         "another run) instead of this run's last stage's, to compare runs on the same terms")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -223,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
         r = select(args.run, tuple(args.scenes), args.sampled, args.top, args.max_steps,
                    crossing_scales=tuple(args.crossing_scales),
                    crossing_uavs=None if args.crossing_uavs is None else tuple(args.crossing_uavs),
-                   sigma=args.sigma)
+                   sigma=args.sigma, like=args.like)
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
