@@ -4,8 +4,11 @@ PPO-NC) with random obstacle fields, and the session-13 continuations of those (
 the crossing) with two random moving obstacles, and the session-14 ones (CRL rehearsing sparse
 crossings, DRL and PPO-NC going on in the session-12 stage), the session-15 CRL (1 of 8 rehearsing)
 and the session-16 -goal runs (all three with 3 random obstacles before the goals, `--goal-obstacles
-3`), from their metrics: every model-selection evaluation of each run's own (last) stage (the -long
-runs' stage began in their -randobst runs).
+3`), the session-18 -sigma runs (the same stage exploring with sigma 0.15 instead of 0.3, `--sigma
+0.15`; their "sampled" column and selection score are sampled with 0.15, so they do not compare with
+the earlier stages' 0.3, while the mean-action columns do) and `cacda-crl-goal6` (six goal obstacles,
+in its evaluations too; stopped after 0.24 M samples), from their metrics: every model-selection
+evaluation of each run's own (last) stage (the -long runs' stage began in their -randobst runs).
 
     python experiments/curriculum/training.py   -> experiments/curriculum/training.md
 
@@ -33,7 +36,8 @@ RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacd
         "cacda-drl-shift", "ppo-nc-shift", "cacda-drl-randobst", "ppo-nc-randobst",
         "cacda-crl-rehearse-moving", "cacda-drl-moving", "ppo-nc-moving",
         "cacda-crl-rehearse-sparse", "cacda-drl-long", "ppo-nc-long", "cacda-crl-rehearse1-sparse",
-        "cacda-crl-goal", "cacda-drl-goal", "ppo-nc-goal")
+        "cacda-crl-goal", "cacda-drl-goal", "ppo-nc-goal", "cacda-crl-goal6",
+        "cacda-crl-sigma", "cacda-drl-sigma", "ppo-nc-sigma")
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
 
 

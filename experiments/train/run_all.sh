@@ -18,6 +18,9 @@
 #     train.select sees all of its candidates)
 #   FROM=-long LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --goal-obstacles 3" SUFFIX=-goal ...
 #     (session 16: three random obstacles also stand 2-6 m before random UAVs' goals at every reset)
+#   FROM=-goal LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --goal-obstacles 3 --sigma 0.15" \
+#     SUFFIX=-sigma ...   (session 18: the same stage exploring with sigma 0.15 instead of 0.3; LAYOUT
+#     carries any further trainer options)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
