@@ -184,16 +184,13 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     # the run's state as policy.pt records it (how far it got), with the chosen actor
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
-    how = {"by": "train.select", "like": None if like is None else str(like), "scenes": list(scenes),
-           "sigma": sigma, "motion": motion,
-           "visibility": visibility,
-           **layout.fields(), "crossing_scales": list(crossing_scales),
+    like_name = None if like is None else str(like)
+    how = {"by": "train.select", "like": like_name, "scenes": list(scenes), "sigma": sigma, "motion": motion,
+           "visibility": visibility, **layout.fields(), "crossing_scales": list(crossing_scales),
            "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs)}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
-    result = {"scenes": list(scenes), "like": None if like is None else str(like), "sampled_envs": sampled,
-              "sigma": sigma, "top": top,
-              "max_steps": max_steps,
-              "motion": motion, "visibility": visibility, **layout.fields(),
+    result = {"scenes": list(scenes), "like": like_name, "sampled_envs": sampled, "sigma": sigma, "top": top,
+              "max_steps": max_steps, "motion": motion, "visibility": visibility, **layout.fields(),
               "crossing_scales": list(crossing_scales),
               "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs),
               "selected": best[0]["file"], "selected_iteration": best[0]["iteration"],

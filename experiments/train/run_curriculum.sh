@@ -36,10 +36,10 @@
 # almost none, and most of the trainer's own scene 2-3 obstacle hits are 2.6-5 m from the goal):
 #   cacda-crl-goal
 # and the one of session 18, a copy of that one at 6.55 M samples resumed with --goal-obstacles 6, whose
-# rest is a new stage "..._goal6" with six goal obstacles per reset instead of three:
+# rest is a new stage "..._goal6" with six goal obstacles per reset instead of three (stopped at 6.80 M):
 #   cacda-crl-goal6
 # and a second copy at 6.55 M samples resumed with --sigma 0.15 (the same three goal obstacles), whose rest
-# is a new stage "..._sigma0.15" exploring with half the paper's-style fixed sigma of 0.3 (ours):
+# is a new stage "..._sigma0.15" exploring with sigma 0.15 instead of 0.3 (ours: the paper fixes one sigma):
 #   cacda-crl-sigma
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
