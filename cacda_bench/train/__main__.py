@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
                          "before random UAVs' goals, as scenes 2-3 have obstacles 1.7-5 m from goals where "
                          "the random fields have almost none (ours; default 0). Resuming a run with a change "
                          "of it trains the rest of the budget as a new stage")
-    ap.add_argument("--sigma", type=float, default=0.3,
+    ap.add_argument("--sigma", type=float, default=0.3,  # trainer.SIGMA (imported lazily below)
                     help="the exploration noise's standard deviation, of both actions (the paper's fixed "
                          "\"set sigma\"; default 0.3). Resuming a run with a change of it trains the rest "
                          "of the budget as a new stage (ours)")

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -45,10 +44,9 @@ from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compress
 from cacda_bench.policies.learned import load_policy
 from cacda_bench.policies.network import ActorCritic
 from cacda_bench.train.sim2d import FIXED_LAYOUT, Layout, check_uavs
-from cacda_bench.train.trainer import ROTATED_EVALS, evaluate_policy, mean_action_envs
+from cacda_bench.train.trainer import ROTATED_EVALS, SIGMA, check_sigma, evaluate_policy, mean_action_envs
 
 SELECTION = "selection.json"
-DEFAULT_SIGMA = 0.3  # TrainConfig.sigma's default
 TRAINING_SCENES = ("stage1", "stage2")
 
 
@@ -136,10 +134,9 @@ def beats(row: dict[str, Any], best: dict[str, Any]) -> bool:
 def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 2, top: int = 8,
            max_steps: int = 1000, log: Any = print,
            crossing_scales: tuple[float, ...] = (1.0,),
-           crossing_uavs: tuple[int, int] | None = None, sigma: float = DEFAULT_SIGMA,
+           crossing_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
            like: Path | None = None) -> dict[str, Any]:
-    if not (math.isfinite(sigma) and 0.0 < sigma <= 1.0):
-        raise UserInputError(f"--sigma {sigma}: expected a standard deviation in (0, 1]")
+    check_sigma(sigma, "--sigma")
     for s in scenes:
         if not s.startswith("stage"):
             raise UserInputError(f"--scenes {s}: selection uses training scenes only (stage1, stage2)")
@@ -215,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"fly each of those crossings in {ROTATED_EVALS} mean-action episodes, each "
                          "keeping its own random LO..HI of the 12 UAVs, as --rehearsal-uavs trains "
                          "(default: one episode with all 12)")
-    ap.add_argument("--sigma", type=float, default=DEFAULT_SIGMA,
+    ap.add_argument("--sigma", type=float, default=SIGMA,
                     help="the sampled episodes' action noise, the same for every candidate (default 0.3)")
     ap.add_argument("--like", type=Path, default=None, metavar="FILE",
                     help="fly every candidate in the 2-D models and layout of FILE's stage (a policy file of "

@@ -59,6 +59,16 @@ CHECKPOINT = "checkpoint.pt"
 METRICS = "metrics.jsonl"
 SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
 ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a moved layout
+# the exploration noise's standard deviation (the paper's fixed "set sigma"; training_notes.md measured
+# 0.3 as workable for actions in [0, 1] m/s and [-1, 1] rad/s); every stage before session 18 flew it
+SIGMA = 0.3
+
+
+def check_sigma(sigma: float, name: str) -> None:
+    """An exploration noise's domain; `name` as the caller's user wrote it."""
+    if not (math.isfinite(sigma) and 0.0 < sigma <= 1.0):
+        raise UserInputError(f"{name} {sigma}: expected a standard deviation in (0, 1] "
+                             "(the actions are speeds of at most 1 m/s and 1 rad/s)")
 
 
 def mean_action_envs(layout: Layout, uavs: tuple[int, int] | None = None) -> int:
@@ -93,9 +103,7 @@ class StagePlan:
     moving_obstacles: int = 0
     # Sim2DConfig.goal_obstacles of `scene` (ours; stages recorded before session 16: none)
     goal_obstacles: int = 0
-    # the exploration noise's standard deviation of the stage (the paper's fixed "set sigma"; stages
-    # recorded before session 18 all flew 0.3)
-    sigma: float = 0.3
+    sigma: float = SIGMA  # the stage's exploration noise (stages recorded before session 18: SIGMA)
 
     @property
     def layout(self) -> Layout:
@@ -107,7 +115,7 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
          stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
          layout: Layout = FIXED_LAYOUT,
          rehearsal_scale: tuple[float, float] | None = None,
-         rehearsal_uavs: tuple[int, int] | None = None, sigma: float = 0.3) -> list[StagePlan]:
+         rehearsal_uavs: tuple[int, int] | None = None, sigma: float = SIGMA) -> list[StagePlan]:
     """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
     crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
     UAVs (None: all); every stage explores with `sigma`."""
@@ -162,10 +170,9 @@ class TrainConfig:
     seed: int = 0
     n_envs: int = 8
     max_steps: int = 1000
-    # the exploration noise's standard deviation (the paper's "set sigma"; 0.3, training_notes.md);
-    # a resume with another value ends the current stage where it is and trains the rest of the budget
-    # in a new stage "<stage>_sigmaS" (ours: the paper keeps one sigma)
-    sigma: float = 0.3
+    # the exploration noise (SIGMA); a resume with another value ends the current stage where it is and
+    # trains the rest of the budget in a new stage "<stage>_sigmaS" (ours: the paper keeps one sigma)
+    sigma: float = SIGMA
     threads: int = 1
     device: str = "cpu"
     checkpoint_every_s: float = 300.0
@@ -276,9 +283,7 @@ class Trainer:
         check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
         check_moving(cfg.moving_obstacles, "--moving-obstacles")
         check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "--goal-obstacles")
-        if not (math.isfinite(cfg.sigma) and 0.0 < cfg.sigma <= 1.0):
-            raise UserInputError(f"--sigma {cfg.sigma}: expected a standard deviation in (0, 1] "
-                                 "(the actions are speeds of at most 1 m/s and 1 rad/s)")
+        check_sigma(cfg.sigma, "--sigma")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
                            cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma)
         torch.set_num_threads(cfg.threads)
@@ -313,8 +318,8 @@ class Trainer:
                 uavs=st.rehearsal_uavs, seed=self.cfg.seed + 1, **FIXED_LAYOUT.fields())), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
-            self.model = ActorCritic(lidar=st.lidar, sigma=st.sigma).to(self.cfg.device)
-        self.model.sigma = st.sigma
+            self.model = ActorCritic(lidar=st.lidar).to(self.cfg.device)
+        self.model.sigma = st.sigma  # a new stage may explore with another sigma than the one before
         self.opt_pi = torch.optim.Adam(self.model.actor.parameters(), lr=self.cfg.ppo.lr_pi)
         self.opt_v = torch.optim.Adam(self.model.critic.parameters(), lr=self.cfg.ppo.lr_v)
 
