@@ -82,6 +82,7 @@ class CacdaParallelEnv(ParallelEnv):
         self.agents = list(self.possible_agents)
         self._dist = self._goal_dist()
         self._dn = self._neighbor_dist()
+        self._do = np.full(len(self.possible_agents), math.inf)  # the nearest obstacle one step before
         self._seen_events = 0
         obs = {a: self.bench.observation(i) for i, a in enumerate(self.possible_agents)}
         return obs, {a: self._info(i, False, False) for i, a in enumerate(self.possible_agents)}
@@ -116,7 +117,8 @@ class CacdaParallelEnv(ParallelEnv):
             od = b.monitor.obstacle_distances(b.sim.positions()[:, :2], b.sim.dynamic_positions())[i] \
                 if b.monitor.n_obs else np.array([math.inf])
             terms = reward_terms(self._dist[i], dist[i], self._dn[i], dn[i], float(od.min()),
-                                 act[i, 1], self.reward_cfg)
+                                 act[i, 1], self.reward_cfg, float(self._do[i]))
+            self._do[i] = float(od.min())
             if i in hit:
                 terms["collision"] = self.reward_cfg.R_c
             obs[agent] = b.observation(i)

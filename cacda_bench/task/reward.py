@@ -7,6 +7,12 @@ r = r_g + r_c + r_w:
   d_n(t−1) − d_n(t): with ln(d_n/d_e) < 0 inside d_e, closing in is penalised, as the paper's
   text intends (read literally, Δd_n = d_n(t) − d_n(t−1) would reward closing in);
 - r_w (eq. 10): −k_w·(|w_z| − w_m) when |w_z| > w_m, else 0.
+
+Ours, off by default (d_c = 0, the paper's reward): eq. 9's shaping for the nearest obstacle too,
+ln(d_o/d_c)·(d_o(t−1) − d_o(t)) while R_s < d_o < d_c, added to r_c when no collision, d_o = ‖p − B_n‖.
+Eq. 9 penalises closing in on a neighbour at every step but an obstacle only on contact; this gives the
+approach to an obstacle the same dense signal. It is the difference of a potential of d_o (to first
+order), so it is refunded on leaving: it shapes credit, not what is optimal.
 """
 
 from __future__ import annotations
@@ -15,6 +21,8 @@ import math
 from dataclasses import dataclass
 
 from numba import njit
+
+from cacda_bench.errors import UserInputError
 
 
 @dataclass(frozen=True)
@@ -29,6 +37,13 @@ class RewardConfig:
     k_w: float = 0.1
     w_m: float = 0.6  # rad/s
     d_e: float = 5.0  # m
+    d_c: float = 0.0  # m, ours: the obstacle clearance shaping's range (module docstring); 0: off
+
+
+def check_clearance(d_c: float, R_s: float, name: str) -> None:
+    """d_c is 0 (off) or a range beyond the safe distance R_s, at most the LiDAR's 10 m."""
+    if not (math.isfinite(d_c) and (d_c == 0.0 or R_s < d_c <= 10.0)):
+        raise UserInputError(f"{name} {d_c}: expected 0 (off) or a distance in m in ({R_s:g}, 10]")
 
 
 @njit(cache=True)
@@ -41,13 +56,16 @@ def goal_term_c(dist_prev: float, dist: float, R_d: float, d_g: float, k_g: floa
 
 @njit(cache=True)
 def collision_term_c(d_n_prev: float, d_n: float, d_obstacle: float, R_c: float, R_s: float,
-                     d_e: float) -> float:
-    """Eq. 9 with Δd_n = d_n(t−1) − d_n(t) (compiled)."""
+                     d_e: float, d_obstacle_prev: float = math.inf, d_c: float = 0.0) -> float:
+    """Eq. 9 with Δd_n = d_n(t−1) − d_n(t) (compiled), plus the obstacle clearance shaping when d_c > 0."""
     if d_n <= 2.0 * R_s or d_obstacle <= R_s:
         return R_c
+    r = 0.0
     if 2.0 * R_s < d_n < d_e and math.isfinite(d_n_prev):
-        return math.log(d_n / d_e) * (d_n_prev - d_n)
-    return 0.0
+        r += math.log(d_n / d_e) * (d_n_prev - d_n)
+    if d_obstacle < d_c and math.isfinite(d_obstacle_prev):
+        r += math.log(d_obstacle / d_c) * (d_obstacle_prev - d_obstacle)
+    return r
 
 
 @njit(cache=True)
@@ -63,9 +81,11 @@ def goal_term(dist_prev: float, dist: float, cfg: RewardConfig) -> float:
     return goal_term_c(dist_prev, dist, cfg.R_d, cfg.d_g, cfg.k_g)
 
 
-def collision_term(d_n_prev: float, d_n: float, d_obstacle: float, cfg: RewardConfig) -> float:
-    """Eq. 9 with Δd_n = d_n(t−1) − d_n(t); distances in m (math.inf when absent)."""
-    return collision_term_c(d_n_prev, d_n, d_obstacle, cfg.R_c, cfg.R_s, cfg.d_e)
+def collision_term(d_n_prev: float, d_n: float, d_obstacle: float, cfg: RewardConfig,
+                   d_obstacle_prev: float = math.inf) -> float:
+    """Eq. 9 with Δd_n = d_n(t−1) − d_n(t); distances in m (math.inf when absent); with cfg.d_c > 0
+    also the obstacle clearance shaping (needs the previous obstacle distance)."""
+    return collision_term_c(d_n_prev, d_n, d_obstacle, cfg.R_c, cfg.R_s, cfg.d_e, d_obstacle_prev, cfg.d_c)
 
 
 def angular_term(w_z: float, cfg: RewardConfig) -> float:
@@ -74,11 +94,11 @@ def angular_term(w_z: float, cfg: RewardConfig) -> float:
 
 
 def reward_terms(dist_prev: float, dist: float, d_n_prev: float, d_n: float, d_obstacle: float,
-                 w_z: float, cfg: RewardConfig) -> dict[str, float]:
+                 w_z: float, cfg: RewardConfig, d_obstacle_prev: float = math.inf) -> dict[str, float]:
     """The three named terms; the reward is `sum(terms.values())`."""
     return {
         "goal": goal_term(dist_prev, dist, cfg),
-        "collision": collision_term(d_n_prev, d_n, d_obstacle, cfg),
+        "collision": collision_term(d_n_prev, d_n, d_obstacle, cfg, d_obstacle_prev),
         "angular": angular_term(w_z, cfg),
     }
 

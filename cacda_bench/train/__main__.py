@@ -90,6 +90,11 @@ def main(argv: list[str] | None = None) -> int:
                     help="the exploration noise's standard deviation, of both actions (the paper's fixed "
                          "\"set sigma\"; default 0.3). Resuming a run with a change of it trains the rest "
                          "of the budget as a new stage (ours)")
+    ap.add_argument("--clearance", type=float, default=0.0, metavar="D",
+                    help="also shape the reward near obstacles as eq. 9 does near neighbours: "
+                         "ln(d_o/D) * (decrease of d_o) while the nearest obstacle is within D m (ours; "
+                         "default 0: off, the paper's reward). Resuming a run with a change of it trains "
+                         "the rest of the budget as a new stage")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -129,7 +134,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       rotate_layout=args.rotate_layout,
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
-                      sigma=args.sigma, eval_every=args.eval_every,
+                      sigma=args.sigma, clearance=args.clearance, eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (
                           args.precision == "auto" and fast_bf16(args.device))))

@@ -85,7 +85,13 @@ from cacda_bench.model.geometry import FootprintSet, _point_polygon_distance
 from cacda_bench.model.scene import SceneSpec, load_scene
 from cacda_bench.sensors.lidar import policy_beam_angles
 from cacda_bench.task.observation import LIDAR_FRAMES, LIDAR_RANGE
-from cacda_bench.task.reward import RewardConfig, angular_term_c, collision_term_c, goal_term_c
+from cacda_bench.task.reward import (
+    RewardConfig,
+    angular_term_c,
+    check_clearance,
+    collision_term_c,
+    goal_term_c,
+)
 from cacda_bench.train.obstacles import MAX_VERTS, EnvObstacles, Movers, bounds, centres
 
 UAV_HALF_SIZE = 0.235  # m, iris hull (assets/iris: collision box 0.47 x 0.47)
@@ -370,7 +376,7 @@ def _squares(pos: np.ndarray, yaw: np.ndarray, out: np.ndarray) -> None:
 @njit(cache=True, parallel=True)
 def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
           actions: np.ndarray, goals: np.ndarray, prev_dist: np.ndarray, prev_dn: np.ndarray,
-          lidar: np.ndarray, do_lidar: bool, angles: np.ndarray, max_range: float,
+          prev_do: np.ndarray, lidar: np.ndarray, do_lidar: bool, angles: np.ndarray, max_range: float,
           kind: np.ndarray, circ: np.ndarray, verts: np.ndarray, start: np.ndarray,
           bound: np.ndarray, dt: float, a_v: float, a_w: float, rew_cfg: np.ndarray,
           terms: np.ndarray, collision_terminal: bool, world_lag: bool, vxy: np.ndarray,
@@ -385,6 +391,7 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
     E, N = status.shape
     R_d, d_g, k_g, R_c, R_s, k_w, w_m, d_e = (rew_cfg[0], rew_cfg[1], rew_cfg[2], rew_cfg[3],
                                                rew_cfg[4], rew_cfg[5], rew_cfg[6], rew_cfg[7])
+    d_c = rew_cfg[8]
     for e in prange(E):
         for i in range(N):
             terms[e, i, :] = 0.0
@@ -432,10 +439,11 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
                     dn = min(dn, math.hypot(pos[e, i, 0] - pos[e, j, 0], pos[e, i, 1] - pos[e, j, 1]))
             dist = math.hypot(pos[e, i, 0] - goals[e, i, 0], pos[e, i, 1] - goals[e, i, 1])
             terms[e, i, 0] = goal_term_c(prev_dist[e, i], dist, R_d, d_g, k_g)
-            terms[e, i, 1] = collision_term_c(prev_dn[e, i], dn, obst[i], R_c, R_s, d_e)
+            terms[e, i, 1] = collision_term_c(prev_dn[e, i], dn, obst[i], R_c, R_s, d_e, prev_do[e, i], d_c)
             terms[e, i, 2] = angular_term_c(actions[e, i, 1], k_w, w_m)
             prev_dist[e, i] = dist
             prev_dn[e, i] = dn
+            prev_do[e, i] = obst[i]
             if dn <= 2.0 * R_s or obst[i] <= R_s:
                 if collision_terminal:
                     status[e, i] = COLLIDED
@@ -507,7 +515,8 @@ class Sim2D:
         self.starts = np.array([u.start for u in self.scene.uavs])
         self.start_yaw = np.array([u.yaw for u in self.scene.uavs])
         r = cfg.reward
-        self.rew_cfg = np.array([r.R_d, r.d_g, r.k_g, r.R_c, r.R_s, r.k_w, r.w_m, r.d_e])
+        check_clearance(r.d_c, r.R_s, "clearance")
+        self.rew_cfg = np.array([r.R_d, r.d_g, r.k_g, r.R_c, r.R_s, r.k_w, r.w_m, r.d_e, r.d_c])
         self.a_v = 1.0 - math.exp(-cfg.dt / cfg.tau_v)
         self.a_w = 1.0 - math.exp(-cfg.dt / cfg.tau_w)
         rm = cfg.ring
@@ -534,6 +543,7 @@ class Sim2D:
         self.status = np.zeros((E, N), dtype=np.int64)
         self.prev_dist = np.zeros((E, N))
         self.prev_dn = np.zeros((E, N))
+        self.prev_do = np.full((E, N), np.inf)  # the nearest obstacle's distance one step before
         self.t = np.zeros(E, dtype=np.int64)
         self.lidar = np.full((E, N, LIDAR_FRAMES, len(self.angles)), LIDAR_RANGE)
         self.terms = np.zeros((E, N, 3))
@@ -572,6 +582,7 @@ class Sim2D:
         d = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
         np.fill_diagonal(d, np.inf)
         self.prev_dn[e] = d.min(axis=1)
+        self.prev_do[e] = np.inf  # the clearance shaping starts at the first step's distance
         ring = self.config.visibility == "ring"
         if ring:  # hovering at the start: level rings, altitudes from the AR(2)'s stationary law
             std, r1 = self.config.ring.stationary()
@@ -648,7 +659,8 @@ class Sim2D:
         if self.movers.size:  # where the moving obstacles are when the UAVs have moved
             self.movers.place(self.obstacles, (self.t + 1) * self.config.dt)
         _step(self.pos, self.yaw, self.vel, self.status, act, self.env_goals, self.prev_dist,
-              self.prev_dn, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE, self.obstacles.kind,
+              self.prev_dn, self.prev_do, self.lidar, self.config.lidar, self.angles, LIDAR_RANGE,
+              self.obstacles.kind,
               self.obstacles.circ, self.obstacles.verts, self.obstacles.start, self.obstacles.bound,
               self.config.dt, self.a_v, self.a_w,
               self.rew_cfg, self.terms, self.config.collision_terminal,
@@ -691,7 +703,7 @@ class Sim2D:
 
     def state_dict(self) -> dict[str, np.ndarray | int | dict]:
         return {k: getattr(self, k).copy() for k in
-                ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "t", "lidar", "alt",
+                ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "prev_do", "t", "lidar", "alt",
                  "alt_prev", "slope", "env_goals")} | {"episodes": self.episodes,
                                                        "rng": self.rng.bit_generator.state,
                                                        "scale_rng": self.scale_rng.bit_generator.state,
@@ -708,6 +720,8 @@ class Sim2D:
     def load_state_dict(self, d: dict) -> None:
         for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
             getattr(self, k)[...] = d[k]
+        # checkpoints before session 19 had no clearance shaping: its first step starts it afresh
+        self.prev_do[...] = d.get("prev_do", np.inf)
         if "vxy" in d:
             self.vxy[...] = d["vxy"]
         else:  # checkpoints of unicycle runs written before world_lag existed

@@ -36,6 +36,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
+from cacda_bench.task.reward import RewardConfig, check_clearance
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
 from cacda_bench.train.sim2d import (
@@ -104,6 +105,9 @@ class StagePlan:
     # Sim2DConfig.goal_obstacles of `scene` (ours; stages recorded before session 16: none)
     goal_obstacles: int = 0
     sigma: float = SIGMA  # the stage's exploration noise (stages recorded before session 18: SIGMA)
+    # RewardConfig.d_c of the stage, m: the obstacle clearance shaping's range (ours; 0: off, the paper's
+    # reward, as every stage recorded before session 19)
+    clearance: float = 0.0
 
     @property
     def layout(self) -> Layout:
@@ -115,15 +119,18 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
          stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
          layout: Layout = FIXED_LAYOUT,
          rehearsal_scale: tuple[float, float] | None = None,
-         rehearsal_uavs: tuple[int, int] | None = None, sigma: float = SIGMA) -> list[StagePlan]:
+         rehearsal_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
+         clearance: float = 0.0) -> list[StagePlan]:
     """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
     crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
-    UAVs (None: all); every stage explores with `sigma`."""
-    moved = {**layout.fields(), "sigma": sigma}
+    UAVs (None: all); every stage explores with `sigma` and rewards with the obstacle `clearance`
+    shaping (0: off)."""
+    moved = {**layout.fields(), "sigma": sigma, "clearance": clearance}
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
-        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale, sigma=sigma),
+        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale, sigma=sigma,
+                          clearance=clearance),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
@@ -173,6 +180,9 @@ class TrainConfig:
     # the exploration noise (SIGMA); a resume with another value ends the current stage where it is and
     # trains the rest of the budget in a new stage "<stage>_sigmaS" (ours: the paper keeps one sigma)
     sigma: float = SIGMA
+    # RewardConfig.d_c, m: eq. 9's shaping for the nearest obstacle within this range (ours; 0: off, the
+    # paper's reward); a resume with another value trains the rest in a new stage "<stage>_clearD"
+    clearance: float = 0.0
     threads: int = 1
     device: str = "cpu"
     checkpoint_every_s: float = 300.0
@@ -228,7 +238,7 @@ class TrainConfig:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
                                  self.stage2_rehearsal, self.layout, self.rehearsal_scale,
-                                 self.rehearsal_uavs, self.sigma)
+                                 self.rehearsal_uavs, self.sigma, self.clearance)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -241,6 +251,7 @@ class TrainConfig:
             "advantages": "normalized over the batch",
             "critic_target": "discounted reward-to-go, bootstrapped with V at time caps and batch ends",
             "sigma": self.sigma,
+            "obstacle_clearance_shaping_m": self.clearance,
             "episode_cap_steps": self.max_steps,
             "input_scale": "goal / 10 m, neighbour / 5 m, velocity as is",
             "model_selection": (f"every {self.eval_every} iterations, the actor is evaluated on the "
@@ -284,8 +295,9 @@ class Trainer:
         check_moving(cfg.moving_obstacles, "--moving-obstacles")
         check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "--goal-obstacles")
         check_sigma(cfg.sigma, "--sigma")
+        check_clearance(cfg.clearance, RewardConfig().R_s, "--clearance")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma)
+                           cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma, cfg.clearance)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -309,7 +321,7 @@ class Trainer:
                               max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
-                              scale=st.scale, **st.layout.fields())
+                              scale=st.scale, reward=RewardConfig(d_c=st.clearance), **st.layout.fields())
         self.sim = Sim2D(sim_cfg)
         self.collectors = [Collector(self.sim, self.gen)]
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
@@ -598,6 +610,7 @@ class Trainer:
                    lambda v: f"moving{v}"),
                   ("goal-obstacles", self.cfg.goal_obstacles, last.goal_obstacles, lambda v: f"goal{v}"),
                   ("sigma", float(self.cfg.sigma), float(last.sigma), lambda v: f"sigma{v:g}"),
+                  ("clearance", float(self.cfg.clearance), float(last.clearance), lambda v: f"clear{v:g}"),
                   ("stage2-rehearsal", rehearsal,
                    Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
@@ -614,6 +627,7 @@ class Trainer:
                 last, name="_".join([last.name, *(name(new) for _, new, _, name in changed)]),
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
                 visibility=self.cfg.visibility, **self.cfg.layout.fields(), sigma=float(self.cfg.sigma),
+                clearance=float(self.cfg.clearance),
                 rehearsal=rehearsal.n,
                 rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs))
         elif self.cfg.budget > old_budget:

@@ -21,6 +21,8 @@
 #   FROM=-goal LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --goal-obstacles 3 --sigma 0.15" \
 #     SUFFIX=-sigma ...   (session 18: the same stage exploring with sigma 0.15 instead of 0.3; LAYOUT
 #     carries any further trainer options)
+#   FROM=-sigma LAYOUT="... --sigma 0.15 --clearance 2" SUFFIX=-clear ...   (session 19: the reward also
+#     shapes the approach to the nearest obstacle within 2 m as eq. 9 does a neighbour's, ours)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."

@@ -41,6 +41,10 @@
 # and a second copy at 6.55 M samples resumed with --sigma 0.15 (the same three goal obstacles), whose rest
 # is a new stage "..._sigma0.15" exploring with sigma 0.15 instead of 0.3 (ours: the paper fixes one sigma):
 #   cacda-crl-sigma
+# and the one of session 19, a copy of cacda-crl-sigma at 7.36 M samples resumed with --clearance 2 as well,
+# whose rest is a new stage "..._clear2" whose reward also shapes the approach to the nearest obstacle
+# within 2 m as eq. 9 shapes the approach to a neighbour (ours: the paper's eq. 9 shapes neighbours only):
+#   cacda-crl-clear
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -84,9 +88,13 @@ for r in $RUNS; do
       extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
       extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15"
       base=cacda-crl-goal ;;
+    cacda-crl-clear)
+      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
+      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15 --clearance 2"
+      base=cacda-crl-sigma ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
-         "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6 or cacda-crl-sigma)" >&2
+         "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma or cacda-crl-clear)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r

@@ -1,0 +1,118 @@
+"""The obstacle clearance shaping (`python -m cacda_bench.train METHOD --clearance D`, ours): eq. 9's
+neighbour shaping ln(d/d_e)·Δd applied to the nearest obstacle within D; off (the paper's reward) by
+default. Invariants: off, eq. 9 is unchanged for any obstacle distance; on, closing in is penalised,
+leaving is rewarded, nothing changes beyond D, a contact is R_c exactly, and a round trip nets to zero
+as the steps shrink (a potential's difference); the 2-D trainer adds exactly that term for the distances
+its UAVs fly; a resume with another D trains the rest as a new stage; a bad D is refused by name."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.task.reward import RewardConfig, collision_term
+from cacda_bench.train.__main__ import main as train_main
+from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.sim2d import ACTIVE, Sim2D, Sim2DConfig
+from cacda_bench.train.trainer import CHECKPOINT, StagePlan, TrainConfig, Trainer
+
+ON = RewardConfig(d_c=2.0)
+
+
+@pytest.mark.parametrize("d_o", [0.6, 1.0, 1.9, 3.0, math.inf])
+def test_off_the_paper_term_is_unchanged(d_o: float) -> None:
+    paper = RewardConfig()
+    for dn_prev, dn in ((3.0, 2.8), (2.8, 3.0), (6.0, 6.0)):
+        base = collision_term(dn_prev, dn, math.inf, paper)
+        assert collision_term(dn_prev, dn, d_o, paper, d_o + 0.1) == base
+
+
+def test_on_approach_is_penalised_leaving_rewarded_and_nothing_beyond_the_range() -> None:
+    far = math.inf  # no neighbour: only the obstacle shapes the term
+    assert collision_term(far, far, 1.0, ON, 1.1) < 0.0
+    assert collision_term(far, far, 1.1, ON, 1.0) > 0.0
+    assert collision_term(far, far, 2.5, ON, 2.6) == 0.0
+    assert collision_term(far, far, 1.0, ON, math.inf) == 0.0  # the first step has no previous distance
+    assert collision_term(far, far, ON.R_s, ON, ON.R_s + 0.1) == ON.R_c
+    assert collision_term(0.9, 0.9, 1.0, ON, 1.1) == ON.R_c  # a neighbour contact stays R_c
+
+
+def _trip(step: float) -> tuple[float, float]:
+    """The shaping summed in from the range's edge to 0.6 m and back out: (in, in + out)."""
+    d = np.arange(ON.d_c, 0.6 - 1e-9, -step)
+    path = np.concatenate([d, d[::-1][1:]])
+    terms = [collision_term(math.inf, math.inf, b, ON, a) for a, b in itertools.pairwise(path)]
+    n_in = len(d) - 1
+    return float(sum(terms[:n_in])), float(sum(terms))
+
+
+def test_a_round_trip_nets_to_zero_as_the_steps_shrink() -> None:
+    coarse_in, coarse = _trip(0.1)
+    fine_in, fine = _trip(0.01)
+    # going in costs the integral of -ln(d/D) from 0.6 to D (~0.18 per metre of clearance lost here)
+    D, d = ON.d_c, 0.6
+    assert fine_in == pytest.approx(-(D - d + d * math.log(d / D)), rel=0.02)
+    assert coarse_in < 0.0 and abs(fine) < abs(coarse) / 5
+
+
+def test_the_trainer_adds_the_term_for_the_distances_it_flies() -> None:
+    base = Sim2DConfig(scene="stage2", n_envs=2, visibility="full", max_steps=100, seed=3)
+    off, on = Sim2D(base), Sim2D(dataclasses.replace(base, reward=RewardConfig(d_c=10.0)))
+    rng = np.random.default_rng(0)
+    fs = off.footprints
+    prev = np.full((2, off.N), np.inf)
+    shaped = 0
+    for _ in range(30):
+        act = np.stack([rng.uniform(0.5, 1.0, (2, off.N)), rng.uniform(-1, 1, (2, off.N))], axis=-1)
+        acted = off.step(act)
+        assert np.array_equal(on.step(act), acted)
+        assert np.array_equal(on.pos, off.pos)  # the reward does not change the flight
+        d = np.array([[fs.distances(p[None])[0].min() for p in env] for env in off.pos])
+        diff = on.terms[:, :, 1] - off.terms[:, :, 1]
+        for e, i in zip(*np.nonzero(acted & (off.status == ACTIVE)), strict=True):
+            want = math.log(d[e, i] / 10.0) * (prev[e, i] - d[e, i]) if math.isfinite(prev[e, i]) else 0.0
+            assert diff[e, i] == pytest.approx(want, abs=1e-9)
+            shaped += want != 0.0
+        prev = np.where(acted, d, prev)
+    assert shaped > 0
+
+
+def _cfg(**kw: object) -> TrainConfig:
+    base = TrainConfig(method="ppo-nc", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=0,
+                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
+    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+
+
+def test_resume_with_a_clearance_trains_the_rest_as_a_new_stage(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run"
+    Trainer(_cfg(), out).run()
+    t = Trainer(_cfg(budget=1600, clearance=2.0), out)
+    t.load(out / CHECKPOINT)
+    assert [(s.name, s.clearance) for s in t.stages] == [("stage2", 0.0), ("stage2_clear2", 2.0)]
+    assert t.sim.rew_cfg[-1] == 0.0  # the old stage's rest, as it was
+    t.run()
+    assert t.sim.rew_cfg[-1] == 2.0
+    done = int(t.samples)
+    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
+                       "--quiet"]) == 2
+    assert "--clearance 0.0 differs from the run's 2.0" in capsys.readouterr().err
+
+
+def test_stages_recorded_before_the_option_read_as_off() -> None:
+    recorded = {"name": "stage2", "scene": "stage2", "lidar": True, "comm": True, "budget": 10}
+    assert StagePlan(**recorded).clearance == 0.0  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("d_c", [0.3, 0.5, -1.0, 11.0, float("nan")])
+def test_bad_clearance_is_refused_by_name(d_c: float, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(UserInputError, match=r"--clearance .*: expected 0 \(off\) or a distance"):
+        Trainer(_cfg(clearance=d_c), Path("/nonexistent/x"))
+    assert train_main(["ppo-nc", "--clearance", str(d_c), "--out", "/nonexistent/x"]) == 2
+    assert f"--clearance {d_c}: expected 0 (off)" in capsys.readouterr().err
