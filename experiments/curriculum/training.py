@@ -7,7 +7,8 @@ and the session-16 -goal runs (all three with 3 random obstacles before the goal
 3`), the session-18 -sigma runs (the same stage exploring with sigma 0.15 instead of 0.3, `--sigma
 0.15`; their "sampled" column and selection score are sampled with 0.15, so they do not compare with
 the earlier stages' 0.3, while the mean-action columns do) and `cacda-crl-goal6` (six goal obstacles,
-in its evaluations too; stopped after 0.24 M samples), from their metrics: every model-selection
+in its evaluations too; stopped after 0.24 M samples), the session-19 -clear runs (the sigma stage with
+the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), from their metrics: every model-selection
 evaluation of each run's own (last) stage (the -long runs' stage began in their -randobst runs).
 
     python experiments/curriculum/training.py   -> experiments/curriculum/training.md
@@ -37,7 +38,8 @@ RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacd
         "cacda-crl-rehearse-moving", "cacda-drl-moving", "ppo-nc-moving",
         "cacda-crl-rehearse-sparse", "cacda-drl-long", "ppo-nc-long", "cacda-crl-rehearse1-sparse",
         "cacda-crl-goal", "cacda-drl-goal", "ppo-nc-goal", "cacda-crl-goal6",
-        "cacda-crl-sigma", "cacda-drl-sigma", "ppo-nc-sigma")
+        "cacda-crl-sigma", "cacda-drl-sigma", "ppo-nc-sigma", "cacda-crl-clear", "cacda-drl-clear",
+        "ppo-nc-clear")
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
 
 
