@@ -3,7 +3,8 @@ neighbour shaping ln(d/d_e)·Δd applied to the nearest obstacle within D; off (
 default. Invariants: off, eq. 9 is unchanged for any obstacle distance; on, closing in is penalised,
 leaving is rewarded, nothing changes beyond D, a contact is R_c exactly, and a round trip nets to zero
 as the steps shrink (a potential's difference); the 2-D trainer adds exactly that term for the distances
-its UAVs fly; a resume with another D trains the rest as a new stage; a bad D is refused by name."""
+its UAVs fly, and so does the bench's env; a resume with another D trains the rest as a new stage; a bad
+D is refused by name."""
 
 from __future__ import annotations
 
@@ -116,3 +117,36 @@ def test_bad_clearance_is_refused_by_name(d_c: float, capsys: pytest.CaptureFixt
         Trainer(_cfg(clearance=d_c), Path("/nonexistent/x"))
     assert train_main(["ppo-nc", "--clearance", str(d_c), "--out", "/nonexistent/x"]) == 2
     assert f"--clearance {d_c}: expected 0 (off)" in capsys.readouterr().err
+    from cacda_bench import parallel_env
+
+    with pytest.raises(UserInputError, match=r"reward d_c .*: expected 0 \(off\)"):
+        parallel_env("hover", reward=RewardConfig(d_c=d_c))
+
+
+def test_the_bench_env_adds_the_same_term() -> None:
+    from cacda_bench import parallel_env
+    from cacda_bench.sim.bench import BenchConfig
+
+    cfg = BenchConfig(height_noise_std=0.0)
+    off = parallel_env("scene2", config=cfg, max_steps=40)
+    on = parallel_env("scene2", config=cfg, max_steps=40, reward=RewardConfig(d_c=10.0))
+    off.reset(seed=0)
+    on.reset(seed=0)
+    prev = {a: math.inf for a in off.possible_agents}
+    shaped = 0
+    for _ in range(15):
+        act = {a: np.array([1.0, 0.2]) for a in off.agents}
+        _, _, _, _, info_off = off.step(act)
+        _, _, _, _, info_on = on.step(act)
+        b = off.bench
+        od = b.monitor.obstacle_distances(b.sim.positions()[:, :2], b.sim.dynamic_positions()).min(axis=1)
+        for a in act:
+            i = off.possible_agents.index(a)
+            assert np.array_equal(info_on[a]["position"], info_off[a]["position"])
+            c_off, c_on = info_off[a]["reward_terms"]["collision"], info_on[a]["reward_terms"]["collision"]
+            want = 0.0 if c_off == RewardConfig().R_c or not math.isfinite(prev[a]) else \
+                math.log(od[i] / 10.0) * (prev[a] - od[i])
+            assert c_on - c_off == pytest.approx(want, abs=1e-9)
+            shaped += want != 0.0
+            prev[a] = float(od[i])
+    assert shaped > 0

@@ -24,7 +24,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.sim.bench import Bench, BenchConfig
 from cacda_bench.sim.world import Sim
 from cacda_bench.task.observation import ACTION_HIGH, ACTION_LOW, OBSERVATION_LAYOUT
-from cacda_bench.task.reward import RewardConfig, reward_terms
+from cacda_bench.task.reward import RewardConfig, check_clearance, reward_terms
 
 
 def parallel_env(scene: str = "hover", **kwargs: Any) -> CacdaParallelEnv:
@@ -55,6 +55,7 @@ class CacdaParallelEnv(ParallelEnv):
         if self.max_steps < 1:
             raise UserInputError(f"max_steps must be >= 1, got {max_steps}")
         self.reward_cfg = reward or RewardConfig()
+        check_clearance(self.reward_cfg.d_c, self.reward_cfg.R_s, "reward d_c")
         self.possible_agents = [f"uav{i}" for i in range(self.bench.n)]
         self.agents: list[str] = []
         self._obs_space = gymnasium.spaces.Dict({

@@ -8,8 +8,9 @@ and the session-16 -goal runs (all three with 3 random obstacles before the goal
 0.15`; their "sampled" column and selection score are sampled with 0.15, so they do not compare with
 the earlier stages' 0.3, while the mean-action columns do) and `cacda-crl-goal6` (six goal obstacles,
 in its evaluations too; stopped after 0.24 M samples), the session-19 -clear runs (the sigma stage with
-the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), from their metrics: every model-selection
-evaluation of each run's own (last) stage (the -long runs' stage began in their -randobst runs).
+the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), from their metrics: every
+model-selection evaluation of each run's own (last) stage (the -long runs' stage began in their
+-randobst runs).
 
     python experiments/curriculum/training.py   -> experiments/curriculum/training.md
 
