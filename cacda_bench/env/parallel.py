@@ -113,13 +113,13 @@ class CacdaParallelEnv(ParallelEnv):
         dist, dn = self._goal_dist(), self._neighbor_dist()
         obs, rew, term, trunc, info = {}, {}, {}, {}, {}
         out_of_time = self._t >= self.max_steps or b.time >= b.scene.time_limit - 1e-9
+        # each UAV's nearest obstacle footprint, once per step
+        do = (b.monitor.obstacle_distances(b.sim.positions()[:, :2], b.sim.dynamic_positions()).min(axis=1)
+              if b.monitor.n_obs else np.full(b.n, math.inf))
         for agent in self.agents:
             i = self.possible_agents.index(agent)
-            od = b.monitor.obstacle_distances(b.sim.positions()[:, :2], b.sim.dynamic_positions())[i] \
-                if b.monitor.n_obs else np.array([math.inf])
-            terms = reward_terms(self._dist[i], dist[i], self._dn[i], dn[i], float(od.min()),
+            terms = reward_terms(self._dist[i], dist[i], self._dn[i], dn[i], float(do[i]),
                                  act[i, 1], self.reward_cfg, float(self._do[i]))
-            self._do[i] = float(od.min())
             if i in hit:
                 terms["collision"] = self.reward_cfg.R_c
             obs[agent] = b.observation(i)
@@ -128,7 +128,7 @@ class CacdaParallelEnv(ParallelEnv):
             trunc[agent] = bool(out_of_time and not b.arrived[i])
             info[agent] = self._info(i, i in hit_uav, i in hit_obstacle)
             info[agent]["reward_terms"] = terms
-        self._dist, self._dn = dist, dn
+        self._dist, self._dn, self._do = dist, dn, do
         self.agents = [a for a in self.agents if not (term[a] or trunc[a])]
         return obs, rew, term, trunc, info
 
