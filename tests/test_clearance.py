@@ -19,9 +19,9 @@ import pytest
 from cacda_bench.errors import UserInputError
 from cacda_bench.task.reward import RewardConfig, collision_term
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.sim2d import ACTIVE, Sim2D, Sim2DConfig
-from cacda_bench.train.trainer import CHECKPOINT, StagePlan, TrainConfig, Trainer
+from cacda_bench.train.trainer import CHECKPOINT, StagePlan, Trainer
+from tests.tiny import tiny_config
 
 ON = RewardConfig(d_c=2.0)
 
@@ -84,22 +84,16 @@ def test_the_trainer_adds_the_term_for_the_distances_it_flies() -> None:
     assert shaped > 0
 
 
-def _cfg(**kw: object) -> TrainConfig:
-    base = TrainConfig(method="ppo-nc", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=0,
-                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
-
-
 def test_resume_with_a_clearance_trains_the_rest_as_a_new_stage(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"
-    Trainer(_cfg(), out).run()
-    t = Trainer(_cfg(budget=1600, clearance=2.0), out)
+    Trainer(tiny_config(), out).run()
+    t = Trainer(tiny_config(budget=1600, clearance=2.0), out)
     t.load(out / CHECKPOINT)
     assert [(s.name, s.clearance) for s in t.stages] == [("stage2", 0.0), ("stage2_clear2", 2.0)]
-    assert t.sim.rew_cfg[-1] == 0.0  # the old stage's rest, as it was
+    assert t.sim.rew_cfg[8] == 0.0  # d_c of the old stage's rest, as it was
     t.run()
-    assert t.sim.rew_cfg[-1] == 2.0
+    assert t.sim.rew_cfg[8] == 2.0
     done = int(t.samples)
     assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
                        "--quiet"]) == 2
@@ -114,7 +108,7 @@ def test_stages_recorded_before_the_option_read_as_off() -> None:
 @pytest.mark.parametrize("d_c", [0.3, 0.5, -1.0, 11.0, float("nan")])
 def test_bad_clearance_is_refused_by_name(d_c: float, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(UserInputError, match=r"--clearance .*: expected 0 \(off\) or a distance"):
-        Trainer(_cfg(clearance=d_c), Path("/nonexistent/x"))
+        Trainer(tiny_config(clearance=d_c), Path("/nonexistent/x"))
     assert train_main(["ppo-nc", "--clearance", str(d_c), "--out", "/nonexistent/x"]) == 2
     assert f"--clearance {d_c}: expected 0 (off)" in capsys.readouterr().err
     from cacda_bench import parallel_env

@@ -6,7 +6,6 @@ rollouts spread by S and whose shipped network records it; stages recorded befor
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import pytest
@@ -15,14 +14,8 @@ import torch
 from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.ppo import PPOConfig
-from cacda_bench.train.trainer import CHECKPOINT, StagePlan, TrainConfig, Trainer
-
-
-def _cfg(**kw: object) -> TrainConfig:
-    base = TrainConfig(method="ppo-nc", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=0,
-                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+from cacda_bench.train.trainer import CHECKPOINT, StagePlan, Trainer
+from tests.tiny import tiny_config
 
 
 @torch.no_grad()
@@ -35,7 +28,7 @@ def _spread(t: Trainer) -> float:
 
 def test_the_rollouts_spread_by_sigma(tmp_path: Path) -> None:
     for sigma in (0.3, 0.1):
-        t = Trainer(_cfg(sigma=sigma), tmp_path / f"s{sigma}")
+        t = Trainer(tiny_config(sigma=sigma), tmp_path / f"s{sigma}")
         assert t.model.sigma == sigma
         assert _spread(t) == pytest.approx(sigma, rel=0.1)
 
@@ -43,8 +36,8 @@ def test_the_rollouts_spread_by_sigma(tmp_path: Path) -> None:
 def test_resume_with_another_sigma_trains_the_rest_as_a_new_stage(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"
-    Trainer(_cfg(), out).run()
-    t = Trainer(_cfg(budget=1600, sigma=0.15), out)
+    Trainer(tiny_config(), out).run()
+    t = Trainer(tiny_config(budget=1600, sigma=0.15), out)
     t.load(out / CHECKPOINT)
     assert [(s.name, s.sigma) for s in t.stages] == [("stage2", 0.3), ("stage2_sigma0.15", 0.15)]
     t.run()
@@ -55,7 +48,7 @@ def test_resume_with_another_sigma_trains_the_rest_as_a_new_stage(
     stages = read_checkpoint(out / CHECKPOINT)["config"]["stages"]
     assert [s["sigma"] for s in stages] == [0.3, 0.15]
     # a resume that goes on with the new sigma extends that stage; the old one is named when refused
-    t2 = Trainer(_cfg(budget=2000, sigma=0.15), out)
+    t2 = Trainer(tiny_config(budget=2000, sigma=0.15), out)
     t2.load(out / CHECKPOINT)
     assert [s.name for s in t2.stages] == ["stage2", "stage2_sigma0.15"]
     done = int(read_checkpoint(out / CHECKPOINT)["samples"])
@@ -72,6 +65,6 @@ def test_stages_recorded_before_the_option_read_as_0_3() -> None:
 @pytest.mark.parametrize("sigma", [0.0, -0.1, 1.5, float("nan")])
 def test_bad_sigma_is_refused_by_name(sigma: float, capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(UserInputError, match=r"--sigma .*: expected a standard deviation in \(0, 1\]"):
-        Trainer(_cfg(sigma=sigma), Path("/nonexistent/x"))
+        Trainer(tiny_config(sigma=sigma), Path("/nonexistent/x"))
     assert train_main(["ppo-nc", "--sigma", str(sigma), "--out", "/nonexistent/x"]) == 2
     assert f"--sigma {sigma}: expected a standard deviation" in capsys.readouterr().err

@@ -24,7 +24,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.sim.bench import Bench, BenchConfig
 from cacda_bench.sim.world import Sim
 from cacda_bench.task.observation import ACTION_HIGH, ACTION_LOW, OBSERVATION_LAYOUT
-from cacda_bench.task.reward import RewardConfig, check_clearance, reward_terms
+from cacda_bench.task.reward import RewardConfig, check_clearance, check_proximity, reward_terms
 
 
 def parallel_env(scene: str = "hover", **kwargs: Any) -> CacdaParallelEnv:
@@ -56,6 +56,7 @@ class CacdaParallelEnv(ParallelEnv):
             raise UserInputError(f"max_steps must be >= 1, got {max_steps}")
         self.reward_cfg = reward or RewardConfig()
         check_clearance(self.reward_cfg.d_c, self.reward_cfg.R_s, "reward d_c")
+        check_proximity(self.reward_cfg.k_p, self.reward_cfg.d_p, self.reward_cfg.R_s, "reward k_p d_p")
         self.possible_agents = [f"uav{i}" for i in range(self.bench.n)]
         self.agents: list[str] = []
         self._obs_space = gymnasium.spaces.Dict({

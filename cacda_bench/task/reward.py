@@ -13,6 +13,11 @@ ln(d_o/d_c)·(d_o(t−1) − d_o(t)) while R_s < d_o < d_c, added to r_c when no
 Eq. 9 penalises closing in on a neighbour at every step but an obstacle only on contact; this gives the
 approach to an obstacle the same dense signal. It is the difference of a potential of d_o (to first
 order), so it is refunded on leaving: it shapes credit, not what is optimal.
+
+Ours, off by default (k_p = 0, the paper's reward): a proximity penalty, −k_p·(d_p − d_o)/(d_p − R_s)
+at every step while R_s < d_o < d_p, added to r_c when no collision: k_p at contact, falling linearly
+to 0 at d_p. Unlike the shaping above it is not refunded on leaving: time spent near an obstacle costs,
+so it changes what is optimal (a wider berth, a longer path).
 """
 
 from __future__ import annotations
@@ -38,12 +43,26 @@ class RewardConfig:
     w_m: float = 0.6  # rad/s
     d_e: float = 5.0  # m
     d_c: float = 0.0  # m, ours: the obstacle clearance shaping's range (module docstring); 0: off
+    k_p: float = 0.0  # ours: the obstacle proximity penalty per step at contact (module docstring); 0: off
+    d_p: float = 0.0  # m, ours: the proximity penalty's range
 
 
 def check_clearance(d_c: float, R_s: float, name: str) -> None:
     """d_c is 0 (off) or a range beyond the safe distance R_s, at most the LiDAR's 10 m."""
     if not (math.isfinite(d_c) and (d_c == 0.0 or R_s < d_c <= 10.0)):
         raise UserInputError(f"{name} {d_c}: expected 0 (off) or a distance in m in ({R_s:g}, 10]")
+
+
+def check_proximity(k_p: float, d_p: float, R_s: float, name: str) -> None:
+    """k_p is 0 (off) or a penalty per step in (0, |R_c|] with a range d_p beyond R_s, at most 10 m."""
+    if not (math.isfinite(k_p) and math.isfinite(d_p)):
+        raise UserInputError(f"{name} {k_p:g} {d_p:g}: expected finite numbers")
+    if k_p == 0.0:
+        return
+    if not 0.0 < k_p <= 15.0:
+        raise UserInputError(f"{name} {k_p:g} {d_p:g}: expected a penalty per step K in (0, 15] (0: off)")
+    if not R_s < d_p <= 10.0:
+        raise UserInputError(f"{name} {k_p:g} {d_p:g}: expected a range D in m in ({R_s:g}, 10]")
 
 
 @njit(cache=True)
@@ -56,8 +75,10 @@ def goal_term_c(dist_prev: float, dist: float, R_d: float, d_g: float, k_g: floa
 
 @njit(cache=True)
 def collision_term_c(d_n_prev: float, d_n: float, d_obstacle: float, R_c: float, R_s: float,
-                     d_e: float, d_obstacle_prev: float = math.inf, d_c: float = 0.0) -> float:
-    """Eq. 9 with Δd_n = d_n(t−1) − d_n(t) (compiled), plus the obstacle clearance shaping when d_c > 0."""
+                     d_e: float, d_obstacle_prev: float = math.inf, d_c: float = 0.0, k_p: float = 0.0,
+                     d_p: float = 0.0) -> float:
+    """Eq. 9 with Δd_n = d_n(t−1) − d_n(t) (compiled), plus the obstacle clearance shaping when d_c > 0
+    and the proximity penalty when k_p > 0."""
     if d_n <= 2.0 * R_s or d_obstacle <= R_s:
         return R_c
     r = 0.0
@@ -65,6 +86,8 @@ def collision_term_c(d_n_prev: float, d_n: float, d_obstacle: float, R_c: float,
         r += math.log(d_n / d_e) * (d_n_prev - d_n)
     if d_obstacle < d_c and math.isfinite(d_obstacle_prev):
         r += math.log(d_obstacle / d_c) * (d_obstacle_prev - d_obstacle)
+    if k_p > 0.0 and d_obstacle < d_p:
+        r -= k_p * (d_p - d_obstacle) / (d_p - R_s)
     return r
 
 
@@ -84,8 +107,10 @@ def goal_term(dist_prev: float, dist: float, cfg: RewardConfig) -> float:
 def collision_term(d_n_prev: float, d_n: float, d_obstacle: float, cfg: RewardConfig,
                    d_obstacle_prev: float = math.inf) -> float:
     """Eq. 9 with Δd_n = d_n(t−1) − d_n(t); distances in m (math.inf when absent); with cfg.d_c > 0
-    also the obstacle clearance shaping (needs the previous obstacle distance)."""
-    return collision_term_c(d_n_prev, d_n, d_obstacle, cfg.R_c, cfg.R_s, cfg.d_e, d_obstacle_prev, cfg.d_c)
+    also the obstacle clearance shaping (needs the previous obstacle distance); with cfg.k_p > 0 also
+    the proximity penalty."""
+    return collision_term_c(d_n_prev, d_n, d_obstacle, cfg.R_c, cfg.R_s, cfg.d_e, d_obstacle_prev, cfg.d_c,
+                            cfg.k_p, cfg.d_p)
 
 
 def angular_term(w_z: float, cfg: RewardConfig) -> float:

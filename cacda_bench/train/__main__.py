@@ -95,6 +95,11 @@ def main(argv: list[str] | None = None) -> int:
                          "ln(d_o/D) * (decrease of d_o) while the nearest obstacle is within D m (ours; "
                          "default 0: off, the paper's reward). Resuming a run with a change of it trains "
                          "the rest of the budget as a new stage")
+    ap.add_argument("--proximity", type=float, nargs=2, default=(0.0, 0.0), metavar=("K", "D"),
+                    help="also penalise every step near obstacles: K at contact, falling linearly to 0 at "
+                         "D m from the nearest obstacle; not refunded on leaving, so it changes what is "
+                         "optimal (ours; default K 0: off, the paper's reward). Resuming a run with a "
+                         "change of it trains the rest of the budget as a new stage")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -134,7 +139,8 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       rotate_layout=args.rotate_layout,
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
-                      sigma=args.sigma, clearance=args.clearance, eval_every=args.eval_every,
+                      sigma=args.sigma, clearance=args.clearance,
+                      proximity=tuple(args.proximity), eval_every=args.eval_every,
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (
                           args.precision == "auto" and fast_bf16(args.device))))

@@ -89,6 +89,7 @@ from cacda_bench.task.reward import (
     RewardConfig,
     angular_term_c,
     check_clearance,
+    check_proximity,
     collision_term_c,
     goal_term_c,
 )
@@ -391,7 +392,7 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
     E, N = status.shape
     R_d, d_g, k_g, R_c, R_s, k_w, w_m, d_e = (rew_cfg[0], rew_cfg[1], rew_cfg[2], rew_cfg[3],
                                                rew_cfg[4], rew_cfg[5], rew_cfg[6], rew_cfg[7])
-    d_c = rew_cfg[8]
+    d_c, k_p, d_p = rew_cfg[8], rew_cfg[9], rew_cfg[10]
     for e in prange(E):
         for i in range(N):
             terms[e, i, :] = 0.0
@@ -439,7 +440,8 @@ def _step(pos: np.ndarray, yaw: np.ndarray, vel: np.ndarray, status: np.ndarray,
                     dn = min(dn, math.hypot(pos[e, i, 0] - pos[e, j, 0], pos[e, i, 1] - pos[e, j, 1]))
             dist = math.hypot(pos[e, i, 0] - goals[e, i, 0], pos[e, i, 1] - goals[e, i, 1])
             terms[e, i, 0] = goal_term_c(prev_dist[e, i], dist, R_d, d_g, k_g)
-            terms[e, i, 1] = collision_term_c(prev_dn[e, i], dn, obst[i], R_c, R_s, d_e, prev_do[e, i], d_c)
+            terms[e, i, 1] = collision_term_c(prev_dn[e, i], dn, obst[i], R_c, R_s, d_e, prev_do[e, i], d_c,
+                                              k_p, d_p)
             terms[e, i, 2] = angular_term_c(actions[e, i, 1], k_w, w_m)
             prev_dist[e, i] = dist
             prev_dn[e, i] = dn
@@ -516,7 +518,8 @@ class Sim2D:
         self.start_yaw = np.array([u.yaw for u in self.scene.uavs])
         r = cfg.reward
         check_clearance(r.d_c, r.R_s, "clearance")
-        self.rew_cfg = np.array([r.R_d, r.d_g, r.k_g, r.R_c, r.R_s, r.k_w, r.w_m, r.d_e, r.d_c])
+        check_proximity(r.k_p, r.d_p, r.R_s, "proximity")
+        self.rew_cfg = np.array([r.R_d, r.d_g, r.k_g, r.R_c, r.R_s, r.k_w, r.w_m, r.d_e, r.d_c, r.k_p, r.d_p])
         self.a_v = 1.0 - math.exp(-cfg.dt / cfg.tau_v)
         self.a_w = 1.0 - math.exp(-cfg.dt / cfg.tau_w)
         rm = cfg.ring

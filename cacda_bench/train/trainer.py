@@ -36,7 +36,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
-from cacda_bench.task.reward import RewardConfig, check_clearance
+from cacda_bench.task.reward import RewardConfig, check_clearance, check_proximity
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
 from cacda_bench.train.sim2d import (
@@ -108,6 +108,9 @@ class StagePlan:
     # RewardConfig.d_c of the stage, m: the obstacle clearance shaping's range (ours; 0: off, the paper's
     # reward, as every stage recorded before session 19)
     clearance: float = 0.0
+    # RewardConfig.(k_p, d_p) of the stage: the obstacle proximity penalty per step at contact and its
+    # range, m (ours; k_p 0: off, the paper's reward, as every stage recorded before session 20)
+    proximity: tuple[float, float] = (0.0, 0.0)
 
     @property
     def layout(self) -> Layout:
@@ -120,17 +123,18 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
          layout: Layout = FIXED_LAYOUT,
          rehearsal_scale: tuple[float, float] | None = None,
          rehearsal_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
-         clearance: float = 0.0) -> list[StagePlan]:
+         clearance: float = 0.0, proximity: tuple[float, float] = (0.0, 0.0)) -> list[StagePlan]:
     """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
     crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
     UAVs (None: all); every stage explores with `sigma` and rewards with the obstacle `clearance`
-    shaping (0: off)."""
-    moved = {**layout.fields(), "sigma": sigma, "clearance": clearance}
+    shaping (0: off) and `proximity` penalty (K, D; K 0: off)."""
+    prox = _prox(proximity)
+    moved = {**layout.fields(), "sigma": sigma, "clearance": clearance, "proximity": prox}
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
         return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale, sigma=sigma,
-                          clearance=clearance),
+                          clearance=clearance, proximity=prox),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
@@ -140,6 +144,11 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
     if method == "ppo-nc":
         return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, **moved)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
+
+
+def _prox(p: tuple[float, float]) -> tuple[float, float]:
+    """A proximity setting as compared and recorded: off is (0, 0) whatever its range."""
+    return (0.0, 0.0) if float(p[0]) == 0.0 else (float(p[0]), float(p[1]))
 
 
 class Rehearsal(NamedTuple):
@@ -183,6 +192,9 @@ class TrainConfig:
     # RewardConfig.d_c, m: eq. 9's shaping for the nearest obstacle within this range (ours; 0: off, the
     # paper's reward); a resume with another value trains the rest in a new stage "<stage>_clearD"
     clearance: float = 0.0
+    # RewardConfig.(k_p, d_p): a penalty per step near obstacles, K at contact falling to 0 at D m (ours;
+    # K 0: off, the paper's reward); a resume with another value trains the rest in "<stage>_proxK-D"
+    proximity: tuple[float, float] = (0.0, 0.0)
     threads: int = 1
     device: str = "cpu"
     checkpoint_every_s: float = 300.0
@@ -238,7 +250,7 @@ class TrainConfig:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
                                  self.stage2_rehearsal, self.layout, self.rehearsal_scale,
-                                 self.rehearsal_uavs, self.sigma, self.clearance)
+                                 self.rehearsal_uavs, self.sigma, self.clearance, self.proximity)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -252,6 +264,8 @@ class TrainConfig:
             "critic_target": "discounted reward-to-go, bootstrapped with V at time caps and batch ends",
             "sigma": self.sigma,
             "obstacle_clearance_shaping_m": self.clearance,
+            "obstacle_proximity_penalty": {"per_step_at_contact": self.proximity[0],
+                                           "range_m": self.proximity[1]},
             "episode_cap_steps": self.max_steps,
             "input_scale": "goal / 10 m, neighbour / 5 m, velocity as is",
             "model_selection": (f"every {self.eval_every} iterations, the actor is evaluated on the "
@@ -296,8 +310,10 @@ class Trainer:
         check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "--goal-obstacles")
         check_sigma(cfg.sigma, "--sigma")
         check_clearance(cfg.clearance, RewardConfig().R_s, "--clearance")
+        check_proximity(*cfg.proximity, RewardConfig().R_s, "--proximity")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma, cfg.clearance)
+                           cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma, cfg.clearance,
+                           cfg.proximity)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -321,7 +337,9 @@ class Trainer:
                               max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
-                              scale=st.scale, reward=RewardConfig(d_c=st.clearance), **st.layout.fields())
+                              scale=st.scale,
+                              reward=RewardConfig(d_c=st.clearance, k_p=st.proximity[0], d_p=st.proximity[1]),
+                              **st.layout.fields())
         self.sim = Sim2D(sim_cfg)
         self.collectors = [Collector(self.sim, self.gen)]
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
@@ -586,6 +604,7 @@ class Trainer:
         # the recorded stages stand; a larger budget extends the last stage only
         self.stages = [StagePlan(**{**s, "scale": tuple(s.get("scale", (1.0, 1.0))),
                                     "rehearsal_scale": tuple(s.get("rehearsal_scale", (1.0, 1.0))),
+                                    "proximity": tuple(s.get("proximity", (0.0, 0.0))),
                                     "rehearsal_uavs": (None if s.get("rehearsal_uavs") is None
                                                        else tuple(s["rehearsal_uavs"]))})
                        for s in ck["config"]["stages"]]
@@ -611,6 +630,8 @@ class Trainer:
                   ("goal-obstacles", self.cfg.goal_obstacles, last.goal_obstacles, lambda v: f"goal{v}"),
                   ("sigma", float(self.cfg.sigma), float(last.sigma), lambda v: f"sigma{v:g}"),
                   ("clearance", float(self.cfg.clearance), float(last.clearance), lambda v: f"clear{v:g}"),
+                  ("proximity", _prox(self.cfg.proximity), _prox(last.proximity),
+                   lambda v: f"prox{v[0]:g}-{v[1]:g}"),
                   ("stage2-rehearsal", rehearsal,
                    Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
@@ -627,7 +648,7 @@ class Trainer:
                 last, name="_".join([last.name, *(name(new) for _, new, _, name in changed)]),
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
                 visibility=self.cfg.visibility, **self.cfg.layout.fields(), sigma=float(self.cfg.sigma),
-                clearance=float(self.cfg.clearance),
+                clearance=float(self.cfg.clearance), proximity=_prox(self.cfg.proximity),
                 rehearsal=rehearsal.n,
                 rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs))
         elif self.cfg.budget > old_budget:

@@ -23,6 +23,8 @@
 #     carries any further trainer options)
 #   FROM=-sigma LAYOUT="... --sigma 0.15 --clearance 2" SUFFIX=-clear ...   (session 19: the reward also
 #     shapes the approach to the nearest obstacle within 2 m as eq. 9 does a neighbour's, ours)
+#   FROM=-sigma LAYOUT="... --sigma 0.15 --proximity 0.1 1.5" SUFFIX=-prox ...   (session 20: the reward
+#     also charges every step within 1.5 m of an obstacle, 0.1 at contact, ours; not refunded)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -43,6 +45,8 @@ for m in $METHODS; do
     mkdir -p "$out"
     cp "$src"/{checkpoint.pt,config.json,metrics.jsonl} "$out"/
     cp "$src"/policy*.pt "$out"/ 2>/dev/null || true
+    # the source's last selection, so that its choice stays a candidate of the continuation's
+    if [ -f "$src/selection.json" ]; then cp "$src/selection.json" "$out"/; fi
     if [ -d "$src/snapshots" ]; then cp -r "$src/snapshots" "$out"/; fi
   fi
   mkdir -p "$out"

@@ -45,6 +45,10 @@
 # whose rest is a new stage "..._clear2" whose reward also shapes the approach to the nearest obstacle
 # within 2 m as eq. 9 shapes the approach to a neighbour (ours: the paper's eq. 9 shapes neighbours only):
 #   cacda-crl-clear
+# and the one of session 20, a second copy of cacda-crl-sigma at 7.36 M samples resumed with --proximity 0.1
+# 1.5 as well, whose rest is a new stage "..._prox0.1-1.5" whose reward also charges every step within
+# 1.5 m of an obstacle, 0.1 at contact falling linearly to 0 at 1.5 m (ours; not refunded on leaving):
+#   cacda-crl-prox
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -92,15 +96,22 @@ for r in $RUNS; do
       extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
       extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15 --clearance 2"
       base=cacda-crl-sigma ;;
+    cacda-crl-prox)
+      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
+      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15 --proximity 0.1 1.5"
+      base=cacda-crl-sigma ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
-         "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma or cacda-crl-clear)" >&2
+         "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear or" \
+         "cacda-crl-prox)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
   if [ -n "$base" ] && [ ! -d "$out" ]; then  # a continuation of $base in its own folder
     mkdir -p "$out"
     cp experiments/train/"$base"/{checkpoint.pt,config.json,metrics.jsonl} experiments/train/"$base"/policy*.pt "$out"/
+    # the base's last selection, so that its choice stays a candidate of the continuation's
+    if [ -f experiments/train/"$base"/selection.json ]; then cp experiments/train/"$base"/selection.json "$out"/; fi
     # the base's snapshots too, so that train.select sees every candidate of the run's lineage
     if [ -d experiments/train/"$base"/snapshots ]; then cp -r experiments/train/"$base"/snapshots "$out"/; fi
   fi

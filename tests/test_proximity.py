@@ -1,0 +1,150 @@
+"""The obstacle proximity penalty (`python -m cacda_bench.train METHOD --proximity K D`, ours): −K at
+contact falling linearly to 0 at D m from the nearest obstacle, every step; off (the paper's reward) by
+default. Invariants: off, eq. 9 is unchanged for any obstacle distance; on, the penalty grows as the
+obstacle nears and is never positive, nothing beyond D, a contact is R_c exactly, and a round trip costs
+twice the way in (not refunded, unlike --clearance); the 2-D trainer and the bench's env each add exactly
+that term for the distances they fly; a resume with another setting trains the rest as a new stage; bad
+settings are refused by name."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.task.reward import RewardConfig, collision_term
+from cacda_bench.train.__main__ import main as train_main
+from cacda_bench.train.sim2d import ACTIVE, Sim2D, Sim2DConfig
+from cacda_bench.train.trainer import CHECKPOINT, StagePlan, Trainer
+from tests.tiny import tiny_config
+
+ON = RewardConfig(k_p=0.2, d_p=1.5)
+FAR = math.inf  # no neighbour: only the obstacle shapes the term
+
+
+def _penalty(d: float, cfg: RewardConfig) -> float:
+    """What the term should be (no neighbour), from its definition."""
+    return -cfg.k_p * (cfg.d_p - d) / (cfg.d_p - cfg.R_s) if cfg.R_s < d < cfg.d_p else 0.0
+
+
+@pytest.mark.parametrize("d_o", [0.6, 1.0, 1.4, 3.0, math.inf])
+def test_off_the_paper_term_is_unchanged(d_o: float) -> None:
+    paper = RewardConfig()
+    for dn_prev, dn in ((3.0, 2.8), (2.8, 3.0), (6.0, 6.0)):
+        assert collision_term(dn_prev, dn, d_o, paper, d_o + 0.1) == collision_term(dn_prev, dn, math.inf,
+                                                                                    paper)
+
+
+def test_on_it_grows_as_the_obstacle_nears_and_stops_at_the_range() -> None:
+    d = np.linspace(ON.R_s + 1e-6, 3.0, 200)
+    r = np.array([collision_term(FAR, FAR, x, ON) for x in d])
+    assert np.all(r <= 0.0) and np.all(np.diff(r) >= 0.0)  # never a reward, weaker with distance
+    assert r[0] == pytest.approx(-ON.k_p, rel=1e-4)  # K at contact
+    assert np.all(r[d >= ON.d_p] == 0.0) and np.all(r[d < ON.d_p] < 0.0)
+    mid = (ON.R_s + ON.d_p) / 2
+    assert collision_term(FAR, FAR, mid, ON) == pytest.approx(-ON.k_p / 2)  # linear
+    assert collision_term(FAR, FAR, ON.R_s, ON) == ON.R_c  # a contact stays R_c
+    assert collision_term(0.9, 0.9, 1.0, ON) == ON.R_c  # so does a neighbour's
+    # beside eq. 9's neighbour shaping, it adds
+    both = collision_term(3.0, 2.8, 1.0, ON, 1.1)
+    assert both == pytest.approx(collision_term(3.0, 2.8, 1.0, RewardConfig(), 1.1) + _penalty(1.0, ON))
+
+
+def test_a_round_trip_costs_twice_the_way_in() -> None:
+    d = np.arange(ON.d_p, 0.6 - 1e-9, -0.05)
+    path = np.concatenate([d, d[::-1][1:]])
+    terms = [collision_term(FAR, FAR, b, ON, a) for a, b in itertools.pairwise(path)]
+    n_in = len(d) - 1
+    way_in = sum(terms[:n_in])
+    assert way_in < 0.0
+    assert sum(terms) == pytest.approx(2 * way_in - _penalty(0.6, ON))  # the turning point counted once
+
+
+def test_the_trainer_adds_the_term_for_the_distances_it_flies() -> None:
+    base = Sim2DConfig(scene="stage2", n_envs=2, visibility="full", max_steps=100, seed=3)
+    wide = RewardConfig(k_p=0.5, d_p=10.0)
+    off, on = Sim2D(base), Sim2D(dataclasses.replace(base, reward=wide))
+    rng = np.random.default_rng(0)
+    fs = off.footprints
+    penalised = 0
+    for _ in range(30):
+        act = np.stack([rng.uniform(0.5, 1.0, (2, off.N)), rng.uniform(-1, 1, (2, off.N))], axis=-1)
+        acted = off.step(act)
+        assert np.array_equal(on.step(act), acted)
+        assert np.array_equal(on.pos, off.pos)  # the reward does not change the flight
+        d = np.array([[fs.distances(p[None])[0].min() for p in env] for env in off.pos])
+        diff = on.terms[:, :, 1] - off.terms[:, :, 1]
+        for e, i in zip(*np.nonzero(acted & (off.status == ACTIVE)), strict=True):
+            assert diff[e, i] == pytest.approx(_penalty(d[e, i], wide), abs=1e-9)
+            penalised += diff[e, i] < 0.0
+    assert penalised > 0
+
+
+def test_resume_with_a_proximity_penalty_trains_the_rest_as_a_new_stage(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run"
+    Trainer(tiny_config(), out).run()
+    t = Trainer(tiny_config(budget=1600, proximity=(0.1, 1.5)), out)
+    t.load(out / CHECKPOINT)
+    assert [(s.name, s.proximity) for s in t.stages] == [("stage2", (0.0, 0.0)),
+                                                         ("stage2_prox0.1-1.5", (0.1, 1.5))]
+    assert list(t.sim.rew_cfg[-2:]) == [0.0, 0.0]  # the old stage's rest, as it was
+    t.run()
+    assert list(t.sim.rew_cfg[-2:]) == [0.1, 1.5]
+    done = int(t.samples)
+    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
+                       "--quiet"]) == 2
+    assert "--proximity (0.0, 0.0) differs from the run's (0.1, 1.5)" in capsys.readouterr().err
+
+
+def test_stages_recorded_before_the_option_read_as_off() -> None:
+    recorded = {"name": "stage2", "scene": "stage2", "lidar": True, "comm": True, "budget": 10}
+    assert StagePlan(**recorded).proximity == (0.0, 0.0)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(("k", "d", "problem"), [(-0.1, 1.5, "penalty per step K"),
+                                                 (20.0, 1.5, "penalty per step K"), (0.1, 0.5, "range D"),
+                                                 (0.1, 11.0, "range D"), (float("nan"), 1.5, "finite")])
+def test_bad_proximity_is_refused_by_name(k: float, d: float, problem: str,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(UserInputError, match=f"--proximity .*{problem}"):
+        Trainer(tiny_config(proximity=(k, d)), Path("/nonexistent/x"))
+    assert train_main(["ppo-nc", "--proximity", str(k), str(d), "--out", "/nonexistent/x"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --proximity") and problem in err
+    from cacda_bench import parallel_env
+
+    with pytest.raises(UserInputError, match=f"reward k_p d_p .*{problem}"):
+        parallel_env("hover", reward=RewardConfig(k_p=k, d_p=d))
+
+
+def test_the_bench_env_adds_the_same_term() -> None:
+    from cacda_bench import parallel_env
+    from cacda_bench.sim.bench import BenchConfig
+
+    cfg = BenchConfig(height_noise_std=0.0)
+    wide = RewardConfig(k_p=0.5, d_p=10.0)
+    off = parallel_env("scene2", config=cfg, max_steps=40)
+    on = parallel_env("scene2", config=cfg, max_steps=40, reward=wide)
+    off.reset(seed=0)
+    on.reset(seed=0)
+    penalised = 0
+    for _ in range(15):
+        act = {a: np.array([1.0, 0.2]) for a in off.agents}
+        _, _, _, _, info_off = off.step(act)
+        _, _, _, _, info_on = on.step(act)
+        b = off.bench
+        od = b.monitor.obstacle_distances(b.sim.positions()[:, :2], b.sim.dynamic_positions()).min(axis=1)
+        for a in act:
+            i = off.possible_agents.index(a)
+            assert np.array_equal(info_on[a]["position"], info_off[a]["position"])
+            c_off, c_on = info_off[a]["reward_terms"]["collision"], info_on[a]["reward_terms"]["collision"]
+            want = 0.0 if c_off == RewardConfig().R_c else _penalty(float(od[i]), wide)
+            assert c_on - c_off == pytest.approx(want, abs=1e-9)
+            penalised += want != 0.0
+    assert penalised > 0
