@@ -8,7 +8,9 @@ and the session-16 -goal runs (all three with 3 random obstacles before the goal
 0.15`; their "sampled" column and selection score are sampled with 0.15, so they do not compare with
 the earlier stages' 0.3, while the mean-action columns do) and `cacda-crl-goal6` (six goal obstacles,
 in its evaluations too; stopped after 0.24 M samples), the session-19 -clear runs (the sigma stage with
-the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), from their metrics: every
+the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), the session-20 -prox runs (the
+sigma stage with the obstacle proximity penalty, `--proximity 0.1 1.5`; sampled with 0.15 too), from
+their metrics: every
 model-selection evaluation of each run's own (last) stage (the -long runs' stage began in their
 -randobst runs).
 
@@ -40,8 +42,12 @@ RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacd
         "cacda-crl-rehearse-sparse", "cacda-drl-long", "ppo-nc-long", "cacda-crl-rehearse1-sparse",
         "cacda-crl-goal", "cacda-drl-goal", "ppo-nc-goal", "cacda-crl-goal6",
         "cacda-crl-sigma", "cacda-drl-sigma", "ppo-nc-sigma", "cacda-crl-clear", "cacda-drl-clear",
-        "ppo-nc-clear")
+        "ppo-nc-clear", "cacda-crl-prox", "cacda-drl-prox", "ppo-nc-prox")
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
+
+
+def _median(x: list[float]) -> float:
+    return sorted(x)[len(x) // 2]
 
 
 def main() -> None:
@@ -80,7 +86,10 @@ def main() -> None:
                   "experiments/train/README.md). "
                   f"Actor updates stopped early by the KL limit (4 KL_target, Algorithm 1): {early} of "
                   f"{len(s2)} "
-                  f"stage-2 iterations, {short} of them after 1-2 of the 20 epochs.", ""]
+                  f"stage-2 iterations, {short} of them after 1-2 of the 20 epochs. "
+                  f"The actor's KL per iteration: median {_median([r['kl'] for r in s2]):.4f} (KL_target "
+                  f"0.0015), beta {min(r['beta'] for r in s2):.3g} to {max(r['beta'] for r in s2):.3g} "
+                  "(Algorithm 1 adapts it to hold the KL near KL_target).", ""]
     lines += ["## For comparison: the session-8 runs' first 60 stage-2 iterations", "",
               "| run | actor updates stopped early by the KL limit | of them after 1-2 of the 20 epochs |",
               "|---|---|---|"]
