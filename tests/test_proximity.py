@@ -8,7 +8,6 @@ settings are refused by name."""
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 import math
 from pathlib import Path
@@ -19,9 +18,8 @@ import pytest
 from cacda_bench.errors import UserInputError
 from cacda_bench.task.reward import RewardConfig, collision_term
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.sim2d import ACTIVE, Sim2D, Sim2DConfig
 from cacda_bench.train.trainer import CHECKPOINT, StagePlan, Trainer
-from tests.tiny import tiny_config
+from tests.tiny import bench_collision_terms, sim2d_collision_terms, tiny_config
 
 ON = RewardConfig(k_p=0.2, d_p=1.5)
 FAR = math.inf  # no neighbour: only the obstacle shapes the term
@@ -66,22 +64,11 @@ def test_a_round_trip_costs_twice_the_way_in() -> None:
 
 
 def test_the_trainer_adds_the_term_for_the_distances_it_flies() -> None:
-    base = Sim2DConfig(scene="stage2", n_envs=2, visibility="full", max_steps=100, seed=3)
     wide = RewardConfig(k_p=0.5, d_p=10.0)
-    off, on = Sim2D(base), Sim2D(dataclasses.replace(base, reward=wide))
-    rng = np.random.default_rng(0)
-    fs = off.footprints
     penalised = 0
-    for _ in range(30):
-        act = np.stack([rng.uniform(0.5, 1.0, (2, off.N)), rng.uniform(-1, 1, (2, off.N))], axis=-1)
-        acted = off.step(act)
-        assert np.array_equal(on.step(act), acted)
-        assert np.array_equal(on.pos, off.pos)  # the reward does not change the flight
-        d = np.array([[fs.distances(p[None])[0].min() for p in env] for env in off.pos])
-        diff = on.terms[:, :, 1] - off.terms[:, :, 1]
-        for e, i in zip(*np.nonzero(acted & (off.status == ACTIVE)), strict=True):
-            assert diff[e, i] == pytest.approx(_penalty(d[e, i], wide), abs=1e-9)
-            penalised += diff[e, i] < 0.0
+    for _, diff, d in sim2d_collision_terms(wide):
+        assert diff == pytest.approx(_penalty(d, wide), abs=1e-9)
+        penalised += diff < 0.0
     assert penalised > 0
 
 
@@ -124,27 +111,10 @@ def test_bad_proximity_is_refused_by_name(k: float, d: float, problem: str,
 
 
 def test_the_bench_env_adds_the_same_term() -> None:
-    from cacda_bench import parallel_env
-    from cacda_bench.sim.bench import BenchConfig
-
-    cfg = BenchConfig(height_noise_std=0.0)
     wide = RewardConfig(k_p=0.5, d_p=10.0)
-    off = parallel_env("scene2", config=cfg, max_steps=40)
-    on = parallel_env("scene2", config=cfg, max_steps=40, reward=wide)
-    off.reset(seed=0)
-    on.reset(seed=0)
     penalised = 0
-    for _ in range(15):
-        act = {a: np.array([1.0, 0.2]) for a in off.agents}
-        _, _, _, _, info_off = off.step(act)
-        _, _, _, _, info_on = on.step(act)
-        b = off.bench
-        od = b.monitor.obstacle_distances(b.sim.positions()[:, :2], b.sim.dynamic_positions()).min(axis=1)
-        for a in act:
-            i = off.possible_agents.index(a)
-            assert np.array_equal(info_on[a]["position"], info_off[a]["position"])
-            c_off, c_on = info_off[a]["reward_terms"]["collision"], info_on[a]["reward_terms"]["collision"]
-            want = 0.0 if c_off == RewardConfig().R_c else _penalty(float(od[i]), wide)
-            assert c_on - c_off == pytest.approx(want, abs=1e-9)
-            penalised += want != 0.0
+    for _, c_off, c_on, d in bench_collision_terms(wide):
+        want = 0.0 if c_off == RewardConfig().R_c else _penalty(d, wide)
+        assert c_on - c_off == pytest.approx(want, abs=1e-9)
+        penalised += want != 0.0
     assert penalised > 0
