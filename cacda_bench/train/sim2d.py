@@ -704,7 +704,7 @@ class Sim2D:
             "velocity": self.vel.astype(np.float32),
         }
 
-    def state_dict(self) -> dict[str, np.ndarray | int | dict]:
+    def state_dict(self) -> dict[str, Any]:
         return {k: getattr(self, k).copy() for k in
                 ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "prev_do", "t", "lidar", "alt",
                  "alt_prev", "slope", "env_goals")} | {"episodes": self.episodes,
