@@ -111,6 +111,9 @@ class StagePlan:
     # RewardConfig.(k_p, d_p) of the stage: the obstacle proximity penalty per step at contact and its
     # range, m (ours; k_p 0: off, the paper's reward, as every stage recorded before session 20)
     proximity: tuple[float, float] = (0.0, 0.0)
+    # samples per iteration, T_max of Algorithm 1 (Table 2: 8000; stages recorded before session 21 read
+    # as the run's recorded --t-max)
+    t_max: int = 8000
 
     @property
     def layout(self) -> Layout:
@@ -123,18 +126,19 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
          layout: Layout = FIXED_LAYOUT,
          rehearsal_scale: tuple[float, float] | None = None,
          rehearsal_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
-         clearance: float = 0.0, proximity: tuple[float, float] = (0.0, 0.0)) -> list[StagePlan]:
+         clearance: float = 0.0, proximity: tuple[float, float] = (0.0, 0.0),
+         t_max: int = 8000) -> list[StagePlan]:
     """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
     crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
-    UAVs (None: all); every stage explores with `sigma` and rewards with the obstacle `clearance`
-    shaping (0: off) and `proximity` penalty (K, D; K 0: off)."""
+    UAVs (None: all); every stage explores with `sigma`, rewards with the obstacle `clearance`
+    shaping (0: off) and `proximity` penalty (K, D; K 0: off) and collects `t_max` samples per iteration."""
     prox = _prox(proximity)
-    moved = {**layout.fields(), "sigma": sigma, "clearance": clearance, "proximity": prox}
+    moved = {**layout.fields(), "sigma": sigma, "clearance": clearance, "proximity": prox, "t_max": t_max}
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
         return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale, sigma=sigma,
-                          clearance=clearance, proximity=prox),
+                          clearance=clearance, proximity=prox, t_max=t_max),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
@@ -250,7 +254,8 @@ class TrainConfig:
         d = dataclasses.asdict(self)
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
                                  self.stage2_rehearsal, self.layout, self.rehearsal_scale,
-                                 self.rehearsal_uavs, self.sigma, self.clearance, self.proximity)
+                                 self.rehearsal_uavs, self.sigma, self.clearance, self.proximity,
+                                 self.ppo.t_max)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -311,9 +316,11 @@ class Trainer:
         check_sigma(cfg.sigma, "--sigma")
         check_clearance(cfg.clearance, RewardConfig().R_s, "--clearance")
         check_proximity(*cfg.proximity, RewardConfig().R_s, "--proximity")
+        if not cfg.ppo.t_max >= 1:
+            raise UserInputError(f"--t-max {cfg.ppo.t_max}: expected at least 1 sample per iteration")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
                            cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma, cfg.clearance,
-                           cfg.proximity)
+                           cfg.proximity, cfg.ppo.t_max)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -371,18 +378,19 @@ class Trainer:
 
     # ------------------------------------------------------------------------ rollouts
     def rollout(self) -> tuple[Batch, dict[str, float]]:
-        """Collect >= T_max samples: locally, or split over the Ray workers' environments."""
+        """Collect >= T_max samples (the stage's): locally, or split over the Ray workers' environments."""
+        t_max = self.stages[self.stage_idx].t_max
         if self.workers:
             import ray
 
             weights = {k: v.cpu() for k, v in self.model.state_dict().items()}
-            share = -(-self.cfg.ppo.t_max // len(self.workers))
+            share = -(-t_max // len(self.workers))
             parts = ray.get([w.collect.remote(weights, self.model.describe(), share,
                                               self.cfg.ppo.gamma, self.cfg.ppo.lam)
                              for w in self.workers])
         else:  # each scene's share of T_max in proportion to its environments
             n = self.cfg.n_envs
-            parts = [c.collect(self.model, -(-self.cfg.ppo.t_max * c.sim.E // n), self.cfg.ppo.gamma,
+            parts = [c.collect(self.model, -(-t_max * c.sim.E // n), self.cfg.ppo.gamma,
                                self.cfg.ppo.lam) for c in self.collectors]
         return merge(parts, self.model.has_lidar, self.cfg.device)
 
@@ -605,6 +613,7 @@ class Trainer:
         self.stages = [StagePlan(**{**s, "scale": tuple(s.get("scale", (1.0, 1.0))),
                                     "rehearsal_scale": tuple(s.get("rehearsal_scale", (1.0, 1.0))),
                                     "proximity": tuple(s.get("proximity", (0.0, 0.0))),
+                                    "t_max": int(s.get("t_max", ck["config"]["ppo"]["t_max"])),
                                     "rehearsal_uavs": (None if s.get("rehearsal_uavs") is None
                                                        else tuple(s["rehearsal_uavs"]))})
                        for s in ck["config"]["stages"]]
@@ -632,6 +641,7 @@ class Trainer:
                   ("clearance", float(self.cfg.clearance), float(last.clearance), lambda v: f"clear{v:g}"),
                   ("proximity", _prox(self.cfg.proximity), _prox(last.proximity),
                    lambda v: f"prox{v[0]:g}-{v[1]:g}"),
+                  ("t-max", int(self.cfg.ppo.t_max), int(last.t_max), lambda v: f"tmax{v}"),
                   ("stage2-rehearsal", rehearsal,
                    Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
@@ -649,7 +659,7 @@ class Trainer:
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
                 visibility=self.cfg.visibility, **self.cfg.layout.fields(), sigma=float(self.cfg.sigma),
                 clearance=float(self.cfg.clearance), proximity=_prox(self.cfg.proximity),
-                rehearsal=rehearsal.n,
+                t_max=int(self.cfg.ppo.t_max), rehearsal=rehearsal.n,
                 rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]

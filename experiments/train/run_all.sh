@@ -25,6 +25,8 @@
 #     shapes the approach to the nearest obstacle within 2 m as eq. 9 does a neighbour's, ours)
 #   FROM=-sigma LAYOUT="... --sigma 0.15 --proximity 0.1 1.5" SUFFIX=-prox ...   (session 20: the reward
 #     also charges every step within 1.5 m of an obstacle, 0.1 at contact, ours; not refunded)
+#   FROM=-sigma LAYOUT="... --sigma 0.15 --t-max 32000 --eval-every 2" SUFFIX=-batch ...   (session 21:
+#     four times Table 2's samples per update, in-loop evaluations every 64 000 samples)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -48,6 +50,8 @@ for m in $METHODS; do
     # the source's last selection, so that its choice stays a candidate of the continuation's
     if [ -f "$src/selection.json" ]; then cp "$src/selection.json" "$out"/; fi
     if [ -d "$src/snapshots" ]; then cp -r "$src/snapshots" "$out"/; fi
+    # snapshots are not committed: the source's committed selected actor stands in for its chosen snapshot
+    python experiments/train/keep_selected.py "$src" "$out"
   fi
   mkdir -p "$out"
   resume=""

@@ -49,6 +49,11 @@
 # 1.5 as well, whose rest is a new stage "..._prox0.1-1.5" whose reward also charges every step within
 # 1.5 m of an obstacle, 0.1 at contact falling linearly to 0 at 1.5 m (ours; not refunded on leaving):
 #   cacda-crl-prox
+# and the one of session 21, a third copy of cacda-crl-sigma at 7.36 M samples resumed with --t-max 32000
+# --eval-every 2 (the sigma stage's options otherwise), whose rest is a new stage "..._tmax32000" that
+# collects four times Table 2's T_max per update, so that each KL-bounded step follows a less noisy
+# gradient (in-loop evaluations every 64 000 samples, as every 8 iterations of 8000):
+#   cacda-crl-batch
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -100,10 +105,14 @@ for r in $RUNS; do
       extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
       extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15 --proximity 0.1 1.5"
       base=cacda-crl-sigma ;;
+    cacda-crl-batch)
+      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
+      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15 --t-max 32000 --eval-every 2"
+      base=cacda-crl-sigma ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
-         "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear or" \
-         "cacda-crl-prox)" >&2
+         "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
+         "cacda-crl-prox or cacda-crl-batch)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
@@ -114,6 +123,8 @@ for r in $RUNS; do
     if [ -f experiments/train/"$base"/selection.json ]; then cp experiments/train/"$base"/selection.json "$out"/; fi
     # the base's snapshots too, so that train.select sees every candidate of the run's lineage
     if [ -d experiments/train/"$base"/snapshots ]; then cp -r experiments/train/"$base"/snapshots "$out"/; fi
+    # snapshots are not committed: the base's committed selected actor stands in for its chosen snapshot
+    python experiments/train/keep_selected.py experiments/train/"$base" "$out"
   fi
   mkdir -p "$out"
   resume=""
