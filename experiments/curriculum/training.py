@@ -9,8 +9,9 @@ and the session-16 -goal runs (all three with 3 random obstacles before the goal
 the earlier stages' 0.3, while the mean-action columns do) and `cacda-crl-goal6` (six goal obstacles,
 in its evaluations too; stopped after 0.24 M samples), the session-19 -clear runs (the sigma stage with
 the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), the session-20 -prox runs (the
-sigma stage with the obstacle proximity penalty, `--proximity 0.1 1.5`; sampled with 0.15 too), from
-their metrics: every
+sigma stage with the obstacle proximity penalty, `--proximity 0.1 1.5`; sampled with 0.15 too), the
+session-21 -batch runs (the sigma stage collecting 32 000 samples per update, `--t-max 32000`, evaluated
+every 2 of those iterations; sampled with 0.15 too), from their metrics: every
 model-selection evaluation of each run's own (last) stage (the -long runs' stage began in their
 -randobst runs).
 
@@ -42,7 +43,8 @@ RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacd
         "cacda-crl-rehearse-sparse", "cacda-drl-long", "ppo-nc-long", "cacda-crl-rehearse1-sparse",
         "cacda-crl-goal", "cacda-drl-goal", "ppo-nc-goal", "cacda-crl-goal6",
         "cacda-crl-sigma", "cacda-drl-sigma", "ppo-nc-sigma", "cacda-crl-clear", "cacda-drl-clear",
-        "ppo-nc-clear", "cacda-crl-prox", "cacda-drl-prox", "ppo-nc-prox")
+        "ppo-nc-clear", "cacda-crl-prox", "cacda-drl-prox", "ppo-nc-prox", "cacda-crl-batch",
+        "cacda-drl-batch", "ppo-nc-batch")
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
 
 

@@ -62,6 +62,11 @@ BUDGET=${1:-3000000}
 shift || true
 RUNS=${*:-cacda-crl-rehearse-sparse}
 export OMP_WAIT_POLICY=PASSIVE
+# session 15's stage: the random field, 1 of the 8 environments rehearsing sparse crossings
+FIELD="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
+FIELD="$FIELD --rehearsal-uavs 4 12"
+# session 18's (the shipped actor's): that field with three goal obstacles, exploring with sigma 0.15
+SIGMA_STAGE="$FIELD --goal-obstacles 3 --sigma 0.15"
 for r in $RUNS; do
   base=""
   case $r in
@@ -81,34 +86,13 @@ for r in $RUNS; do
       extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 3 --rehearsal-scale 0.33 1"
       extra="$extra --rehearsal-uavs 4 12"
       base=cacda-crl-scale-randobst ;;
-    cacda-crl-rehearse1-sparse)
-      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
-      extra="$extra --rehearsal-uavs 4 12"
-      base=cacda-crl-rehearse-sparse ;;
-    cacda-crl-goal)
-      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
-      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3"
-      base=cacda-crl-rehearse1-sparse ;;
-    cacda-crl-goal6)
-      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
-      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 6"
-      base=cacda-crl-goal ;;
-    cacda-crl-sigma)
-      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
-      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15"
-      base=cacda-crl-goal ;;
-    cacda-crl-clear)
-      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
-      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15 --clearance 2"
-      base=cacda-crl-sigma ;;
-    cacda-crl-prox)
-      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
-      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15 --proximity 0.1 1.5"
-      base=cacda-crl-sigma ;;
-    cacda-crl-batch)
-      extra="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 --rehearsal-scale 0.33 1"
-      extra="$extra --rehearsal-uavs 4 12 --goal-obstacles 3 --sigma 0.15 --t-max 32000 --eval-every 2"
-      base=cacda-crl-sigma ;;
+    cacda-crl-rehearse1-sparse) extra="$FIELD"; base=cacda-crl-rehearse-sparse ;;
+    cacda-crl-goal) extra="$FIELD --goal-obstacles 3"; base=cacda-crl-rehearse1-sparse ;;
+    cacda-crl-goal6) extra="$FIELD --goal-obstacles 6"; base=cacda-crl-goal ;;
+    cacda-crl-sigma) extra="$SIGMA_STAGE"; base=cacda-crl-goal ;;
+    cacda-crl-clear) extra="$SIGMA_STAGE --clearance 2"; base=cacda-crl-sigma ;;
+    cacda-crl-prox) extra="$SIGMA_STAGE --proximity 0.1 1.5"; base=cacda-crl-sigma ;;
+    cacda-crl-batch) extra="$SIGMA_STAGE --t-max 32000 --eval-every 2"; base=cacda-crl-sigma ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
