@@ -11,11 +11,16 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cacda_bench.errors import UserInputError
 
+if TYPE_CHECKING:
+    from cacda_bench.train.trainer import TrainConfig
 
-def main(argv: list[str] | None = None) -> int:
+
+def parser() -> argparse.ArgumentParser:
+    """The trainer's command line (also parsed by tools that rebuild a run's configuration)."""
     ap = argparse.ArgumentParser(prog="python -m cacda_bench.train", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("method", choices=("cacda-crl", "cacda-drl", "ppo-nc"))
@@ -105,7 +110,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--snapshots", action="store_true",
                     help="keep every evaluated LiDAR actor in OUT/snapshots (for cacda_bench.train.select)")
     ap.add_argument("--quiet", action="store_true")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
     if args.budget <= 0:
         print(f"error: --budget must be > 0 samples, got {args.budget}", file=sys.stderr)
         return 2
@@ -117,16 +126,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
 
-def _run(args: argparse.Namespace, out: Path) -> int:
-    import torch
-
-    from cacda_bench.train.curves import plot_runs
+def train_config(args: argparse.Namespace) -> TrainConfig:
+    """The run's configuration from parsed command-line arguments."""
     from cacda_bench.train.ppo import PPOConfig, fast_bf16
-    from cacda_bench.train.trainer import CHECKPOINT, METRICS, TrainConfig, Trainer
+    from cacda_bench.train.trainer import TrainConfig
 
-    if args.device.startswith("cuda") and not torch.cuda.is_available():
-        raise UserInputError(f"--device {args.device}: no CUDA device is available here")
-    cfg = TrainConfig(method=args.method, budget=args.budget, seed=args.seed, n_envs=args.envs,
+    return TrainConfig(method=args.method, budget=args.budget, seed=args.seed, n_envs=args.envs,
                       threads=args.threads, device=args.device,
                       checkpoint_every_s=60.0 * args.checkpoint_minutes,
                       checkpoint_every_iter=args.checkpoint_every_iter, backend=args.backend,
@@ -144,6 +149,17 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                       snapshots=args.snapshots,
                       ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (
                           args.precision == "auto" and fast_bf16(args.device))))
+
+
+def _run(args: argparse.Namespace, out: Path) -> int:
+    import torch
+
+    from cacda_bench.train.curves import plot_runs
+    from cacda_bench.train.trainer import CHECKPOINT, METRICS, Trainer
+
+    if args.device.startswith("cuda") and not torch.cuda.is_available():
+        raise UserInputError(f"--device {args.device}: no CUDA device is available here")
+    cfg = train_config(args)
     if not args.resume and (out / CHECKPOINT).exists():
         raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "
                              "another --out")
