@@ -58,8 +58,15 @@ def test_a_runs_frozen_actor_gives_a_gradient_per_batch(tmp_path: Path) -> None:
     r = json.loads((tmp_path / "grad_noise_tiny.json").read_text())
     assert (r["single"]["pairs"], r["grouped"]["pairs"]) == (6, 1)
     assert all(-1.0 <= c <= 1.0 for c in r["single"]["cos"])
-    assert r["t_max"] == 400
+    assert (r["t_max"], r["sigma"], r["stage_sigma"]) == (400, 0.3, 0.3)
     assert (run / "checkpoint.pt").read_bytes() == before  # the run is not touched
+    # twice the exploration noise: every term of ∇log π = (a − μ)/σ² ∇μ = ε/σ ∇μ halves in scale
+    wide_argv = [str(run), "--name", "wide0.6", "--batches", "4", "--group", "2", "--sigma", "0.6",
+                 "--out", str(tmp_path), "--", "ppo-nc", "--envs", "2", "--t-max", "400"]
+    assert gn.main(wide_argv) == 0
+    wide = json.loads((tmp_path / "grad_noise_wide0.6.json").read_text())
+    assert (wide["sigma"], wide["stage_sigma"]) == (0.6, 0.3)
+    assert wide["grad_norm_median"] < r["grad_norm_median"]
 
 
 def test_a_folder_without_a_checkpoint_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -17,7 +17,8 @@ batches share the environments' episodes at their seams, so they are nearly, not
 
     python experiments/train/grad_noise.py experiments/train/cacda-crl-sigma --name crl-sigma \\
         -- cacda-crl --stage1-scale 0.33 1.0 --motion world_lag --visibility ring ...   (the run's options)
-    -> experiments/train/grad_noise_NAME.json and .md (or --out DIR)
+    -> experiments/train/grad_noise_NAME.json and .md (or --out DIR); --sigma S samples the batches
+    with another exploration noise than the stage's (the actor's mean unchanged)
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.network import ActorCritic
 from cacda_bench.train.__main__ import parser, train_config
 from cacda_bench.train.ppo import Batch
-from cacda_bench.train.trainer import CHECKPOINT, Trainer
+from cacda_bench.train.trainer import CHECKPOINT, Trainer, check_sigma
 
 HERE = Path(__file__).resolve().parent
 
@@ -77,6 +78,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--name", required=True)
     ap.add_argument("--batches", type=int, default=16)
     ap.add_argument("--group", type=int, default=4)
+    ap.add_argument("--sigma", type=float, default=None,
+                    help="sample and score the batches with this exploration noise instead of the stage's")
     ap.add_argument("--out", type=Path, default=HERE, help="results folder (default: beside this file)")
     argv = sys.argv[1:] if argv is None else argv
     cut = argv.index("--") if "--" in argv else len(argv)
@@ -100,6 +103,9 @@ def main(argv: list[str] | None = None) -> int:
                 raise UserInputError(f"the trainer options make a new stage {t.stages[-1].name}: pass the "
                                      f"run's own options (its stage is {ck['stage']})")
             st = t.stages[t.stage_idx]
+            if args.sigma is not None:
+                check_sigma(args.sigma, "--sigma")
+                t.model.sigma = args.sigma
             grads = []
             for k in range(args.batches):
                 grads.append(batch_gradient(t.model, t.rollout()[0]))
@@ -124,7 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     result = {
         "run": str(args.run), "stage": st.name, "iteration": int(ck["iteration"]),
         "samples": int(ck["samples"]),
-        "t_max": st.t_max, "batches": args.batches, "group": k, "trainer_options": rest,
+        "t_max": st.t_max, "sigma": t.model.sigma, "stage_sigma": st.sigma, "batches": args.batches,
+        "group": k, "trainer_options": rest,
         "single": {"pairs": len(single), "median_cos": rho, "mean_cos": statistics.fmean(single),
                    "min": min(single), "max": max(single), "cos": single},
         "grouped": {"pairs": len(grouped), "median_cos": statistics.median(grouped),
@@ -134,13 +141,14 @@ def main(argv: list[str] | None = None) -> int:
         "signal_sq_norm": signal, "signal_sq_norm_jackknife_se": signal_se, "noise_per_batch": noise,
         "noise_scale_samples": scale, "gram": gram.tolist(),
     }
-    out = args.out / f"grad_noise_{args.name}"
-    out.with_suffix(".json").write_text(json.dumps(result, indent=1) + "\n")
+    out = args.out / f"grad_noise_{args.name}"  # NAME may hold dots: no with_suffix
+    Path(f"{out}.json").write_text(json.dumps(result, indent=1) + "\n")
     md = [f"# Policy-gradient agreement between independent batches: {args.run.name}", "",
           f"`python experiments/train/grad_noise.py {args.run} --name {args.name} --batches {args.batches} "
-          f"--group {k} -- {' '.join(rest)}`", "",
+          f"--group {k}{'' if args.sigma is None else f' --sigma {args.sigma:g}'} -- {' '.join(rest)}`", "",
           f"Actor of iteration {result['iteration']} ({result['samples']:,} samples, stage `{st.name}`), "
-          f"frozen; {args.batches} successive batches of T_max {st.t_max} samples.", "",
+          f"frozen; {args.batches} successive batches of T_max {st.t_max} samples, sampled with σ "
+          f"{t.model.sigma:g} (the stage's: {st.sigma:g}).", "",
           "| gradient from | pairs | median cos | mean cos | range |", "|---|---|---|---|---|",
           f"| one batch ({st.t_max} samples) | {len(single)} | {rho:.3f} | "
           f"{result['single']['mean_cos']:.3f} | {min(single):.3f} .. {max(single):.3f} |",
@@ -153,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
           f"noise per batch tr(Σ)/n: {noise:.4g}; "
           + (f"noise scale B = tr(Σ)/|g|²: {scale:,.0f} samples ({scale / n:.0f} batches of {n})."
              if signal > 0 else "noise scale B: unbounded (no signal measured above the noise)."), ""]
-    out.with_suffix(".md").write_text("\n".join(md) + "\n")
+    Path(f"{out}.md").write_text("\n".join(md) + "\n")
     print("\n".join(md))
     return 0
 
