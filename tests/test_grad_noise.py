@@ -5,7 +5,6 @@ a checkpoint is refused by name, exit 2."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 from typing import Any
@@ -16,16 +15,11 @@ import torch
 
 from cacda_bench.train.ppo import kl_penalty_loss
 from cacda_bench.train.trainer import Trainer
-from tests.tiny import tiny_config
+from tests.tiny import load_experiment, tiny_config
 
 
 def _script() -> Any:
-    path = Path(__file__).resolve().parents[1] / "experiments" / "train" / "grad_noise.py"
-    spec = importlib.util.spec_from_file_location("grad_noise", path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_experiment("train/grad_noise.py")
 
 
 def test_a_batch_gradient_is_the_updates_first_direction(tmp_path: Path) -> None:

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import json
 import math
 import shutil
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -22,6 +20,7 @@ from cacda_bench.sim.world import Sim
 from cacda_bench.train.ppo import PPOConfig, adapt_beta, gae, kl_penalty_loss
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig, _squares, cast
 from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer, evaluate_policy
+from tests.tiny import load_experiment
 
 
 def _gae_loop(r, v, nv, term, cut, gamma, lam):
@@ -234,15 +233,6 @@ def test_sigterm_leaves_the_last_checkpoint_and_metrics_intact(tmp_path: Path) -
     assert t.iteration == ck["iteration"]
 
 
-def _load_experiment(rel: str) -> Any:
-    path = Path(__file__).resolve().parents[1] / "experiments" / rel
-    spec = importlib.util.spec_from_file_location(path.stem, path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def _one_uav(motion: str) -> Sim2D:
     sim = Sim2D(Sim2DConfig(scene="stage1", n_envs=1, lidar=False, motion=motion))
     sim.pos[0] = sim.starts + 1000.0 * np.arange(sim.N)[:, None]  # far apart: no collisions
@@ -278,7 +268,7 @@ def test_world_lag_motion_equals_the_unicycle_in_straight_flight_and_slides_outw
 
 
 def test_world_lag_predicts_the_bench_path_better_than_the_unicycle() -> None:
-    turn = _load_experiment("transfer_lag/turn.py")
+    turn = load_experiment("transfer_lag/turn.py")
     cmds = turn.commands(seed=0, seconds=8.0)
     b = turn.fly_bench(cmds)
     cfg = Sim2DConfig()

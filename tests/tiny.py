@@ -1,17 +1,30 @@
-"""Shared setups of the tests of stage-changing trainer options: a tiny PPO-NC training configuration
-(two environments of 40-step episodes, 400 samples per iteration, one epoch each) and the bench's env
-flown with and without a reward option."""
+"""Shared setups of the tests of stage-changing trainer options and of experiment scripts: a tiny PPO-NC
+training configuration (two environments of 40-step episodes, 400 samples per iteration, one epoch
+each), the bench's env flown with and without a reward option, and experiments/ scripts as modules."""
 
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from cacda_bench.task.reward import RewardConfig
 from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.trainer import TrainConfig
+
+
+def load_experiment(rel: str) -> Any:
+    """A script under experiments/ (e.g. "train/grad_noise.py") as a module."""
+    path = Path(__file__).resolve().parents[1] / "experiments" / rel
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def tiny_config(**kw: object) -> TrainConfig:

@@ -89,6 +89,11 @@ class Batch:
         return (None if self.lidar is None else self.lidar[idx]), self.low[idx]
 
 
+def normalized_advantages(batch: Batch) -> torch.Tensor:
+    """The batch's advantages normalized over the batch, as every update uses them."""
+    return (batch.adv - batch.adv.mean()) / (batch.adv.std() + 1e-8)
+
+
 def kl_penalty_loss(ratio: torch.Tensor, adv: torch.Tensor, kl: torch.Tensor, beta: float,
                     xi: float, kl_target: float) -> torch.Tensor:
     """−L^PPO of line 12: −(mean ρ·Â − β·KL − ξ·max(0, KL − 2·KL_target)²)."""
@@ -126,7 +131,7 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
            device: str = "cpu") -> dict[str, float]:
     """Lines 10-27 of Algorithm 1. Returns statistics including the new β."""
     n = len(batch)
-    adv = (batch.adv - batch.adv.mean()) / (batch.adv.std() + 1e-8)
+    adv = normalized_advantages(batch)
     bf16 = cfg.bf16 and device in ("cpu", "cuda")
     with torch.no_grad(), _autocast(bf16, device):
         mean_old = torch.cat([model.mean(*batch.take(torch.arange(i, min(i + 4096, n))))

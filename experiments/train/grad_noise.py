@@ -39,7 +39,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.network import ActorCritic
 from cacda_bench.train.__main__ import parser, train_config
-from cacda_bench.train.ppo import Batch
+from cacda_bench.train.ppo import Batch, normalized_advantages
 from cacda_bench.train.trainer import CHECKPOINT, Trainer, check_sigma
 
 HERE = Path(__file__).resolve().parent
@@ -47,7 +47,7 @@ HERE = Path(__file__).resolve().parent
 
 def batch_gradient(model: ActorCritic, batch: Batch) -> np.ndarray:
     """The batch's policy gradient at `model`'s actor (flattened, float64)."""
-    adv = (batch.adv - batch.adv.mean()) / (batch.adv.std() + 1e-8)
+    adv = normalized_advantages(batch)
     params = [p for p in model.actor.parameters() if p.requires_grad]
     total = [torch.zeros_like(p) for p in params]
     n = len(batch)
