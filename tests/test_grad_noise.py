@@ -61,6 +61,15 @@ def test_a_runs_frozen_actor_gives_a_gradient_per_batch(tmp_path: Path) -> None:
     wide = json.loads((tmp_path / "grad_noise_wide0.6.json").read_text())
     assert (wide["sigma"], wide["stage_sigma"]) == (0.6, 0.3)
     assert wide["grad_norm_median"] < r["grad_norm_median"]
+    # another GAE lambda scores the same batches (the run's generators restored) with other advantages
+    lams = {}
+    for lam in ("0.95", "0.5"):
+        assert gn.main([str(run), "--name", f"lam{lam}", "--batches", "4", "--group", "2", "--lam", lam,
+                        "--out", str(tmp_path), "--", "ppo-nc", "--envs", "2", "--t-max", "400"]) == 0
+        lams[lam] = json.loads((tmp_path / f"grad_noise_lam{lam}.json").read_text())
+    assert (r["lam"], lams["0.95"]["lam"], lams["0.5"]["lam"]) == (0.95, 0.95, 0.5)
+    assert lams["0.95"]["gram"] == r["gram"]  # the run's own lambda: the same measurement
+    assert lams["0.5"]["gram"] != r["gram"]
 
 
 def test_a_folder_without_a_checkpoint_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -38,6 +38,10 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--checkpoint-minutes", type=float, default=5.0)
     ap.add_argument("--checkpoint-every-iter", type=int, default=0)
     ap.add_argument("--t-max", type=int, default=8000, help="T_max of Algorithm 1 (Table 2: 8000)")
+    ap.add_argument("--gae-lambda", type=float, default=0.95,
+                    help="GAE's lambda of the advantages (Table 2: 0.95); smaller trusts the critic more "
+                         "and lowers the policy gradient's noise. Resuming a run with a change of it trains "
+                         "the rest of the budget as a new stage (ours)")
     ap.add_argument("--precision", choices=("auto", "bf16", "fp32"), default="auto",
                     help="the update's passes; auto: bfloat16 where the device has it natively (CUDA, "
                          "AVX512-BF16/AMX CPUs), else float32")
@@ -147,8 +151,9 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
                       sigma=args.sigma, clearance=args.clearance,
                       proximity=tuple(args.proximity), eval_every=args.eval_every,
                       snapshots=args.snapshots,
-                      ppo=PPOConfig(t_max=args.t_max, bf16=args.precision == "bf16" or (
-                          args.precision == "auto" and fast_bf16(args.device))))
+                      ppo=PPOConfig(t_max=args.t_max, lam=args.gae_lambda,
+                                    bf16=args.precision == "bf16" or (
+                                        args.precision == "auto" and fast_bf16(args.device))))
 
 
 def _run(args: argparse.Namespace, out: Path) -> int:

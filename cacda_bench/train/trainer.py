@@ -114,6 +114,9 @@ class StagePlan:
     # samples per iteration, T_max of Algorithm 1 (Table 2: 8000; stages recorded before session 21 read
     # as the run's recorded --t-max)
     t_max: int = 8000
+    # GAE's lambda of the stage's advantages (Table 2: 0.95; ours to change, stages recorded before
+    # session 22 read as the run's recorded ppo.lam)
+    lam: float = 0.95
 
     @property
     def layout(self) -> Layout:
@@ -127,18 +130,20 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
          rehearsal_scale: tuple[float, float] | None = None,
          rehearsal_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
          clearance: float = 0.0, proximity: tuple[float, float] = (0.0, 0.0),
-         t_max: int = 8000) -> list[StagePlan]:
+         t_max: int = 8000, lam: float = 0.95) -> list[StagePlan]:
     """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
     crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
     UAVs (None: all); every stage explores with `sigma`, rewards with the obstacle `clearance`
-    shaping (0: off) and `proximity` penalty (K, D; K 0: off) and collects `t_max` samples per iteration."""
+    shaping (0: off) and `proximity` penalty (K, D; K 0: off), collects `t_max` samples per iteration and
+    estimates advantages with GAE's `lam`."""
     prox = _prox(proximity)
-    moved = {**layout.fields(), "sigma": sigma, "clearance": clearance, "proximity": prox, "t_max": t_max}
+    moved = {**layout.fields(), "sigma": sigma, "clearance": clearance, "proximity": prox, "t_max": t_max,
+             "lam": lam}
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
         return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale, sigma=sigma,
-                          clearance=clearance, proximity=prox, t_max=t_max),
+                          clearance=clearance, proximity=prox, t_max=t_max, lam=lam),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
@@ -255,7 +260,7 @@ class TrainConfig:
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
                                  self.stage2_rehearsal, self.layout, self.rehearsal_scale,
                                  self.rehearsal_uavs, self.sigma, self.clearance, self.proximity,
-                                 self.ppo.t_max)
+                                 self.ppo.t_max, self.ppo.lam)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -318,9 +323,11 @@ class Trainer:
         check_proximity(*cfg.proximity, RewardConfig().R_s, "--proximity")
         if not cfg.ppo.t_max >= 1:
             raise UserInputError(f"--t-max {cfg.ppo.t_max}: expected at least 1 sample per iteration")
+        if not (math.isfinite(cfg.ppo.lam) and 0.0 <= cfg.ppo.lam <= 1.0):
+            raise UserInputError(f"--gae-lambda {cfg.ppo.lam}: expected a GAE lambda in [0, 1]")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
                            cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma, cfg.clearance,
-                           cfg.proximity, cfg.ppo.t_max)
+                           cfg.proximity, cfg.ppo.t_max, cfg.ppo.lam)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -379,19 +386,19 @@ class Trainer:
     # ------------------------------------------------------------------------ rollouts
     def rollout(self) -> tuple[Batch, dict[str, float]]:
         """Collect >= T_max samples (the stage's): locally, or split over the Ray workers' environments."""
-        t_max = self.stages[self.stage_idx].t_max
+        t_max, lam = self.stages[self.stage_idx].t_max, self.stages[self.stage_idx].lam
         if self.workers:
             import ray
 
             weights = {k: v.cpu() for k, v in self.model.state_dict().items()}
             share = -(-t_max // len(self.workers))
             parts = ray.get([w.collect.remote(weights, self.model.describe(), share,
-                                              self.cfg.ppo.gamma, self.cfg.ppo.lam)
+                                              self.cfg.ppo.gamma, lam)
                              for w in self.workers])
         else:  # each scene's share of T_max in proportion to its environments
             n = self.cfg.n_envs
-            parts = [c.collect(self.model, -(-t_max * c.sim.E // n), self.cfg.ppo.gamma,
-                               self.cfg.ppo.lam) for c in self.collectors]
+            parts = [c.collect(self.model, -(-t_max * c.sim.E // n), self.cfg.ppo.gamma, lam)
+                     for c in self.collectors]
         return merge(parts, self.model.has_lidar, self.cfg.device)
 
     # ---------------------------------------------------------------------- main loop
@@ -614,6 +621,7 @@ class Trainer:
                                     "rehearsal_scale": tuple(s.get("rehearsal_scale", (1.0, 1.0))),
                                     "proximity": tuple(s.get("proximity", (0.0, 0.0))),
                                     "t_max": int(s.get("t_max", ck["config"]["ppo"]["t_max"])),
+                                    "lam": float(s.get("lam", ck["config"]["ppo"]["lam"])),
                                     "rehearsal_uavs": (None if s.get("rehearsal_uavs") is None
                                                        else tuple(s["rehearsal_uavs"]))})
                        for s in ck["config"]["stages"]]
@@ -642,6 +650,7 @@ class Trainer:
                   ("proximity", _prox(self.cfg.proximity), _prox(last.proximity),
                    lambda v: f"prox{v[0]:g}-{v[1]:g}"),
                   ("t-max", int(self.cfg.ppo.t_max), int(last.t_max), lambda v: f"tmax{v}"),
+                  ("gae-lambda", float(self.cfg.ppo.lam), float(last.lam), lambda v: f"lam{v:g}"),
                   ("stage2-rehearsal", rehearsal,
                    Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
@@ -659,7 +668,7 @@ class Trainer:
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
                 visibility=self.cfg.visibility, **self.cfg.layout.fields(), sigma=float(self.cfg.sigma),
                 clearance=float(self.cfg.clearance), proximity=_prox(self.cfg.proximity),
-                t_max=int(self.cfg.ppo.t_max), rehearsal=rehearsal.n,
+                t_max=int(self.cfg.ppo.t_max), lam=float(self.cfg.ppo.lam), rehearsal=rehearsal.n,
                 rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs))
         elif self.cfg.budget > old_budget:
             last = self.stages[-1]

@@ -24,6 +24,7 @@ batches share the environments' episodes at their seams, so they are nearly, not
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import itertools
 import json
 import shutil
@@ -80,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--group", type=int, default=4)
     ap.add_argument("--sigma", type=float, default=None,
                     help="sample and score the batches with this exploration noise instead of the stage's")
+    ap.add_argument("--lam", type=float, default=None,
+                    help="compute the batches' advantages with this GAE lambda instead of the run's")
     ap.add_argument("--out", type=Path, default=HERE, help="results folder (default: beside this file)")
     argv = sys.argv[1:] if argv is None else argv
     cut = argv.index("--") if "--" in argv else len(argv)
@@ -106,6 +109,10 @@ def main(argv: list[str] | None = None) -> int:
             if args.sigma is not None:
                 check_sigma(args.sigma, "--sigma")
                 t.model.sigma = args.sigma
+            if args.lam is not None:
+                if not 0.0 <= args.lam <= 1.0:
+                    raise UserInputError(f"--lam {args.lam}: expected a GAE lambda in [0, 1]")
+                st = t.stages[t.stage_idx] = dataclasses.replace(st, lam=args.lam)
             grads = []
             for k in range(args.batches):
                 grads.append(batch_gradient(t.model, t.rollout()[0]))
@@ -130,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     result = {
         "run": str(args.run), "stage": st.name, "iteration": int(ck["iteration"]),
         "samples": int(ck["samples"]),
-        "t_max": st.t_max, "sigma": t.model.sigma, "stage_sigma": st.sigma, "batches": args.batches,
+        "t_max": st.t_max, "sigma": t.model.sigma, "stage_sigma": st.sigma,
+        "lam": st.lam, "batches": args.batches,
         "group": k, "trainer_options": rest,
         "single": {"pairs": len(single), "median_cos": rho, "mean_cos": statistics.fmean(single),
                    "min": min(single), "max": max(single), "cos": single},
@@ -145,10 +153,11 @@ def main(argv: list[str] | None = None) -> int:
     Path(f"{out}.json").write_text(json.dumps(result, indent=1) + "\n")
     md = [f"# Policy-gradient agreement between independent batches: {args.run.name}", "",
           f"`python experiments/train/grad_noise.py {args.run} --name {args.name} --batches {args.batches} "
-          f"--group {k}{'' if args.sigma is None else f' --sigma {args.sigma:g}'} -- {' '.join(rest)}`", "",
+          f"--group {k}{'' if args.sigma is None else f' --sigma {args.sigma:g}'}"
+          f"{'' if args.lam is None else f' --lam {args.lam:g}'} -- {' '.join(rest)}`", "",
           f"Actor of iteration {result['iteration']} ({result['samples']:,} samples, stage `{st.name}`), "
           f"frozen; {args.batches} successive batches of T_max {st.t_max} samples, sampled with σ "
-          f"{t.model.sigma:g} (the stage's: {st.sigma:g}).", "",
+          f"{t.model.sigma:g} (the stage's: {st.sigma:g}), advantages with GAE λ {st.lam:g}.", "",
           "| gradient from | pairs | median cos | mean cos | range |", "|---|---|---|---|---|",
           f"| one batch ({st.t_max} samples) | {len(single)} | {rho:.3f} | "
           f"{result['single']['mean_cos']:.3f} | {min(single):.3f} .. {max(single):.3f} |",

@@ -27,6 +27,8 @@
 #     also charges every step within 1.5 m of an obstacle, 0.1 at contact, ours; not refunded)
 #   FROM=-sigma LAYOUT="... --sigma 0.15 --t-max 32000 --eval-every 2" SUFFIX=-batch ...   (session 21:
 #     four times Table 2's samples per update, in-loop evaluations every 64 000 samples)
+#   FROM=-goal LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --goal-obstacles 3 --gae-lambda 0.5" \
+#     SUFFIX=-lam ...   (session 22: the goal stage, sigma 0.3, with GAE lambda 0.5 instead of 0.95)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."

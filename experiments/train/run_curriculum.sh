@@ -54,6 +54,11 @@
 # collects four times Table 2's T_max per update, so that each KL-bounded step follows a less noisy
 # gradient (in-loop evaluations every 64 000 samples, as every 8 iterations of 8000):
 #   cacda-crl-batch
+# and the one of session 22, a second copy of cacda-crl-goal at 6.55 M samples (sigma 0.3) resumed with
+# --gae-lambda 0.5 (the goal stage's options otherwise), whose rest is a new stage "..._lam0.5" whose
+# advantages trust the critic more (Table 2's lambda 0.95: one batch's policy gradient agrees with another's
+# at cosine 0.12 there, 0.38 with lambda 0.5; grad_noise_crl-goal-lam0.5.md):
+#   cacda-crl-lam
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -93,10 +98,11 @@ for r in $RUNS; do
     cacda-crl-clear) extra="$SIGMA_STAGE --clearance 2"; base=cacda-crl-sigma ;;
     cacda-crl-prox) extra="$SIGMA_STAGE --proximity 0.1 1.5"; base=cacda-crl-sigma ;;
     cacda-crl-batch) extra="$SIGMA_STAGE --t-max 32000 --eval-every 2"; base=cacda-crl-sigma ;;
+    cacda-crl-lam) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5"; base=cacda-crl-goal ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
-         "cacda-crl-prox or cacda-crl-batch)" >&2
+         "cacda-crl-prox, cacda-crl-batch or cacda-crl-lam)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
