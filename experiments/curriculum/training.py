@@ -11,7 +11,8 @@ in its evaluations too; stopped after 0.24 M samples), the session-19 -clear run
 the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), the session-20 -prox runs (the
 sigma stage with the obstacle proximity penalty, `--proximity 0.1 1.5`; sampled with 0.15 too), the
 session-21 -batch runs (the sigma stage collecting 32 000 samples per update, `--t-max 32000`, evaluated
-every 2 of those iterations; sampled with 0.15 too), from their metrics: every
+every 2 of those iterations; sampled with 0.15 too), the session-22 -lam runs (the goal stage, sigma
+0.3, with GAE lambda 0.5 instead of Table 2's 0.95, `--gae-lambda 0.5`), from their metrics: every
 model-selection evaluation of each run's own (last) stage (the -long runs' stage began in their
 -randobst runs).
 
@@ -44,7 +45,7 @@ RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacd
         "cacda-crl-goal", "cacda-drl-goal", "ppo-nc-goal", "cacda-crl-goal6",
         "cacda-crl-sigma", "cacda-drl-sigma", "ppo-nc-sigma", "cacda-crl-clear", "cacda-drl-clear",
         "ppo-nc-clear", "cacda-crl-prox", "cacda-drl-prox", "ppo-nc-prox", "cacda-crl-batch",
-        "cacda-drl-batch", "ppo-nc-batch")
+        "cacda-drl-batch", "ppo-nc-batch", "cacda-crl-lam", "cacda-drl-lam", "ppo-nc-lam")
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
 
 
