@@ -72,6 +72,12 @@ def check_sigma(sigma: float, name: str) -> None:
                              "(the actions are speeds of at most 1 m/s and 1 rad/s)")
 
 
+def check_lam(lam: float, name: str) -> None:
+    """A GAE lambda (`name` its flag in the message): in [0, 1]."""
+    if not (math.isfinite(lam) and 0.0 <= lam <= 1.0):
+        raise UserInputError(f"{name} {lam}: expected a GAE lambda in [0, 1]")
+
+
 def mean_action_envs(layout: Layout, uavs: tuple[int, int] | None = None) -> int:
     """Mean-action episodes of a model-selection evaluation: one in a fixed layout with every UAV;
     ROTATED_EVALS where the layout is turned or shifted or the obstacle field redrawn or crossed by
@@ -323,8 +329,7 @@ class Trainer:
         check_proximity(*cfg.proximity, RewardConfig().R_s, "--proximity")
         if not cfg.ppo.t_max >= 1:
             raise UserInputError(f"--t-max {cfg.ppo.t_max}: expected at least 1 sample per iteration")
-        if not (math.isfinite(cfg.ppo.lam) and 0.0 <= cfg.ppo.lam <= 1.0):
-            raise UserInputError(f"--gae-lambda {cfg.ppo.lam}: expected a GAE lambda in [0, 1]")
+        check_lam(cfg.ppo.lam, "--gae-lambda")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
                            cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma, cfg.clearance,
                            cfg.proximity, cfg.ppo.t_max, cfg.ppo.lam)

@@ -18,7 +18,8 @@ batches share the environments' episodes at their seams, so they are nearly, not
     python experiments/train/grad_noise.py experiments/train/cacda-crl-sigma --name crl-sigma \\
         -- cacda-crl --stage1-scale 0.33 1.0 --motion world_lag --visibility ring ...   (the run's options)
     -> experiments/train/grad_noise_NAME.json and .md (or --out DIR); --sigma S samples the batches
-    with another exploration noise than the stage's (the actor's mean unchanged)
+    with another exploration noise than the stage's (the actor's mean unchanged), --lam L computes
+    their advantages with another GAE lambda (the same samples)
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.network import ActorCritic
 from cacda_bench.train.__main__ import parser, train_config
 from cacda_bench.train.ppo import Batch, normalized_advantages
-from cacda_bench.train.trainer import CHECKPOINT, Trainer, check_sigma
+from cacda_bench.train.trainer import CHECKPOINT, Trainer, check_lam, check_sigma
 
 HERE = Path(__file__).resolve().parent
 
@@ -110,8 +111,7 @@ def main(argv: list[str] | None = None) -> int:
                 check_sigma(args.sigma, "--sigma")
                 t.model.sigma = args.sigma
             if args.lam is not None:
-                if not 0.0 <= args.lam <= 1.0:
-                    raise UserInputError(f"--lam {args.lam}: expected a GAE lambda in [0, 1]")
+                check_lam(args.lam, "--lam")
                 st = t.stages[t.stage_idx] = dataclasses.replace(st, lam=args.lam)
             grads = []
             for k in range(args.batches):
