@@ -17,7 +17,15 @@ from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.network import ActorCritic, expand_partial
 from cacda_bench.sensors.lidar import DECIMATION, Lidar
 from cacda_bench.sim.world import Sim
-from cacda_bench.train.ppo import PPOConfig, adapt_beta, gae, kl_penalty_loss
+from cacda_bench.train.ppo import (
+    Batch,
+    PPOConfig,
+    adapt_beta,
+    explained_variance,
+    gae,
+    kl_penalty_loss,
+    update,
+)
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig, _squares, cast
 from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer, evaluate_policy
 from tests.tiny import load_experiment
@@ -72,6 +80,40 @@ def test_beta_adaptation_lines_22_to_27() -> None:
     assert adapt_beta(2.1 * cfg.kl_target, 1.0, cfg) == pytest.approx(1.5)
     assert adapt_beta(0.4 * cfg.kl_target, 1.0, cfg) == pytest.approx(1.0 / 1.5)
     assert adapt_beta(1.0 * cfg.kl_target, 1.0, cfg) == 1.0
+
+
+def test_explained_variance_by_hand() -> None:
+    target = torch.tensor([1.0, 3.0, -2.0, 6.0])
+    assert explained_variance(target.clone(), target) == pytest.approx(1.0)
+    assert explained_variance(torch.full((4,), float(target.mean())), target) == pytest.approx(0.0)
+    noise = torch.tensor([0.5, -0.5, 0.5, -0.5])
+    assert explained_variance(target + noise, target) == pytest.approx(
+        1.0 - float(noise.var()) / float(target.var()))
+    assert math.isnan(explained_variance(target, torch.ones(4)))
+
+
+def test_update_reports_the_critics_explained_variance_before_it_fits_the_batch() -> None:
+    torch.manual_seed(0)
+    model = ActorCritic(lidar=False)
+    n = 512
+    low = torch.randn(n, 6) * 5.0
+    with torch.no_grad():
+        v = model.value(None, low)
+    cfg = PPOConfig(epochs_pi=1, epochs_v=3, minibatch=128, bf16=False)
+
+    def run(ret: torch.Tensor) -> dict[str, float]:
+        m = ActorCritic(lidar=False)
+        m.load_state_dict(model.state_dict())
+        batch = Batch(lidar=None, low=low, action=torch.rand(n, 2), adv=torch.randn(n), ret=ret)
+        return update(m, torch.optim.Adam(m.actor.parameters(), lr=5e-5),
+                      torch.optim.Adam(m.critic.parameters(), lr=1e-3), batch, 1.0, cfg,
+                      torch.Generator().manual_seed(1))
+
+    # the returns are the critic's own values: it explained all of them, whatever its epochs did after
+    assert run(v.clone())["v_explained_variance"] == pytest.approx(1.0, abs=1e-5)
+    noise = torch.randn(n, generator=torch.Generator().manual_seed(2)) * float(v.std())
+    assert run(v + noise)["v_explained_variance"] == pytest.approx(
+        1.0 - float(noise.var()) / float((v + noise).var()), abs=1e-5)
 
 
 def test_gaussian_kl_and_log_prob() -> None:

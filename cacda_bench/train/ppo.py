@@ -5,6 +5,8 @@ centralized training, decentralized execution); GAE (λ, γ); π_old ← π; up 
 maximizing  Σ ρ·Â − β·KL(π_old‖π) − ξ·max(0, KL − 2·KL_target)²  (Adam, lr_θ), stopping when
 KL > 4·KL_target; E_v critic epochs on (reward-to-go − V)² (Adam, lr_φ); then β ← α·β if
 KL > β_high·KL_target, β ← β/α if KL < β_low·KL_target.
+Reported beside the losses: the explained variance of the batch's reward-to-go by the critic as
+it was when it made the batch's advantages (before its epochs on this batch).
 
 Our choices where the paper is silent (saved in every run's config):
 - the ξ term is subtracted (a penalty): the printed "+" would reward leaving the trust region;
@@ -100,6 +102,14 @@ def kl_penalty_loss(ratio: torch.Tensor, adv: torch.Tensor, kl: torch.Tensor, be
     return -(ratio * adv).mean() + beta * kl + xi * torch.clamp(kl - 2.0 * kl_target, min=0.0) ** 2
 
 
+def explained_variance(pred: torch.Tensor, target: torch.Tensor) -> float:
+    """1 − Var(target − pred) / Var(target): the share of the returns' variance the critic's values
+    account for (1 exact, 0 no better than the batch's mean, below 0 worse); NaN where the returns
+    do not vary."""
+    var = float(target.var())
+    return float("nan") if var == 0.0 else 1.0 - float((target - pred).var()) / var
+
+
 def adapt_beta(kl: float, beta: float, cfg: PPOConfig) -> float:
     """Lines 22-27."""
     if kl > cfg.beta_high * cfg.kl_target:
@@ -133,9 +143,11 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
     n = len(batch)
     adv = normalized_advantages(batch)
     bf16 = cfg.bf16 and device in ("cpu", "cuda")
+    chunks = [torch.arange(i, min(i + 4096, n)) for i in range(0, n, 4096)]
     with torch.no_grad(), _autocast(bf16, device):
-        mean_old = torch.cat([model.mean(*batch.take(torch.arange(i, min(i + 4096, n))))
-                              for i in range(0, n, 4096)]).float()
+        mean_old = torch.cat([model.mean(*batch.take(idx)) for idx in chunks]).float()
+        # the critic that made this batch's advantages, before it fits the batch's returns
+        v_old = torch.cat([model.value(*batch.take(idx)) for idx in chunks]).float()
     logp_old = model.log_prob(mean_old, batch.action)
     kl = 0.0
     epochs_run = 0
@@ -179,4 +191,5 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
             v_first = v_loss
     new_beta = adapt_beta(kl, beta, cfg)
     return {"kl": kl, "beta": new_beta, "epochs_pi": float(epochs_run), "pi_loss": pi_loss,
-            "v_loss": v_loss, "v_loss_first_epoch": float(v_first or 0.0)}
+            "v_loss": v_loss, "v_loss_first_epoch": float(v_first or 0.0),
+            "v_explained_variance": explained_variance(v_old, batch.ret)}
