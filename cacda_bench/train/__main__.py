@@ -42,6 +42,10 @@ def parser() -> argparse.ArgumentParser:
                     help="GAE's lambda of the advantages (Table 2: 0.95); smaller trusts the critic more "
                          "and lowers the policy gradient's noise. Resuming a run with a change of it trains "
                          "the rest of the budget as a new stage (ours)")
+    ap.add_argument("--carry-optimizer", action="store_true",
+                    help="with --resume and another setting: the new stage goes on with the stage before's "
+                         "KL coefficient beta and Adam moments instead of Table 2's beta0 and fresh moments, "
+                         "whose first updates overshoot KL_target (ours; recorded in the stage)")
     ap.add_argument("--precision", choices=("auto", "bf16", "fp32"), default="auto",
                     help="the update's passes; auto: bfloat16 where the device has it natively (CUDA, "
                          "AVX512-BF16/AMX CPUs), else float32")
@@ -150,7 +154,7 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
                       moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
                       sigma=args.sigma, clearance=args.clearance,
                       proximity=tuple(args.proximity), eval_every=args.eval_every,
-                      snapshots=args.snapshots,
+                      snapshots=args.snapshots, carry_optimizer=args.carry_optimizer,
                       ppo=PPOConfig(t_max=args.t_max, lam=args.gae_lambda,
                                     bf16=args.precision == "bf16" or (
                                         args.precision == "auto" and fast_bf16(args.device))))
@@ -168,6 +172,9 @@ def _run(args: argparse.Namespace, out: Path) -> int:
     if not args.resume and (out / CHECKPOINT).exists():
         raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "
                              "another --out")
+    if args.carry_optimizer and not args.resume:
+        raise UserInputError("--carry-optimizer: only with --resume (it applies to the new stage that a "
+                             "resume with another setting starts)")
     trainer = Trainer(cfg, out)
     if args.resume:
         trainer.load(out / CHECKPOINT)

@@ -123,6 +123,10 @@ class StagePlan:
     # GAE's lambda of the stage's advantages (Table 2: 0.95; ours to change, stages recorded before
     # session 22 read as the run's recorded ppo.lam)
     lam: float = 0.95
+    # the stage begins with the stage before's KL coefficient β and Adam moments (ours, a stage that a
+    # resume with --carry-optimizer starts); else with Table 2's β0 and fresh moments, as every stage
+    # recorded before session 23
+    carry: bool = False
 
     @property
     def layout(self) -> Layout:
@@ -253,6 +257,9 @@ class TrainConfig:
     ray_address: str | None = None
     eval_every: int = 5  # iterations between model-selection evaluations on the training scene; 0: off
     snapshots: bool = False  # also keep every evaluated LiDAR actor in OUT/snapshots (train/select.py)
+    # the new stage a resume with another setting starts goes on with the stage before's β and Adam
+    # moments (StagePlan.carry; ours): only a resume can start such a stage
+    carry_optimizer: bool = False
     ppo: PPOConfig = field(default_factory=PPOConfig)
 
     @property
@@ -350,7 +357,7 @@ class Trainer:
         self._stop = False
 
     # ------------------------------------------------------------------------- setup
-    def _build_stage(self, fresh_model: bool) -> None:
+    def _build_stage(self, fresh_model: bool, fresh_optimizers: bool = True) -> None:
         st = self.stages[self.stage_idx]
         sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs - st.rehearsal,
                               max_steps=self.cfg.max_steps,
@@ -369,8 +376,9 @@ class Trainer:
         if fresh_model:
             self.model = ActorCritic(lidar=st.lidar).to(self.cfg.device)
         self.model.sigma = st.sigma  # a new stage may explore with another sigma than the one before
-        self.opt_pi = torch.optim.Adam(self.model.actor.parameters(), lr=self.cfg.ppo.lr_pi)
-        self.opt_v = torch.optim.Adam(self.model.critic.parameters(), lr=self.cfg.ppo.lr_v)
+        if fresh_optimizers:
+            self.opt_pi = torch.optim.Adam(self.model.actor.parameters(), lr=self.cfg.ppo.lr_pi)
+            self.opt_v = torch.optim.Adam(self.model.critic.parameters(), lr=self.cfg.ppo.lr_v)
 
     def _next_stage(self) -> None:
         self._episode_count = self._episodes()
@@ -384,9 +392,12 @@ class Trainer:
         self.best = None
         self.stage_idx += 1
         self.stage_samples = 0
-        self.beta = self.cfg.ppo.beta0
+        # the same network (no expansion) may go on with its β and Adam moments (StagePlan.carry)
+        carry = self.stages[self.stage_idx].carry and partial.has_lidar
+        if not carry:
+            self.beta = self.cfg.ppo.beta0
         self.model = expand_partial(partial).to(self.cfg.device) if not partial.has_lidar else partial
-        self._build_stage(fresh_model=False)
+        self._build_stage(fresh_model=False, fresh_optimizers=not carry)
 
     # ------------------------------------------------------------------------ rollouts
     def rollout(self) -> tuple[Batch, dict[str, float]]:
@@ -674,8 +685,13 @@ class Trainer:
                 visibility=self.cfg.visibility, **self.cfg.layout.fields(), sigma=float(self.cfg.sigma),
                 clearance=float(self.cfg.clearance), proximity=_prox(self.cfg.proximity),
                 t_max=int(self.cfg.ppo.t_max), lam=float(self.cfg.ppo.lam), rehearsal=rehearsal.n,
-                rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs))
-        elif self.cfg.budget > old_budget:
+                rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs,
+                carry=bool(self.cfg.carry_optimizer)))
+        elif self.cfg.carry_optimizer and not self.stages[-1].carry:
+            raise UserInputError(f"{path}: --carry-optimizer, but this resume starts no new stage (every "
+                                 f"setting is the run's stage {self.stages[-1].name}'s); it applies to the "
+                                 "stage a resume with another setting starts")
+        if not changed and self.cfg.budget > old_budget:
             last = self.stages[-1]
             self.stages[-1] = dataclasses.replace(last, budget=last.budget + self.cfg.budget - old_budget)
         self.stage_idx = int(ck["stage_idx"])
