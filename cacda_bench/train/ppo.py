@@ -136,6 +136,28 @@ def _autocast(enabled: bool, device: str) -> torch.autocast:
     return torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=enabled)
 
 
+def fit_critic(model: ActorCritic, opt_v: torch.optim.Optimizer, batch: Batch, epochs: int, minibatch: int,
+               gen: torch.Generator, bf16: bool = False, device: str = "cpu") -> tuple[float, float]:
+    """Lines 18-20: `epochs` passes of Adam on (reward-to-go − V)² in shuffled minibatches. Returns the
+    mean minibatch loss of the first and of the last epoch (0, 0 for no epochs)."""
+    n = len(batch)
+    means: list[float] = []
+    for _ in range(epochs):
+        perm = torch.randperm(n, generator=gen)
+        losses = []
+        for i in range(0, n, minibatch):
+            idx = perm[i:i + minibatch]
+            with _autocast(bf16, device):
+                v = model.value(*batch.take(idx)).float()
+            loss = ((batch.ret[idx] - v) ** 2).mean()
+            opt_v.zero_grad(set_to_none=True)
+            loss.backward()
+            opt_v.step()
+            losses.append(float(loss.detach()))
+        means.append(float(np.mean(losses)))
+    return (means[0], means[-1]) if means else (0.0, 0.0)
+
+
 def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim.Optimizer,
            batch: Batch, beta: float, cfg: PPOConfig, gen: torch.Generator,
            device: str = "cpu") -> dict[str, float]:
@@ -172,24 +194,8 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
         epochs_run += 1
         if kl > 4.0 * cfg.kl_target:
             break
-    v_loss = 0.0
-    v_first = None
-    for _ in range(cfg.epochs_v):
-        perm = torch.randperm(n, generator=gen)
-        losses = []
-        for i in range(0, n, cfg.minibatch):
-            idx = perm[i:i + cfg.minibatch]
-            with _autocast(bf16, device):
-                v = model.value(*batch.take(idx)).float()
-            loss = ((batch.ret[idx] - v) ** 2).mean()
-            opt_v.zero_grad(set_to_none=True)
-            loss.backward()
-            opt_v.step()
-            losses.append(float(loss.detach()))
-        v_loss = float(np.mean(losses))
-        if v_first is None:
-            v_first = v_loss
+    v_first, v_loss = fit_critic(model, opt_v, batch, cfg.epochs_v, cfg.minibatch, gen, bf16, device)
     new_beta = adapt_beta(kl, beta, cfg)
     return {"kl": kl, "beta": new_beta, "epochs_pi": float(epochs_run), "pi_loss": pi_loss,
-            "v_loss": v_loss, "v_loss_first_epoch": float(v_first or 0.0),
+            "v_loss": v_loss, "v_loss_first_epoch": v_first,
             "v_explained_variance": explained_variance(v_old, batch.ret)}

@@ -28,21 +28,18 @@ import argparse
 import dataclasses
 import itertools
 import json
-import shutil
 import statistics
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.network import ActorCritic
-from cacda_bench.train.__main__ import parser, train_config
 from cacda_bench.train.ppo import Batch, normalized_advantages
-from cacda_bench.train.trainer import CHECKPOINT, Trainer, check_lam, check_sigma
+from cacda_bench.train.probe import resumed_copy
+from cacda_bench.train.trainer import check_lam, check_sigma
 
 HERE = Path(__file__).resolve().parent
 
@@ -89,23 +86,10 @@ def main(argv: list[str] | None = None) -> int:
     cut = argv.index("--") if "--" in argv else len(argv)
     args, rest = ap.parse_args(argv[:cut]), argv[cut + 1:]  # after "--": the run's trainer options
     try:
-        if not (args.run / CHECKPOINT).is_file():
-            raise UserInputError(f"{args.run}: no {CHECKPOINT}")
         if args.batches < 2 * args.group or args.group < 1:
             raise UserInputError(f"--batches {args.batches} --group {args.group}: expected at least two "
                                  "groups of at least one batch")
-        ck = read_checkpoint(args.run / CHECKPOINT)
-        with tempfile.TemporaryDirectory() as tmp:
-            for f in (CHECKPOINT, "policy.pt"):  # the checkpoint keeps its selected actor in policy.pt
-                if (args.run / f).is_file():
-                    shutil.copy(args.run / f, Path(tmp) / f)
-            targs = parser().parse_args([*rest, "--budget", str(int(ck["config"]["budget"])), "--out", tmp,
-                                         "--resume", "--quiet"])
-            t = Trainer(train_config(targs), Path(tmp))
-            t.load(Path(tmp) / CHECKPOINT)
-            if len(t.stages) != len(ck["config"]["stages"]):
-                raise UserInputError(f"the trainer options make a new stage {t.stages[-1].name}: pass the "
-                                     f"run's own options (its stage is {ck['stage']})")
+        with resumed_copy(args.run, rest) as (t, ck):
             st = t.stages[t.stage_idx]
             if args.sigma is not None:
                 check_sigma(args.sigma, "--sigma")
