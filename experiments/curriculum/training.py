@@ -12,7 +12,8 @@ the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), the ses
 sigma stage with the obstacle proximity penalty, `--proximity 0.1 1.5`; sampled with 0.15 too), the
 session-21 -batch runs (the sigma stage collecting 32 000 samples per update, `--t-max 32000`, evaluated
 every 2 of those iterations; sampled with 0.15 too), the session-22 -lam runs (the goal stage, sigma
-0.3, with GAE lambda 0.5 instead of Table 2's 0.95, `--gae-lambda 0.5`), from their metrics: every
+0.3, with GAE lambda 0.5 instead of Table 2's 0.95, `--gae-lambda 0.5`; continued in session 23, whose
+iterations also log the critic's explained variance), from their metrics: every
 model-selection evaluation of each run's own (last) stage (the -long runs' stage began in their
 -randobst runs).
 
@@ -92,7 +93,13 @@ def main() -> None:
                   f"stage-2 iterations, {short} of them after 1-2 of the 20 epochs. "
                   f"The actor's KL per iteration: median {_median([r['kl'] for r in s2]):.4f} (KL_target "
                   f"0.0015), beta {min(r['beta'] for r in s2):.3g} to {max(r['beta'] for r in s2):.3g} "
-                  "(Algorithm 1 adapts it to hold the KL near KL_target).", ""]
+                  "(Algorithm 1 adapts it to hold the KL near KL_target)."]
+        ev = [r["v_explained_variance"] for r in s2 if "v_explained_variance" in r]
+        if ev:  # logged from session 23 on
+            lines[-1] += (f" The critic's explained variance of each batch's returns (before it fits "
+                          f"them; {len(ev)} iterations): median {_median(ev):.2f}, quartiles "
+                          f"{sorted(ev)[len(ev) // 4]:.2f} to {sorted(ev)[3 * len(ev) // 4]:.2f}.")
+        lines.append("")
     lines += ["## For comparison: the session-8 runs' first 60 stage-2 iterations", "",
               "| run | actor updates stopped early by the KL limit | of them after 1-2 of the 20 epochs |",
               "|---|---|---|"]
