@@ -42,6 +42,10 @@ def parser() -> argparse.ArgumentParser:
                     help="GAE's lambda of the advantages (Table 2: 0.95); smaller trusts the critic more "
                          "and lowers the policy gradient's noise. Resuming a run with a change of it trains "
                          "the rest of the budget as a new stage (ours)")
+    ap.add_argument("--critic-lr", type=float, default=1e-3,
+                    help="Adam's step size of the critic's fit, lr_phi (Table 2: 1e-3); smaller fits each "
+                         "batch less closely. Resuming a run with a change of it trains the rest of the "
+                         "budget as a new stage (ours)")
     ap.add_argument("--carry-optimizer", action="store_true",
                     help="with --resume and another setting: the new stage goes on with the stage before's "
                          "KL coefficient beta and Adam moments instead of Table 2's beta0 and fresh moments, "
@@ -155,7 +159,7 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
                       sigma=args.sigma, clearance=args.clearance,
                       proximity=tuple(args.proximity), eval_every=args.eval_every,
                       snapshots=args.snapshots, carry_optimizer=args.carry_optimizer,
-                      ppo=PPOConfig(t_max=args.t_max, lam=args.gae_lambda,
+                      ppo=PPOConfig(t_max=args.t_max, lam=args.gae_lambda, lr_v=args.critic_lr,
                                     bf16=args.precision == "bf16" or (
                                         args.precision == "auto" and fast_bf16(args.device))))
 

@@ -72,6 +72,11 @@ def check_sigma(sigma: float, name: str) -> None:
                              "(the actions are speeds of at most 1 m/s and 1 rad/s)")
 
 
+def check_lr(lr: float, name: str) -> None:
+    if not (math.isfinite(lr) and lr > 0.0):  # also refuses NaN
+        raise UserInputError(f"{name} {lr}: expected an Adam step size > 0")
+
+
 def check_lam(lam: float, name: str) -> None:
     """A GAE lambda (`name` its flag in the message): in [0, 1]."""
     if not (math.isfinite(lam) and 0.0 <= lam <= 1.0):
@@ -123,6 +128,9 @@ class StagePlan:
     # GAE's lambda of the stage's advantages (Table 2: 0.95; ours to change, stages recorded before
     # session 22 read as the run's recorded ppo.lam)
     lam: float = 0.95
+    # Adam's step size of the stage's critic fit, lr_φ (Table 2: 1e-3; ours to change, stages recorded
+    # before session 23 read as the run's recorded ppo.lr_v)
+    lr_v: float = 1e-3
     # the stage begins with the stage before's KL coefficient β and Adam moments (ours, a stage that a
     # resume with --carry-optimizer starts); else with Table 2's β0 and fresh moments, as every stage
     # recorded before session 23
@@ -140,20 +148,20 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
          rehearsal_scale: tuple[float, float] | None = None,
          rehearsal_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
          clearance: float = 0.0, proximity: tuple[float, float] = (0.0, 0.0),
-         t_max: int = 8000, lam: float = 0.95) -> list[StagePlan]:
+         t_max: int = 8000, lam: float = 0.95, lr_v: float = 1e-3) -> list[StagePlan]:
     """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
     crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
     UAVs (None: all); every stage explores with `sigma`, rewards with the obstacle `clearance`
-    shaping (0: off) and `proximity` penalty (K, D; K 0: off), collects `t_max` samples per iteration and
-    estimates advantages with GAE's `lam`."""
+    shaping (0: off) and `proximity` penalty (K, D; K 0: off), collects `t_max` samples per iteration,
+    estimates advantages with GAE's `lam` and fits the critic with Adam's step `lr_v`."""
     prox = _prox(proximity)
     moved = {**layout.fields(), "sigma": sigma, "clearance": clearance, "proximity": prox, "t_max": t_max,
-             "lam": lam}
+             "lam": lam, "lr_v": lr_v}
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
         return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale, sigma=sigma,
-                          clearance=clearance, proximity=prox, t_max=t_max, lam=lam),
+                          clearance=clearance, proximity=prox, t_max=t_max, lam=lam, lr_v=lr_v),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
@@ -273,7 +281,7 @@ class TrainConfig:
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
                                  self.stage2_rehearsal, self.layout, self.rehearsal_scale,
                                  self.rehearsal_uavs, self.sigma, self.clearance, self.proximity,
-                                 self.ppo.t_max, self.ppo.lam)
+                                 self.ppo.t_max, self.ppo.lam, self.ppo.lr_v)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -337,9 +345,10 @@ class Trainer:
         if not cfg.ppo.t_max >= 1:
             raise UserInputError(f"--t-max {cfg.ppo.t_max}: expected at least 1 sample per iteration")
         check_lam(cfg.ppo.lam, "--gae-lambda")
+        check_lr(cfg.ppo.lr_v, "--critic-lr")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
                            cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma, cfg.clearance,
-                           cfg.proximity, cfg.ppo.t_max, cfg.ppo.lam)
+                           cfg.proximity, cfg.ppo.t_max, cfg.ppo.lam, cfg.ppo.lr_v)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -378,7 +387,13 @@ class Trainer:
         self.model.sigma = st.sigma  # a new stage may explore with another sigma than the one before
         if fresh_optimizers:
             self.opt_pi = torch.optim.Adam(self.model.actor.parameters(), lr=self.cfg.ppo.lr_pi)
-            self.opt_v = torch.optim.Adam(self.model.critic.parameters(), lr=self.cfg.ppo.lr_v)
+            self.opt_v = torch.optim.Adam(self.model.critic.parameters(), lr=st.lr_v)
+        self._set_critic_lr()
+
+    def _set_critic_lr(self) -> None:
+        """The stage's critic step size (also over moments carried or loaded with another)."""
+        for g in self.opt_v.param_groups:
+            g["lr"] = self.stages[self.stage_idx].lr_v
 
     def _next_stage(self) -> None:
         self._episode_count = self._episodes()
@@ -638,6 +653,7 @@ class Trainer:
                                     "proximity": tuple(s.get("proximity", (0.0, 0.0))),
                                     "t_max": int(s.get("t_max", ck["config"]["ppo"]["t_max"])),
                                     "lam": float(s.get("lam", ck["config"]["ppo"]["lam"])),
+                                    "lr_v": float(s.get("lr_v", ck["config"]["ppo"]["lr_v"])),
                                     "rehearsal_uavs": (None if s.get("rehearsal_uavs") is None
                                                        else tuple(s["rehearsal_uavs"]))})
                        for s in ck["config"]["stages"]]
@@ -667,6 +683,7 @@ class Trainer:
                    lambda v: f"prox{v[0]:g}-{v[1]:g}"),
                   ("t-max", int(self.cfg.ppo.t_max), int(last.t_max), lambda v: f"tmax{v}"),
                   ("gae-lambda", float(self.cfg.ppo.lam), float(last.lam), lambda v: f"lam{v:g}"),
+                  ("critic-lr", float(self.cfg.ppo.lr_v), float(last.lr_v), lambda v: f"lrv{v:g}"),
                   ("stage2-rehearsal", rehearsal,
                    Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
@@ -684,7 +701,8 @@ class Trainer:
                 budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
                 visibility=self.cfg.visibility, **self.cfg.layout.fields(), sigma=float(self.cfg.sigma),
                 clearance=float(self.cfg.clearance), proximity=_prox(self.cfg.proximity),
-                t_max=int(self.cfg.ppo.t_max), lam=float(self.cfg.ppo.lam), rehearsal=rehearsal.n,
+                t_max=int(self.cfg.ppo.t_max), lam=float(self.cfg.ppo.lam), lr_v=float(self.cfg.ppo.lr_v),
+                rehearsal=rehearsal.n,
                 rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs,
                 carry=bool(self.cfg.carry_optimizer)))
         elif self.cfg.carry_optimizer and not self.stages[-1].carry:
@@ -704,6 +722,7 @@ class Trainer:
         self.model.load_state_dict(ck["model"])
         self.opt_pi.load_state_dict(ck["opt_pi"])
         self.opt_v.load_state_dict(ck["opt_v"])
+        self._set_critic_lr()
         # checkpoints written before the rollout/learner split hold one local collector's state
         self._load_collector_states(ck.get("collector") or [{"sim": ck["sim"], "ep_return": ck["ep_return"]}])
         self._episode_count = int(ck["episode_count"])

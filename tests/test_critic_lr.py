@@ -1,0 +1,104 @@
+"""The critic's Adam step as a stage setting (`python -m cacda_bench.train METHOD --critic-lr LR`, Table 2's
+lr_φ 1e-3): a resume with another LR ends the stage where it is and trains the rest of the budget as a new
+stage "<stage>_lrvLR" whose critic fits take that step (with fresh or, with --carry-optimizer, the stage
+before's moments); stages recorded before the option read as the run's ppo.lr_v; a step that is not
+positive is refused by name."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import pytest
+import torch
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.policies.files import read_checkpoint
+from cacda_bench.train import trainer as trainer_mod
+from cacda_bench.train.__main__ import main as train_main
+from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.trainer import CHECKPOINT, Trainer
+from tests.tiny import tiny_config
+
+
+def _tiny(lr_v: float, budget: int = 800, carry: bool = False) -> Any:
+    return tiny_config(budget=budget, carry_optimizer=carry,
+                       ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1, lr_v=lr_v))
+
+
+def _spy_updates(monkeypatch: pytest.MonkeyPatch) -> list[dict[str, Any]]:
+    """Each update's critic step size and Adam state, as given to it."""
+    seen: list[dict[str, Any]] = []
+    real = trainer_mod.update
+
+    def spy(model: Any, opt_pi: Any, opt_v: torch.optim.Optimizer, *args: Any, **kw: Any) -> Any:
+        seen.append({"lr": [g["lr"] for g in opt_v.param_groups],
+                     "state": copy.deepcopy(opt_v.state_dict()["state"])})
+        return real(model, opt_pi, opt_v, *args, **kw)
+
+    monkeypatch.setattr(trainer_mod, "update", spy)
+    return seen
+
+
+def test_resume_with_another_critic_step_trains_the_rest_as_a_new_stage_with_it(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run"
+    seen = _spy_updates(monkeypatch)
+    Trainer(_tiny(1e-3), out).run()
+    first = len(seen)
+    t = Trainer(_tiny(1e-4, budget=1600), out)
+    t.load(out / CHECKPOINT)
+    assert [(s.name, s.lr_v) for s in t.stages] == [("stage2", 1e-3), ("stage2_lrv0.0001", 1e-4)]
+    t.run()
+    assert first and {x for u in seen[:first] for x in u["lr"]} == {1e-3}
+    assert len(seen) > first and {x for u in seen[first:] for x in u["lr"]} == {1e-4}
+    assert not seen[first]["state"]  # without --carry-optimizer: fresh moments
+    stages = read_checkpoint(out / CHECKPOINT)["config"]["stages"]
+    assert [(s["name"], s["lr_v"]) for s in stages] == [("stage2", 1e-3), ("stage2_lrv0.0001", 1e-4)]
+    # the stage resumed goes on with its own step
+    before = len(seen)
+    t2 = Trainer(_tiny(1e-4, budget=2400), out)
+    t2.load(out / CHECKPOINT)
+    t2.run()
+    assert len(seen) > before and {x for u in seen[before:] for x in u["lr"]} == {1e-4}
+    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
+    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--t-max", "400", "--out", str(out),
+                       "--resume", "--quiet"]) == 2
+    assert "--critic-lr 0.001 differs from the run's 0.0001" in capsys.readouterr().err
+
+
+def test_a_carried_stage_takes_its_own_step_over_the_moments_before(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    out = tmp_path / "run"
+    Trainer(_tiny(1e-3), out).run()
+    ck = read_checkpoint(out / CHECKPOINT)
+    seen = _spy_updates(monkeypatch)
+    t = Trainer(_tiny(1e-4, budget=1600, carry=True), out)
+    t.load(out / CHECKPOINT)
+    t.run(max_iterations=1)
+    assert seen[0]["lr"] == [1e-4]
+    assert seen[0]["state"].keys() == ck["opt_v"]["state"].keys()
+    assert all(torch.equal(seen[0]["state"][k]["exp_avg"], ck["opt_v"]["state"][k]["exp_avg"])
+               for k in seen[0]["state"])
+
+
+def test_stages_recorded_before_the_option_read_as_the_runs_critic_step(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    Trainer(_tiny(3e-4), out).run()
+    path = out / CHECKPOINT
+    ck = read_checkpoint(path)
+    for s in ck["config"]["stages"]:
+        del s["lr_v"]
+    torch.save(ck, path)
+    t = Trainer(_tiny(3e-4, budget=1600), out)
+    t.load(path)
+    assert [(s.name, s.lr_v) for s in t.stages] == [("stage2", 3e-4)]
+
+
+@pytest.mark.parametrize("lr", [0.0, -1e-3, float("nan"), float("inf")])
+def test_a_bad_critic_step_is_refused_by_name(lr: float, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(UserInputError, match=r"--critic-lr .*: expected an Adam step size > 0"):
+        Trainer(_tiny(lr), Path("/nonexistent/x"))
+    assert train_main(["ppo-nc", "--critic-lr", str(lr), "--out", "/nonexistent/x"]) == 2
+    assert f"--critic-lr {lr}: expected an Adam step size > 0" in capsys.readouterr().err
