@@ -73,6 +73,7 @@ def check_sigma(sigma: float, name: str) -> None:
 
 
 def check_lr(lr: float, name: str) -> None:
+    """An Adam step size (`name` its flag in the message): finite and positive."""
     if not (math.isfinite(lr) and lr > 0.0):  # also refuses NaN
         raise UserInputError(f"{name} {lr}: expected an Adam step size > 0")
 

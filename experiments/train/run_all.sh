@@ -29,6 +29,8 @@
 #     four times Table 2's samples per update, in-loop evaluations every 64 000 samples)
 #   FROM=-goal LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --goal-obstacles 3 --gae-lambda 0.5" \
 #     SUFFIX=-lam ...   (session 22: the goal stage, sigma 0.3, with GAE lambda 0.5 instead of 0.95)
+#   FROM=-lam LAYOUT="... --gae-lambda 0.5 --critic-lr 1e-4 --carry-optimizer" SUFFIX=-lrv ...   (session 23:
+#     the lambda stage fitting its critic with Adam's step 1e-4 instead of 1e-3, beta and moments carried)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."

@@ -59,6 +59,11 @@
 # advantages trust the critic more (Table 2's lambda 0.95: one batch's policy gradient agrees with another's
 # at cosine 0.12 there, 0.38 with lambda 0.5; grad_noise_crl-goal-lam0.5.md):
 #   cacda-crl-lam
+# Session 23: cacda-crl-lam's stage, its critic fitted with Adam's step 1e-4 instead of Table 2's 1e-3
+# (--critic-lr 1e-4; at 1e-3 the critic explains 0.84 of a batch's return variance in sample but 0.39 of the
+# next batch's, at 1e-4 0.62 / 0.50, critic_fit_drl-lam.md), the stage before's beta and Adam moments carried
+# (--carry-optimizer):
+#   cacda-crl-lrv
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -99,10 +104,12 @@ for r in $RUNS; do
     cacda-crl-prox) extra="$SIGMA_STAGE --proximity 0.1 1.5"; base=cacda-crl-sigma ;;
     cacda-crl-batch) extra="$SIGMA_STAGE --t-max 32000 --eval-every 2"; base=cacda-crl-sigma ;;
     cacda-crl-lam) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5"; base=cacda-crl-goal ;;
+    cacda-crl-lrv) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --critic-lr 1e-4 --carry-optimizer"
+      base=cacda-crl-lam ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
-         "cacda-crl-prox, cacda-crl-batch or cacda-crl-lam)" >&2
+         "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam or cacda-crl-lrv)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
