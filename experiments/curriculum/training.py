@@ -57,6 +57,11 @@ def _median(x: list[float]) -> float:
     return sorted(x)[len(x) // 2]
 
 
+def _spread(x: list[float]) -> str:
+    q = sorted(x)
+    return f"median {_median(x):.2f}, quartiles {q[len(q) // 4]:.2f} to {q[3 * len(q) // 4]:.2f}"
+
+
 def main() -> None:
     lines = ["# Stage 2 of CRL with and without rehearsal, and of the moved-layout continuations: "
              "the in-loop evaluations", "",
@@ -100,8 +105,12 @@ def main() -> None:
         ev = [r["v_explained_variance"] for r in s2 if "v_explained_variance" in r]
         if ev:  # logged from session 23 on
             lines[-1] += (f" The critic's explained variance of each batch's returns (before it fits "
-                          f"them; {len(ev)} iterations): median {_median(ev):.2f}, quartiles "
-                          f"{sorted(ev)[len(ev) // 4]:.2f} to {sorted(ev)[3 * len(ev) // 4]:.2f}.")
+                          f"them; {len(ev)} iterations): {_spread(ev)}")
+            ev0 = [r["v_explained_variance"] for r in rows if r["stage"] != last["stage"]
+                   and "v_explained_variance" in r]
+            if ev0:
+                lines[-1] += f"; in the stage before ({len(ev0)} iterations that logged it): {_spread(ev0)}"
+            lines[-1] += "."
         lines.append("")
     lines += ["## For comparison: the session-8 runs' first 60 stage-2 iterations", "",
               "| run | actor updates stopped early by the KL limit | of them after 1-2 of the 20 epochs |",
