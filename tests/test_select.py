@@ -247,3 +247,30 @@ def test_sampled_episodes_draw_every_candidate_with_the_same_sigma(run: Path, tm
     for bad in ("0", "2"):
         assert main([str(copy), "--sigma", bad]) == 2
         assert f"--sigma {float(bad)}: expected a standard deviation in (0, 1]" in capsys.readouterr().err
+
+
+def test_repeats_score_the_mean_of_their_own_draws_the_first_being_the_one_shot_selection(
+        run: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy)
+    once = select(copy, ("stage1", "stage2"), sampled=1, top=1, max_steps=60, log=lambda s: None)
+    twice = select(copy, ("stage1", "stage2"), sampled=1, top=1, max_steps=60, log=lambda s: None,
+                   repeats=3)
+    assert [c["file"] for c in twice["candidates"]] == [c["file"] for c in once["candidates"]]
+    for a, b in zip(once["candidates"], twice["candidates"], strict=True):
+        assert b["scores"][0] == pytest.approx(a["score"], abs=1e-12)  # repeat 0 is seed 0's flight
+        assert b["score"] == pytest.approx(sum(b["scores"]) / 3)
+        m = b["score"]
+        assert b["score_se"] == pytest.approx((sum((x - m) ** 2 for x in b["scores"]) / 2 / 3) ** 0.5)
+        for scene in ("stage1", "stage2"):
+            assert len(b[scene]["repeats"]) == 3
+            assert b[scene]["score"] == pytest.approx(sum(r["score"] for r in b[scene]["repeats"]) / 3)
+        assert b["score"] == pytest.approx(b["stage1"]["score"] + b["stage2"]["score"])
+        # the stage-1 crossing in its fixed layout: the mean action flies the same in every repeat
+        firsts = [r["mean_action"] for r in b["stage1"]["repeats"]]
+        assert all(f == firsts[0] for f in firsts)
+    chosen = next(c for c in twice["candidates"] if c["file"] == twice["selected"])
+    assert chosen["score"] == pytest.approx(max(c["score"] for c in twice["candidates"]), abs=1e-9)
+    assert twice["repeats"] == 3 and read_checkpoint(copy / SELECTED)["selected"]["repeats"] == 3
+    assert main([str(copy), "--repeats", "0"]) == 2
+    assert "--repeats 0: expected at least 1" in capsys.readouterr().err

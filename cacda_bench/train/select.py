@@ -22,17 +22,23 @@ flies each of those sizes sparse too (random subsets of the 12 UAVs, as `--rehea
 The sampled episodes draw every candidate's actions with the same `--sigma` (default 0.3, the noise
 every run trained with before session 18), whatever noise it trained with (`train --sigma`), so that a
 candidate's score does not rise merely because it trained, and so is sampled, with less noise.
-The bench's evaluation scenes 1-3 are never flown here.
+`--repeats R` flies every candidate R times, repeat k with seeds 2k (the mean action's random layouts
+and subsets) and 2k+1 (the sampled episodes'), the same for every candidate, and scores the mean, with
+the standard error of the repeats' spread (repeat 0 is the one-shot selection's flight; the mean action
+in a fixed layout flies the same every time). The bench's evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
         [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1] [--crossing-uavs 4 12] [--sigma 0.3]
+        [--repeats 1]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -87,13 +93,15 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
 
 def _fly(model: ActorCritic, comm: bool, scene: str, sampled: int, max_steps: int, motion: str,
          visibility: str, layout: Layout, scale: float,
-         uavs: tuple[int, int] | None = None) -> dict[str, Any]:
+         uavs: tuple[int, int] | None = None, seed: int = 0) -> dict[str, Any]:
     """One scene's mean-action and sampled episodes, and its score (arrivals minus collisions); with
-    `uavs`, ROTATED_EVALS mean-action episodes, each with its own subset of the UAVs."""
+    `uavs`, ROTATED_EVALS mean-action episodes, each with its own subset of the UAVs. Repeat `seed`
+    draws other layouts, subsets and action noise (the mean action in a fixed layout flies the same)."""
     kw: dict[str, Any] = dict(lidar=True, comm=comm, max_steps=max_steps, motion=motion,
                               visibility=visibility, scale=(scale, scale), layout=layout, uavs=uavs)
-    det = evaluate_policy(model, scene, n_envs=mean_action_envs(layout, uavs), deterministic=True, **kw)
-    smp = (evaluate_policy(model, scene, n_envs=sampled, deterministic=False, seed=1, **kw)
+    det = evaluate_policy(model, scene, n_envs=mean_action_envs(layout, uavs), deterministic=True,
+                          seed=2 * seed, **kw)
+    smp = (evaluate_policy(model, scene, n_envs=sampled, deterministic=False, seed=2 * seed + 1, **kw)
            if sampled else None)
     s = det["success_rate"] - det["collision_rate"]
     if smp is not None:
@@ -104,22 +112,36 @@ def _fly(model: ActorCritic, comm: bool, scene: str, sampled: int, max_steps: in
 def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sampled: int,
                     max_steps: int, motion: str = "unicycle", visibility: str = "full",
                     layout: Layout = FIXED_LAYOUT, crossing_scales: tuple[float, ...] = (1.0,),
-                    crossing_uavs: tuple[int, int] | None = None) -> dict[str, Any]:
+                    crossing_uavs: tuple[int, int] | None = None, seed: int = 0) -> dict[str, Any]:
     """The candidate's score summed over `scenes`; an obstacle-free scene (stage 1's crossing) scores the
     mean over its `crossing_scales`, flown by `crossing_uavs` of its UAVs (None: all), the obstacle
-    field as the run's last stage moved and redrew it."""
+    field as the run's last stage moved and redrew it; `seed` 0 is the selection's first repeat."""
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
         moved = bool(load_scene(scene).obstacles)  # the stage that turned or shifted is the obstacle field's
         here = layout if moved else FIXED_LAYOUT
         uavs = None if moved else crossing_uavs
+        fly = partial(_fly, model, comm, scene, sampled, max_steps, motion, visibility, here, uavs=uavs,
+                      seed=seed)
         if moved or crossing_scales == (1.0,):
-            out[scene] = _fly(model, comm, scene, sampled, max_steps, motion, visibility, here, 1.0, uavs)
+            out[scene] = fly(1.0)
         else:
-            by = {f"{k:g}": _fly(model, comm, scene, sampled, max_steps, motion, visibility, here, k, uavs)
-                  for k in crossing_scales}
+            by = {f"{k:g}": fly(k) for k in crossing_scales}
             out[scene] = {"by_scale": by, "score": sum(r["score"] for r in by.values()) / len(by)}
         out["score"] += out[scene]["score"]
+    return out
+
+
+def pooled(reps: list[dict[str, Any]], scenes: tuple[str, ...]) -> dict[str, Any]:
+    """A candidate's score over repeats of its episodes: the mean of the repeats' scores, each scene's
+    mean, and the standard error of the mean from the repeats' spread (`score_se`)."""
+    scores = [float(r["score"]) for r in reps]
+    mean = sum(scores) / len(scores)
+    var = sum((x - mean) ** 2 for x in scores) / (len(scores) - 1)
+    out: dict[str, Any] = {"score": mean, "score_se": math.sqrt(var / len(scores)), "scores": scores}
+    for scene in scenes:
+        out[scene] = {"score": sum(float(r[scene]["score"]) for r in reps) / len(reps),
+                      "repeats": [r[scene] for r in reps]}
     return out
 
 
@@ -135,8 +157,10 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
            max_steps: int = 1000, log: Any = print,
            crossing_scales: tuple[float, ...] = (1.0,),
            crossing_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
-           like: Path | None = None) -> dict[str, Any]:
+           like: Path | None = None, repeats: int = 1) -> dict[str, Any]:
     check_sigma(sigma, "--sigma")
+    if repeats < 1:
+        raise UserInputError(f"--repeats {repeats}: expected at least 1")
     for s in scenes:
         if not s.startswith("stage"):
             raise UserInputError(f"--scenes {s}: selection uses training scenes only (stage1, stage2)")
@@ -168,12 +192,15 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
         ck, model = load_policy(p)
         model.sigma = sigma  # the sampled episodes' noise, the same for every candidate
         with torch.no_grad():
-            r = score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
-                                visibility, layout, crossing_scales, crossing_uavs)
+            reps = [score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
+                                    visibility, layout, crossing_scales, crossing_uavs, seed=k)
+                    for k in range(repeats)]
+        r = reps[0] if repeats == 1 else pooled(reps, scenes)
         row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
                "samples": ck["selected"]["samples"], **r}
         rows.append(row)
-        log(f"{row['file']}: iteration {row['iteration']}, score {row['score']:+.3f} "
+        se = f" ± {row['score_se']:.3f}" if "score_se" in row else ""
+        log(f"{row['file']}: iteration {row['iteration']}, score {row['score']:+.3f}{se} "
             + " ".join(f"{s} {r[s]['score']:+.2f}" for s in scenes))
         if best is None or beats(row, best[0]):
             best = (row, ck)
@@ -182,11 +209,13 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
     like_name = None if like is None else str(like)
-    how = {"by": "train.select", "like": like_name, "scenes": list(scenes), "sigma": sigma, "motion": motion,
-           "visibility": visibility, **layout.fields(), "crossing_scales": list(crossing_scales),
+    how = {"by": "train.select", "like": like_name, "scenes": list(scenes), "repeats": repeats,
+           "sigma": sigma, "motion": motion, "visibility": visibility, **layout.fields(),
+           "crossing_scales": list(crossing_scales),
            "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs)}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
-    result = {"scenes": list(scenes), "like": like_name, "sampled_envs": sampled, "sigma": sigma, "top": top,
+    result = {"scenes": list(scenes), "like": like_name, "sampled_envs": sampled, "repeats": repeats,
+              "sigma": sigma, "top": top,
               "max_steps": max_steps, "motion": motion, "visibility": visibility, **layout.fields(),
               "crossing_scales": list(crossing_scales),
               "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs),
@@ -217,6 +246,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--like", type=Path, default=None, metavar="FILE",
                     help="fly every candidate in the 2-D models and layout of FILE's stage (a policy file of "
                          "another run) instead of this run's last stage's, to compare runs on the same terms")
+    ap.add_argument("--repeats", type=int, default=1, metavar="R",
+                    help="fly every candidate R times, each repeat with its own layouts, UAV subsets and "
+                         "action noise (seeds 0..R-1; the mean action in a fixed layout flies the same), "
+                         "and score the mean, with its standard error (default 1)")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -228,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
         r = select(args.run, tuple(args.scenes), args.sampled, args.top, args.max_steps,
                    crossing_scales=tuple(args.crossing_scales),
                    crossing_uavs=None if args.crossing_uavs is None else tuple(args.crossing_uavs),
-                   sigma=args.sigma, like=args.like)
+                   sigma=args.sigma, like=args.like, repeats=args.repeats)
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
