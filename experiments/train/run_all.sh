@@ -31,6 +31,8 @@
 #     SUFFIX=-lam ...   (session 22: the goal stage, sigma 0.3, with GAE lambda 0.5 instead of 0.95)
 #   FROM=-lam LAYOUT="... --gae-lambda 0.5 --critic-lr 1e-4 --carry-optimizer" SUFFIX=-lrv ...   (session 23:
 #     the lambda stage fitting its critic with Adam's step 1e-4 instead of 1e-3, beta and moments carried)
+#   FROM=-lrv LAYOUT="... --gae-lambda 0.5 --critic-lr 3e-4 --carry-optimizer" SUFFIX=-lrv3 ...   (session 24:
+#     the same stage with the critic's step 3e-4, between the two)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."

@@ -64,6 +64,10 @@
 # next batch's, at 1e-4 0.62 / 0.50, critic_fit_drl-lam.md), the stage before's beta and Adam moments carried
 # (--carry-optimizer):
 #   cacda-crl-lrv
+# Session 24: cacda-crl-lrv's stage with the critic's step 3e-4, between Table 2's 1e-3 and session 23's 1e-4
+# (1e-4 raised DRL's logged explained variance 0.42 -> 0.53 but lowered CRL's 0.58 -> 0.33), beta and Adam
+# moments carried:
+#   cacda-crl-lrv3
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -106,10 +110,12 @@ for r in $RUNS; do
     cacda-crl-lam) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5"; base=cacda-crl-goal ;;
     cacda-crl-lrv) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --critic-lr 1e-4 --carry-optimizer"
       base=cacda-crl-lam ;;
+    cacda-crl-lrv3) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --critic-lr 3e-4 --carry-optimizer"
+      base=cacda-crl-lrv ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
-         "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam or cacda-crl-lrv)" >&2
+         "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam, cacda-crl-lrv or cacda-crl-lrv3)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
