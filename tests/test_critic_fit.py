@@ -48,7 +48,7 @@ def test_each_fit_scores_the_same_batches_from_the_runs_critic(run: Path, tmp_pa
     assert "| 1e-3:10 (Table 2) |" in (tmp_path / "critic_fit_tiny.md").read_text()
 
 
-@pytest.mark.parametrize("fit", ["abc", "0:10", "1e-3:-1", "nan:3", "1e-3"])
+@pytest.mark.parametrize("fit", ["abc", "0:10", "1e-3:-1", "nan:3", "inf:3", "1e-3"])
 def test_a_bad_fit_is_refused_by_name(fit: str, run: Path, tmp_path: Path,
                                       capsys: pytest.CaptureFixture[str]) -> None:
     argv = [str(run), "--name", "x", "--fits", fit, "--out", str(tmp_path), "--", *RUN_OPTIONS]

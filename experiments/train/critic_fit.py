@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import math
 import statistics
 import sys
 from pathlib import Path
@@ -50,7 +51,7 @@ def parse_fit(text: str) -> tuple[float, int]:
         lr, epochs = float(lr_s), int(ep_s)
     except ValueError:
         raise UserInputError(f"--fits {text}: expected LR:EPOCHS, e.g. {TABLE2}") from None
-    if not (lr > 0.0 and epochs >= 0):  # also refuses NaN
+    if not (math.isfinite(lr) and lr > 0.0 and epochs >= 0):  # as trainer.check_lr: also NaN and inf
         raise UserInputError(f"--fits {text}: expected a step size LR > 0 and EPOCHS >= 0")
     return lr, epochs
 
