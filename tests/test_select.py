@@ -274,3 +274,23 @@ def test_repeats_score_the_mean_of_their_own_draws_the_first_being_the_one_shot_
     assert twice["repeats"] == 3 and read_checkpoint(copy / SELECTED)["selected"]["repeats"] == 3
     assert main([str(copy), "--repeats", "0"]) == 2
     assert "--repeats 0: expected at least 1" in capsys.readouterr().err
+
+
+def test_finalists_are_the_one_shot_best_and_only_they_fly_the_other_repeats(
+        run: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy)
+    once = select(copy, ("stage1", "stage2"), sampled=1, top=2, max_steps=60, log=lambda s: None)
+    final = select(copy, ("stage1", "stage2"), sampled=1, top=2, max_steps=60, log=lambda s: None,
+                   repeats=2, finalists=1)
+    ranked = max(once["candidates"], key=lambda c: (round(c["score"], 9), c["iteration"]))
+    chosen = [c for c in final["candidates"] if c.get("finalist")]
+    assert [c["file"] for c in chosen] == [ranked["file"]] == [final["selected"]]
+    assert len(chosen[0]["scores"]) == 2
+    assert chosen[0]["scores"][0] == pytest.approx(ranked["score"], abs=1e-12)
+    for a, b in zip(once["candidates"], final["candidates"], strict=True):
+        if not b.get("finalist"):
+            assert b == a  # flown once, as the one-shot selection flew it
+    for bad in (["--repeats", "1", "--finalists", "2"], ["--repeats", "2", "--finalists", "-1"]):
+        assert main([str(copy), *bad]) == 2
+        assert f"--finalists {bad[-1]}: expected 0" in capsys.readouterr().err

@@ -25,7 +25,10 @@ candidate's score does not rise merely because it trained, and so is sampled, wi
 `--repeats R` flies every candidate R times, repeat k with seeds 2k (the mean action's random layouts
 and subsets) and 2k+1 (the sampled episodes'), the same for every candidate, and scores the mean, with
 the standard error of the repeats' spread (repeat 0 is the one-shot selection's flight; the mean action
-in a fixed layout flies the same every time). The bench's evaluation scenes 1-3 are never flown here.
+in a fixed layout flies the same every time); with `--finalists K` every candidate flies once and only
+the K best of that flight fly the other repeats, the choice being the best of those K by their means
+(session 24 measured a candidate's one-shot score to vary by ~0.05-0.1 between repeats,
+experiments/train/selection_noise_*.md). The bench's evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
         [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1] [--crossing-uavs 4 12] [--sigma 0.3]
@@ -157,10 +160,13 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
            max_steps: int = 1000, log: Any = print,
            crossing_scales: tuple[float, ...] = (1.0,),
            crossing_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
-           like: Path | None = None, repeats: int = 1) -> dict[str, Any]:
+           like: Path | None = None, repeats: int = 1, finalists: int = 0) -> dict[str, Any]:
     check_sigma(sigma, "--sigma")
     if repeats < 1:
         raise UserInputError(f"--repeats {repeats}: expected at least 1")
+    if finalists < 0 or (finalists and repeats < 2):
+        raise UserInputError(f"--finalists {finalists}: expected 0 (every candidate flies every repeat), or "
+                             "K >= 1 with --repeats of at least 2")
     for s in scenes:
         if not s.startswith("stage"):
             raise UserInputError(f"--scenes {s}: selection uses training scenes only (stage1, stage2)")
@@ -187,35 +193,57 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
         + (", the obstacles redrawn" if layout.random_obstacles else "")
         + (f", {layout.moving_obstacles} moving obstacles" if layout.moving_obstacles else "")
         + (f", {layout.goal_obstacles} obstacles near the goals" if layout.goal_obstacles else ""))
-    rows, best = [], None
-    for p in paths:
+
+    def fly(p: Path, seeds: range) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         ck, model = load_policy(p)
         model.sigma = sigma  # the sampled episodes' noise, the same for every candidate
         with torch.no_grad():
-            reps = [score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
-                                    visibility, layout, crossing_scales, crossing_uavs, seed=k)
-                    for k in range(repeats)]
-        r = reps[0] if repeats == 1 else pooled(reps, scenes)
-        row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
-               "samples": ck["selected"]["samples"], **r}
-        rows.append(row)
+            return ck, [score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
+                                        visibility, layout, crossing_scales, crossing_uavs, seed=k)
+                        for k in seeds]
+
+    def show(row: dict[str, Any]) -> None:
         se = f" ± {row['score_se']:.3f}" if "score_se" in row else ""
         log(f"{row['file']}: iteration {row['iteration']}, score {row['score']:+.3f}{se} "
-            + " ".join(f"{s} {r[s]['score']:+.2f}" for s in scenes))
-        if best is None or beats(row, best[0]):
-            best = (row, ck)
+            + " ".join(f"{s} {row[s]['score']:+.2f}" for s in scenes))
+
+    # every candidate flies seed 0 (with finalists) or all the repeats; the finalists, the best by seed 0,
+    # fly the rest of the repeats, and only they can be chosen
+    rows, cks, firsts = [], [], []
+    for p in paths:
+        ck, reps = fly(p, range(1 if finalists else repeats))
+        row = {"file": str(p.relative_to(run)), "iteration": ck["selected"]["iteration"],
+               "samples": ck["selected"]["samples"], **(reps[0] if len(reps) == 1 else pooled(reps, scenes))}
+        rows.append(row)
+        cks.append(ck)
+        firsts.append(reps[0])
+        show(row)
+    eligible = list(range(len(rows)))
+    if finalists:
+        order = sorted(eligible, key=lambda i: (round(float(rows[i]["score"]), 9), int(rows[i]["iteration"])),
+                       reverse=True)
+        eligible = sorted(order[:finalists])
+        for i in eligible:
+            _, more = fly(paths[i], range(1, repeats))
+            rows[i] = {**{k: rows[i][k] for k in ("file", "iteration", "samples")},
+                       "finalist": True, **pooled([firsts[i], *more], scenes)}
+            show(rows[i])
+    best = None
+    for i in eligible:
+        if best is None or beats(rows[i], best[0]):
+            best = (rows[i], cks[i])
     assert best is not None
     # the run's state as policy.pt records it (how far it got), with the chosen actor
     chosen = best[1]
     state = read_checkpoint(run / "policy.pt") if (run / "policy.pt").is_file() else chosen
     like_name = None if like is None else str(like)
     how = {"by": "train.select", "like": like_name, "scenes": list(scenes), "repeats": repeats,
-           "sigma": sigma, "motion": motion, "visibility": visibility, **layout.fields(),
-           "crossing_scales": list(crossing_scales),
+           "finalists": finalists, "sigma": sigma, "motion": motion, "visibility": visibility,
+           **layout.fields(), "crossing_scales": list(crossing_scales),
            "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs)}
     write_compressed(state | {"actor": chosen["actor"], "selected": chosen["selected"] | how}, run / SELECTED)
     result = {"scenes": list(scenes), "like": like_name, "sampled_envs": sampled, "repeats": repeats,
-              "sigma": sigma, "top": top,
+              "finalists": finalists, "sigma": sigma, "top": top,
               "max_steps": max_steps, "motion": motion, "visibility": visibility, **layout.fields(),
               "crossing_scales": list(crossing_scales),
               "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs),
@@ -250,6 +278,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="fly every candidate R times, each repeat with its own layouts, UAV subsets and "
                          "action noise (seeds 0..R-1; the mean action in a fixed layout flies the same), "
                          "and score the mean, with its standard error (default 1)")
+    ap.add_argument("--finalists", type=int, default=0, metavar="K",
+                    help="fly every candidate once (seed 0) and only the K best of that flight the rest of "
+                         "--repeats, choosing among those K (default 0: every candidate flies every repeat)")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -261,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
         r = select(args.run, tuple(args.scenes), args.sampled, args.top, args.max_steps,
                    crossing_scales=tuple(args.crossing_scales),
                    crossing_uavs=None if args.crossing_uavs is None else tuple(args.crossing_uavs),
-                   sigma=args.sigma, like=args.like, repeats=args.repeats)
+                   sigma=args.sigma, like=args.like, repeats=args.repeats, finalists=args.finalists)
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
