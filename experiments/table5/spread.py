@@ -1,0 +1,133 @@
+"""Table 5's learned rows flown with other actors that the selection cannot tell apart from the shipped one.
+
+`train.select` ranks a run's candidates by their score on the training scenes; session 24 measured that
+score to vary by ~0.05-0.1 between repeats of a candidate's episodes and found the leading candidates of
+each run within that noise of each other (experiments/train/selection_noise_*.md). This flies each given
+actor on the bench as Table 5 does (`python -m cacda_bench.eval SCENE --trials N --methods METHOD --policy
+METHOD=FILE`, scenes 1-3), so that the spread of a method's row across such actors can be set beside the
+differences between methods. The actors are copied into `OUT/actors/` first, and the command below flies
+those copies, so that the table is regenerated from committed files (snapshots are not committed).
+
+    python experiments/table5/spread.py --actors cacda-crl=FILE ... [--trials 20] [--out DIR]
+    python experiments/table5/spread.py --actors experiments/table5/spread/actors/*.pt   (METHOD-iterN.pt)
+    -> DIR/spread.json, DIR/spread.md and every flight's eval folder DIR/METHOD-iterN/sceneK/
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.policies.files import read_checkpoint
+
+HERE = Path(__file__).resolve().parent
+SCENES = ("scene1", "scene2", "scene3")
+LEARNED = ("cacda-crl", "cacda-drl", "ppo-nc")
+
+
+def parse_actor(text: str) -> tuple[str, Path]:
+    """METHOD=FILE, or a copy already named METHOD-iterN.pt."""
+    if "=" in text:
+        method, _, file = text.partition("=")
+    else:
+        method, file = Path(text).stem.rpartition("-iter")[0], text
+    if method not in LEARNED:
+        raise UserInputError(f"--actors {text}: expected METHOD=FILE with METHOD one of {', '.join(LEARNED)}")
+    if not Path(file).is_file():
+        raise UserInputError(f"--actors {text}: no such policy file")
+    return method, Path(file)
+
+
+def summary(results: dict[str, Any], method: str) -> dict[str, float]:
+    m = results["methods"][method]
+    arrived = [t for trial in m["trials"] for t in trial["arrival_times"]]
+    return {"anc": m["anc"]["mean"], "anc_std": m["anc"]["std"], "success_rate": m["success_rate"],
+            "time": m["time"]["mean"], "uav_uav": sum(t["uav_uav"] for t in m["trials"]) / len(m["trials"]),
+            "uav_obstacle": sum(t["uav_obstacle"] for t in m["trials"]) / len(m["trials"]),
+            "arrived_uavs": sum(1 for t in arrived if math.isfinite(t)), "uavs": len(arrived)}
+
+
+def report(rows: list[dict[str, Any]], argv: list[str], trials: int) -> str:
+    lines = ["# Table 5's learned rows with other actors of equal selection score", "",
+             f"`python experiments/table5/spread.py {' '.join(argv)}`", "",
+             f"Each actor flown as Table 5 flies it: scenes 1-3, {trials} trials, seeds 0-{trials - 1}. "
+             "ANC: collisions per trial (UAV-UAV + UAV-obstacle); arrived: the share of UAVs that reach "
+             "their goals; time: the mean arrival time of those that arrive.", "",
+             "| method | actor (iteration, samples) | "
+             + " | ".join(f"{s} ANC / arrived / time" for s in SCENES) + " |",
+             "|---|---|" + "---|" * len(SCENES)]
+    for r in rows:
+        cells = [f"{c['anc']:.2f} / {100 * c['success_rate']:.0f} % / {c['time']:.1f} s"
+                 for c in (r["scenes"][s] for s in SCENES)]
+        lines.append(f"| {r['method']} | {r['iteration']} ({r['samples']:,}) | " + " | ".join(cells) + " |")
+    lines += ["", "Range across each method's actors (min–max):", "",
+              "| method | " + " | ".join(f"{s} ANC | {s} arrived" for s in SCENES) + " |",
+              "|---|" + "---|---|" * len(SCENES)]
+    for method in dict.fromkeys(r["method"] for r in rows):
+        mine = [r for r in rows if r["method"] == method]
+        cells = []
+        for s in SCENES:
+            anc = [r["scenes"][s]["anc"] for r in mine]
+            arr = [100 * r["scenes"][s]["success_rate"] for r in mine]
+            cells += [f"{min(anc):.2f}–{max(anc):.2f}", f"{min(arr):.0f}–{max(arr):.0f} %"]
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ap = argparse.ArgumentParser(prog="python experiments/table5/spread.py", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--actors", nargs="+", required=True, metavar="METHOD=FILE")
+    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--out", type=Path, default=HERE / "spread")
+    args = ap.parse_args(argv)
+    try:
+        if args.trials < 1:
+            raise UserInputError(f"--trials {args.trials}: expected at least 1")
+        actors = []
+        for text in args.actors:
+            method, file = parse_actor(text)
+            ck = read_checkpoint(file)
+            if ck.get("method") != method:
+                raise UserInputError(f"--actors {text}: the file holds a {ck.get('method')} policy")
+            actors.append((method, file, int(ck["selected"]["iteration"]), int(ck["selected"]["samples"])))
+    except UserInputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    (args.out / "actors").mkdir(parents=True, exist_ok=True)
+    rows = []
+    for method, file, iteration, samples in actors:
+        name = f"{method}-iter{iteration}"
+        copy = args.out / "actors" / f"{name}.pt"
+        if file.resolve() != copy.resolve():
+            shutil.copyfile(file, copy)
+        row: dict[str, Any] = {"method": method, "iteration": iteration, "samples": samples,
+                               "file": str(copy), "scenes": {}}
+        for scene in SCENES:
+            out = args.out / name / scene
+            cmd = [sys.executable, "-m", "cacda_bench.eval", scene, "--trials", str(args.trials), "--methods",
+                   method, "--policy", f"{method}={copy}", "--quiet", "--out", str(out)]
+            if subprocess.run(cmd, check=False).returncode != 0:
+                print(f"error: {' '.join(cmd)} failed", file=sys.stderr)
+                return 1
+            row["scenes"][scene] = summary(json.loads((out / "results.json").read_text()), method)
+        rows.append(row)
+        print(f"{name}: " + ", ".join(f"{s} {row['scenes'][s]['anc']:.2f} ANC "
+                                      f"{100 * row['scenes'][s]['success_rate']:.0f} %" for s in SCENES))
+    (args.out / "spread.json").write_text(json.dumps({"argv": argv, "trials": args.trials, "rows": rows},
+                                                     indent=1) + "\n")
+    (args.out / "spread.md").write_text(report(rows, argv, args.trials))
+    print((args.out / "spread.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
