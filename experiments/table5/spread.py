@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import shutil
 import subprocess
 import sys
@@ -54,9 +55,12 @@ def summary(results: dict[str, Any], method: str) -> dict[str, float]:
             "arrived_uavs": sum(1 for t in arrived if math.isfinite(t)), "uavs": len(arrived)}
 
 
-def report(rows: list[dict[str, Any]], argv: list[str], trials: int) -> str:
+def report(rows: list[dict[str, Any]], trials: int, out: Path) -> str:
+    """The table; its command flies the committed copies (the same actors, whatever files were given)."""
+    copies = " ".join(r["file"] for r in rows)
+    extra = "" if out.resolve() == (HERE / "spread").resolve() else f" --out {os.path.relpath(out)}"
     lines = ["# Table 5's learned rows with other actors of equal selection score", "",
-             f"`python experiments/table5/spread.py {' '.join(argv)}`", "",
+             f"`python experiments/table5/spread.py --actors {copies} --trials {trials}{extra}`", "",
              f"Each actor flown as Table 5 flies it: scenes 1-3, {trials} trials, seeds 0-{trials - 1}. "
              "ANC: collisions per trial (UAV-UAV + UAV-obstacle); arrived: the share of UAVs that reach "
              "their goals; time: the mean arrival time of those that arrive.", "",
@@ -110,11 +114,11 @@ def main(argv: list[str] | None = None) -> int:
         if file.resolve() != copy.resolve():
             shutil.copyfile(file, copy)
         row: dict[str, Any] = {"method": method, "iteration": iteration, "samples": samples,
-                               "file": str(copy), "scenes": {}}
+                               "file": os.path.relpath(copy), "given": str(file), "scenes": {}}
         for scene in SCENES:
             out = args.out / name / scene
             cmd = [sys.executable, "-m", "cacda_bench.eval", scene, "--trials", str(args.trials), "--methods",
-                   method, "--policy", f"{method}={copy}", "--quiet", "--out", str(out)]
+                   method, "--policy", f"{method}={row['file']}", "--quiet", "--out", os.path.relpath(out)]
             if subprocess.run(cmd, check=False).returncode != 0:
                 print(f"error: {' '.join(cmd)} failed", file=sys.stderr)
                 return 1
@@ -124,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
                                       f"{100 * row['scenes'][s]['success_rate']:.0f} %" for s in SCENES))
     (args.out / "spread.json").write_text(json.dumps({"argv": argv, "trials": args.trials, "rows": rows},
                                                      indent=1) + "\n")
-    (args.out / "spread.md").write_text(report(rows, argv, args.trials))
+    (args.out / "spread.md").write_text(report(rows, args.trials, args.out))
     print((args.out / "spread.md").read_text())
     return 0
 
