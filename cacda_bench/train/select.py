@@ -32,7 +32,7 @@ experiments/train/selection_noise_*.md). The bench's evaluation scenes 1-3 are n
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
         [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1] [--crossing-uavs 4 12] [--sigma 0.3]
-        [--repeats 1]
+        [--repeats 1] [--finalists 0]
 """
 
 from __future__ import annotations
