@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import shutil
 from pathlib import Path
+from typing import Any
 
 import pytest
 import torch
@@ -249,13 +250,18 @@ def test_sampled_episodes_draw_every_candidate_with_the_same_sigma(run: Path, tm
         assert f"--sigma {float(bad)}: expected a standard deviation in (0, 1]" in capsys.readouterr().err
 
 
-def test_repeats_score_the_mean_of_their_own_draws_the_first_being_the_one_shot_selection(
-        run: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+def _once_and_again(run: Path, tmp_path: Path, top: int, **kw: Any) -> tuple[Path, dict, dict]:
+    """A copy of the run, its one-shot selection and its selection with `kw` (repeats, finalists)."""
     copy = tmp_path / "run"
     shutil.copytree(run, copy)
-    once = select(copy, ("stage1", "stage2"), sampled=1, top=1, max_steps=60, log=lambda s: None)
-    twice = select(copy, ("stage1", "stage2"), sampled=1, top=1, max_steps=60, log=lambda s: None,
-                   repeats=3)
+    flown = [select(copy, ("stage1", "stage2"), sampled=1, top=top, max_steps=60, log=lambda s: None, **k)
+             for k in ({}, kw)]
+    return copy, flown[0], flown[1]
+
+
+def test_repeats_score_the_mean_of_their_own_draws_the_first_being_the_one_shot_selection(
+        run: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    copy, once, twice = _once_and_again(run, tmp_path, top=1, repeats=3)
     assert [c["file"] for c in twice["candidates"]] == [c["file"] for c in once["candidates"]]
     for a, b in zip(once["candidates"], twice["candidates"], strict=True):
         assert b["scores"][0] == pytest.approx(a["score"], abs=1e-12)  # repeat 0 is seed 0's flight
@@ -278,11 +284,7 @@ def test_repeats_score_the_mean_of_their_own_draws_the_first_being_the_one_shot_
 
 def test_finalists_are_the_one_shot_best_and_only_they_fly_the_other_repeats(
         run: Path, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    copy = tmp_path / "run"
-    shutil.copytree(run, copy)
-    once = select(copy, ("stage1", "stage2"), sampled=1, top=2, max_steps=60, log=lambda s: None)
-    final = select(copy, ("stage1", "stage2"), sampled=1, top=2, max_steps=60, log=lambda s: None,
-                   repeats=2, finalists=1)
+    copy, once, final = _once_and_again(run, tmp_path, top=2, repeats=2, finalists=1)
     ranked = max(once["candidates"], key=lambda c: (round(c["score"], 9), c["iteration"]))
     chosen = [c for c in final["candidates"] if c.get("finalist")]
     assert [c["file"] for c in chosen] == [ranked["file"]] == [final["selected"]]

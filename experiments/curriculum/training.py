@@ -14,7 +14,8 @@ session-21 -batch runs (the sigma stage collecting 32 000 samples per update, `-
 every 2 of those iterations; sampled with 0.15 too), the session-22 -lam runs (the goal stage, sigma
 0.3, with GAE lambda 0.5 instead of Table 2's 0.95, `--gae-lambda 0.5`; continued in session 23, whose
 iterations also log the critic's explained variance), the session-23 -lrv runs (the lambda stage fitting
-its critic with Adam's step 1e-4 instead of Table 2's 1e-3, `--critic-lr 1e-4 --carry-optimizer`), from
+its critic with Adam's step 1e-4 instead of Table 2's 1e-3, `--critic-lr 1e-4 --carry-optimizer`), the
+session-24 -lrv3 runs (that stage with the critic's step 3e-4, `--critic-lr 3e-4 --carry-optimizer`), from
 their metrics: every
 model-selection evaluation of each run's own (last) stage (the -long runs' stage began in their
 -randobst runs).
@@ -49,7 +50,7 @@ RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacd
         "cacda-crl-sigma", "cacda-drl-sigma", "ppo-nc-sigma", "cacda-crl-clear", "cacda-drl-clear",
         "ppo-nc-clear", "cacda-crl-prox", "cacda-drl-prox", "ppo-nc-prox", "cacda-crl-batch",
         "cacda-drl-batch", "ppo-nc-batch", "cacda-crl-lam", "cacda-drl-lam", "ppo-nc-lam",
-        "cacda-crl-lrv", "cacda-drl-lrv", "ppo-nc-lrv")
+        "cacda-crl-lrv", "cacda-drl-lrv", "ppo-nc-lrv", "cacda-crl-lrv3", "cacda-drl-lrv3", "ppo-nc-lrv3")
 SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
 
 
