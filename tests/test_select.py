@@ -296,3 +296,24 @@ def test_finalists_are_the_one_shot_best_and_only_they_fly_the_other_repeats(
     for bad in (["--repeats", "1", "--finalists", "2"], ["--repeats", "2", "--finalists", "-1"]):
         assert main([str(copy), *bad]) == 2
         assert f"--finalists {bad[-1]}: expected 0" in capsys.readouterr().err
+
+
+def test_finalists_are_distinct_actors_when_a_stage_file_repeats_a_snapshot(run: Path,
+                                                                            tmp_path: Path) -> None:
+    copy = tmp_path / "run"
+    shutil.copytree(run, copy)
+    once = select(copy, ("stage2",), sampled=1, top=2, max_steps=60, log=lambda s: None)
+    best = max(once["candidates"], key=lambda c: (round(c["score"], 9), c["iteration"]))
+    shutil.copyfile(copy / best["file"], copy / "policy_stage2_again.pt")  # the same actor, another file
+    final = select(copy, ("stage2",), sampled=1, top=2, max_steps=60, log=lambda s: None, repeats=2,
+                   finalists=2)
+    files = [c["file"] for c in final["candidates"]]
+    assert "policy_stage2_again.pt" in files and best["file"] in files
+    chosen = [read_checkpoint(copy / c["file"])["actor"] for c in final["candidates"] if c.get("finalist")]
+    distinct = []
+    for c in final["candidates"]:
+        a = read_checkpoint(copy / c["file"])["actor"]
+        if not any(all(torch.equal(a[k], d[k]) for k in a) for d in distinct):
+            distinct.append(a)
+    assert len(distinct) >= 2 and len(chosen) == 2  # the copy ties the best: unchecked, both would be
+    assert not all(torch.equal(chosen[0][k], chosen[1][k]) for k in chosen[0])

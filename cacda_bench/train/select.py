@@ -26,9 +26,10 @@ candidate's score does not rise merely because it trained, and so is sampled, wi
 and subsets) and 2k+1 (the sampled episodes'), the same for every candidate, and scores the mean, with
 the standard error of the repeats' spread (repeat 0 is the one-shot selection's flight; the mean action
 in a fixed layout flies the same every time); with `--finalists K` every candidate flies once and only
-the K best of that flight fly the other repeats, the choice being the best of those K by their means
-(session 24 measured a candidate's one-shot score to vary by ~0.05-0.1 between repeats,
-experiments/train/selection_noise_*.md). The bench's evaluation scenes 1-3 are never flown here.
+the K best distinct actors of that flight (a stage's in-loop file and its snapshot count once) fly the
+other repeats, the choice being the best of those K by their means (session 24 measured a candidate's
+one-shot score to vary by 0.03-0.21 between repeats, experiments/train/selection_noise_*.md). The bench's
+evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
         [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1] [--crossing-uavs 4 12] [--sigma 0.3]
@@ -148,6 +149,12 @@ def pooled(reps: list[dict[str, Any]], scenes: tuple[str, ...]) -> dict[str, Any
     return out
 
 
+def same_actor(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    """Whether two policy files hold the same actor (equal weights)."""
+    return a["actor"].keys() == b["actor"].keys() and all(torch.equal(a["actor"][k], b["actor"][k])
+                                                          for k in a["actor"])
+
+
 def beats(row: dict[str, Any], best: dict[str, Any]) -> bool:
     """Whether candidate `row` displaces `best`: a higher score, or an equal one from a later iteration.
     Scores are sums of rates with denominators of a few dozen episodes, so two candidates with the same
@@ -222,7 +229,11 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     if finalists:
         order = sorted(eligible, key=lambda i: (round(float(rows[i]["score"]), 9), int(rows[i]["iteration"])),
                        reverse=True)
-        eligible = sorted(order[:finalists])
+        picked: list[int] = []  # K distinct actors: a stage's in-loop file is often one of its snapshots
+        for i in order:
+            if len(picked) < finalists and not any(same_actor(cks[i], cks[j]) for j in picked):
+                picked.append(i)
+        eligible = sorted(picked)
         for i in eligible:
             _, more = fly(paths[i], range(1, repeats))
             rows[i] = {**{k: rows[i][k] for k in ("file", "iteration", "samples")},
@@ -279,8 +290,9 @@ def main(argv: list[str] | None = None) -> int:
                          "action noise (seeds 0..R-1; the mean action in a fixed layout flies the same), "
                          "and score the mean, with its standard error (default 1)")
     ap.add_argument("--finalists", type=int, default=0, metavar="K",
-                    help="fly every candidate once (seed 0) and only the K best of that flight the rest of "
-                         "--repeats, choosing among those K (default 0: every candidate flies every repeat)")
+                    help="fly every candidate once (seed 0) and only the K best distinct actors of that "
+                         "flight the rest of --repeats, choosing among those K (default 0: every candidate "
+                         "flies every repeat)")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
