@@ -287,8 +287,8 @@ def main(argv: list[str] | None = None) -> int:
                          "another run) instead of this run's last stage's, to compare runs on the same terms")
     ap.add_argument("--repeats", type=int, default=1, metavar="R",
                     help="fly every candidate R times, each repeat with its own layouts, UAV subsets and "
-                         "action noise (seeds 0..R-1; the mean action in a fixed layout flies the same), "
-                         "and score the mean, with its standard error (default 1)")
+                         "action noise (repeat k: seeds 2k and 2k+1; the mean action in a fixed layout flies "
+                         "the same), and score the mean, with its standard error (default 1)")
     ap.add_argument("--finalists", type=int, default=0, metavar="K",
                     help="fly every candidate once (seed 0) and only the K best distinct actors of that "
                          "flight the rest of --repeats, choosing among those K (default 0: every candidate "
