@@ -169,9 +169,12 @@ def test_ctrl_c_writes_the_completed_trials_marked_partial(tmp_path: Path) -> No
     import time
 
     out = tmp_path / "p"
+    # a Ctrl-C reaches the eval as the default SIGINT: a suite started in the background (`cmd &`) hands
+    # its children SIGINT ignored, which Python then keeps ignored
     p = subprocess.Popen([sys.executable, "-m", "cacda_bench.eval", "scene3", "--trials", "50", "--methods",
                           "nh-orca", "--workers", "1", "--out", str(out)], stdout=subprocess.DEVNULL,
-                         stderr=subprocess.PIPE)
+                         stderr=subprocess.PIPE,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert p.stderr is not None
     err = bytearray()
 

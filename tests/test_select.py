@@ -12,7 +12,7 @@ import torch
 
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.train.ppo import PPOConfig
-from cacda_bench.train.select import beats, candidates, main, select
+from cacda_bench.train.select import beats, candidates, main, mean_se, select
 from cacda_bench.train.trainer import SNAPSHOTS, TrainConfig, Trainer
 
 
@@ -63,6 +63,16 @@ def test_equal_scores_go_to_the_later_iteration_whatever_the_rounding_of_their_s
     assert beats(late, early) and not beats(early, late)
     better = {"iteration": 10, "score": early["score"] + 1 / 48}  # one more UAV of 48 arriving
     assert beats(better, late) and not beats(late, better)
+
+
+def test_mean_se_is_the_mean_and_the_spread_over_root_n() -> None:
+    # two values a, b: sample std |a - b| / sqrt(2), so SE |a - b| / 2; a constant has none
+    assert mean_se([1.0, 3.0]) == pytest.approx((2.0, 1.0))
+    assert mean_se([0.5] * 4) == (0.5, 0.0)
+    m, se = mean_se([0.0, 1.0, 2.0, 3.0])  # var 5/3 by n - 1
+    assert (m, se) == pytest.approx((1.5, (5 / 3) ** 0.5 / 2))
+    with pytest.raises(ValueError, match="at least 2"):
+        mean_se([1.0])
 
 
 def test_the_last_selections_choice_stays_a_candidate_when_the_in_loop_ranking_drops_it(

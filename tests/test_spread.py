@@ -15,6 +15,7 @@ from tests.tiny import load_experiment
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "experiments" / "table5" / "scene2" / "results.json"
 POLICY = ROOT / "experiments" / "train" / "ppo-nc-lrv" / "selected.pt"
+SCENES = ("scene1", "scene2", "scene3")
 
 
 def _script() -> Any:
@@ -40,3 +41,45 @@ def test_bad_actors_are_refused_by_name(actor: str, message: str, tmp_path: Path
     assert _script().main(["--actors", actor, "--out", str(tmp_path / "out")]) == 2
     assert f"--actors {actor}: {message}" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def _row(method: str, iteration: int, anc: tuple[float, ...], arrived: tuple[float, ...],
+         time: tuple[float, ...]) -> dict[str, Any]:
+    return {"method": method, "iteration": iteration, "samples": iteration * 8000,
+            "scenes": {s: {"anc": a, "success_rate": r, "time": t}
+                       for s, a, r, t in zip(SCENES, anc, arrived, time, strict=True)}}
+
+
+def test_a_methods_mean_is_over_its_actors_and_the_targets_are_judged_on_it() -> None:
+    paper_time = 15.02  # Table 5's CRL scene 1
+    rows = [_row("cacda-crl", 1, (0.0, 0.0, 1.0), (1.0, 1.0, 0.9), (paper_time, 30.0, 40.0)),
+            _row("cacda-crl", 2, (0.0, 2.0, 0.0), (1.0, 0.8, 1.0), (paper_time * 1.2, 30.0, 40.0)),
+            _row("cacda-drl", 3, (1.0, 1.0, 1.0), (0.5, 0.5, 0.5), (20.0, 20.0, 20.0)),
+            _row("ppo-nc", 4, (2.0, 0.5, 3.0), (0.5, 0.5, 0.5), (20.0, 20.0, 20.0)),
+            _row("ppo-nc", 5, (0.0, 0.5, 3.0), (0.5, 0.5, 0.5), (20.0, 20.0, 20.0))]
+    avg, targets = _script().means(rows)
+    crl = avg["cacda-crl"]["scenes"]
+    assert avg["cacda-crl"]["actors"] == [1, 2] and avg["cacda-drl"]["actors"] == [3]
+    assert crl["scene2"]["anc"] == 1.0 and crl["scene2"]["anc_se"] == pytest.approx(1.0)
+    assert crl["scene1"]["time"] == pytest.approx(paper_time * 1.1)
+    assert avg["cacda-drl"]["scenes"]["scene1"]["anc_se"] is None  # one actor: no spread to show
+    # ANC 0 / every UAV arriving only where every actor has it; time judged on the mean time
+    assert [targets[s]["crl_zero_anc"] for s in SCENES] == [True, False, False]
+    assert [targets[s]["crl_all_arrive"] for s in SCENES] == [True, False, False]
+    assert targets["scene1"]["crl_time_within_15pct"] and targets["scene1"]["crl_time_vs_paper"] == \
+        pytest.approx(0.1)
+    # PPO-NC's mean ANC against the others' means: 1.0 ties DRL's (met), 0.5 below both, 3.0 above
+    assert [targets[s]["ppo_nc_most_collisions"] for s in SCENES] == [True, False, True]
+
+
+def test_an_actor_already_in_a_tables_actors_folder_is_linked_others_copied(tmp_path: Path) -> None:
+    script = _script()
+    committed = ROOT / "experiments" / "table5" / "spread" / "actors" / "ppo-nc-iter865.pt"
+    (tmp_path / "actors").mkdir()
+    linked, copied = tmp_path / "actors" / "a.pt", tmp_path / "actors" / "b.pt"
+    script.keep(committed, linked)
+    script.keep(POLICY, copied)
+    assert linked.is_symlink() and linked.resolve() == committed.resolve()
+    assert not copied.is_symlink() and copied.read_bytes() == POLICY.read_bytes()
+    script.keep(POLICY, linked)  # a link is replaced, never written through
+    assert not linked.is_symlink() and committed.read_bytes() != POLICY.read_bytes()

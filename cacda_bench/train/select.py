@@ -41,6 +41,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import sys
 from functools import partial
 from pathlib import Path
@@ -136,13 +137,19 @@ def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sam
     return out
 
 
+def mean_se(xs: list[float]) -> tuple[float, float]:
+    """The mean of `xs` and its standard error (sample standard deviation / sqrt(n)); at least 2 values."""
+    if len(xs) < 2:
+        raise ValueError(f"a standard error needs at least 2 values, got {len(xs)}")
+    return statistics.fmean(xs), statistics.stdev(xs) / math.sqrt(len(xs))
+
+
 def pooled(reps: list[dict[str, Any]], scenes: tuple[str, ...]) -> dict[str, Any]:
     """A candidate's score over repeats of its episodes: the mean of the repeats' scores, each scene's
     mean, and the standard error of the mean from the repeats' spread (`score_se`)."""
     scores = [float(r["score"]) for r in reps]
-    mean = sum(scores) / len(scores)
-    var = sum((x - mean) ** 2 for x in scores) / (len(scores) - 1)
-    out: dict[str, Any] = {"score": mean, "score_se": math.sqrt(var / len(scores)), "scores": scores}
+    mean, se = mean_se(scores)
+    out: dict[str, Any] = {"score": mean, "score_se": se, "scores": scores}
     for scene in scenes:
         out[scene] = {"score": sum(float(r[scene]["score"]) for r in reps) / len(reps),
                       "repeats": [r[scene] for r in reps]}

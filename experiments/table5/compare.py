@@ -9,12 +9,13 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 HERE = Path(__file__).resolve().parent
 METHODS = ("nh-orca", "ppo-nc", "cacda-drl", "cacda-crl")
 NAMES = {"nh-orca": "NH-ORCA", "ppo-nc": "PPO-NC", "cacda-drl": "CACDA-DRL", "cacda-crl": "CACDA-CRL"}
 # The paper's Table 5: (mean, std) of ANC, Time (s), Jerk (m/s^3); NH-ORCA was not run in scene 3.
-PAPER = {
+PAPER: dict[str, dict[str, Any]] = {
     "scene1": {"nh-orca": ((0.00, 0), (16.98, 0.55), (5.58, 1.44)),
                "ppo-nc": ((0.40, 0.8), (14.21, 0.52), (3.02, 0.93)),
                "cacda-drl": ((0.00, 0), (15.58, 0.54), (3.76, 0.59)),

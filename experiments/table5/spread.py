@@ -5,8 +5,10 @@ score to vary by ~0.05-0.1 between repeats of a candidate's episodes and found t
 each run within that noise of each other (experiments/train/selection_noise_*.md). This flies each given
 actor on the bench as Table 5 does (`python -m cacda_bench.eval SCENE --trials N --methods METHOD --policy
 METHOD=FILE`, scenes 1-3), so that the spread of a method's row across such actors can be set beside the
-differences between methods. The actors are copied into `OUT/actors/` first, and the command below flies
-those copies, so that the table is regenerated from committed files (snapshots are not committed).
+differences between methods, and each method reported as the mean over its actors (with the standard
+error across them), the issue's targets judged on those means. The actors are copied into `OUT/actors/`
+first (linked, where a file is already another table's committed copy), and the command written into the
+table flies those copies, so that it is regenerated from committed files (snapshots are not committed).
 
     python experiments/table5/spread.py --actors cacda-crl=FILE ... [--trials 20] [--out DIR]
     python experiments/table5/spread.py --actors experiments/table5/spread/actors/*.pt   (METHOD-iterN.pt)
@@ -27,8 +29,12 @@ from typing import Any
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
+from cacda_bench.train.select import mean_se
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from compare import PAPER, _yn  # noqa: E402
+
 SCENES = ("scene1", "scene2", "scene3")
 LEARNED = ("cacda-crl", "cacda-drl", "ppo-nc")
 
@@ -46,6 +52,18 @@ def parse_actor(text: str) -> tuple[str, Path]:
     return method, Path(file)
 
 
+def keep(file: Path, copy: Path) -> None:
+    """Put the actor at `copy`: a relative link where `file` is already another table's committed copy
+    (`experiments/table5/*/actors/`: the same actor in two tables is stored once), a copy otherwise."""
+    if copy.is_symlink() or copy.exists():
+        copy.unlink()
+    real = file.resolve()
+    if real.parent.name == "actors" and real.parent.parent.parent == HERE:
+        copy.symlink_to(os.path.relpath(real, copy.parent))
+    else:
+        shutil.copyfile(file, copy)
+
+
 def summary(results: dict[str, Any], method: str) -> dict[str, float]:
     m = results["methods"][method]
     arrived = [t for trial in m["trials"] for t in trial["arrival_times"]]
@@ -55,11 +73,47 @@ def summary(results: dict[str, Any], method: str) -> dict[str, float]:
             "arrived_uavs": sum(1 for t in arrived if math.isfinite(t)), "uavs": len(arrived)}
 
 
+def means(rows: list[dict[str, Any]]) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
+    """Each method's row as the mean over its actors (each actor one draw of what the method's training
+    and selection deliver), with the standard error across actors (None for a single actor), and the
+    issue's targets judged on those means: CRL's ANC 0 and every UAV arriving (so for each of its actors),
+    its time within 15 % of Table 5's, PPO-NC's mean ANC the highest of the learned methods."""
+    out: dict[str, dict[str, Any]] = {}
+    for method in dict.fromkeys(r["method"] for r in rows):
+        mine = [r for r in rows if r["method"] == method]
+        out[method] = {"actors": [r["iteration"] for r in mine], "scenes": {}}
+        for s in SCENES:
+            cell: dict[str, Any] = {}
+            for key in ("anc", "success_rate", "time"):
+                xs = [float(r["scenes"][s][key]) for r in mine]
+                m, se = mean_se(xs) if len(xs) > 1 else (xs[0], None)
+                cell[key], cell[f"{key}_se"] = m, se
+            out[method]["scenes"][s] = cell
+    targets: dict[str, dict[str, Any]] = {}
+    for s in SCENES:
+        t: dict[str, Any] = {}
+        if "cacda-crl" in out:
+            crl = out["cacda-crl"]["scenes"][s]
+            ref = PAPER[s]["cacda-crl"][1][0]
+            t.update(crl_zero_anc=crl["anc"] == 0.0, crl_all_arrive=crl["success_rate"] == 1.0,
+                     crl_time_vs_paper=(crl["time"] - ref) / ref,
+                     crl_time_within_15pct=abs(crl["time"] - ref) <= 0.15 * ref)
+        if all(m in out for m in LEARNED):
+            anc = {m: out[m]["scenes"][s]["anc"] for m in LEARNED}
+            t["ppo_nc_most_collisions"] = anc["ppo-nc"] >= max(anc.values())
+        targets[s] = t
+    return out, targets
+
+
+def _pm(m: float, se: float | None, fmt: str, scale: float = 1.0) -> str:
+    return format(scale * m, fmt) + ("" if se is None else " ± " + format(scale * se, fmt))
+
+
 def report(rows: list[dict[str, Any]], trials: int, out: Path) -> str:
     """The table; its command flies the committed copies (the same actors, whatever files were given)."""
     copies = " ".join(r["file"] for r in rows)
     extra = "" if out.resolve() == (HERE / "spread").resolve() else f" --out {os.path.relpath(out)}"
-    lines = ["# Table 5's learned rows with other actors of equal selection score", "",
+    lines = ["# Table 5's learned rows, each method flown with several of its actors", "",
              f"`python experiments/table5/spread.py --actors {copies} --trials {trials}{extra}`", "",
              f"Each actor flown as Table 5 flies it: scenes 1-3, {trials} trials, seeds 0-{trials - 1}. "
              "ANC: collisions per trial (UAV-UAV + UAV-obstacle); arrived: the share of UAVs that reach "
@@ -82,6 +136,24 @@ def report(rows: list[dict[str, Any]], trials: int, out: Path) -> str:
             arr = [100 * r["scenes"][s]["success_rate"] for r in mine]
             cells += [f"{min(anc):.2f}–{max(anc):.2f}", f"{min(arr):.0f}–{max(arr):.0f} %"]
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    avg, targets = means(rows)
+    lines += ["", "Each method as the mean over its actors (± the standard error across actors):", "",
+              "| method | actors | " + " | ".join(f"{s} ANC / arrived / time" for s in SCENES) + " |",
+              "|---|---|" + "---|" * len(SCENES)]
+    for method, a in avg.items():
+        cells = [f"{_pm(c['anc'], c['anc_se'], '.2f')} / "
+                 f"{_pm(c['success_rate'], c['success_rate_se'], '.0f', 100)} % / "
+                 f"{_pm(c['time'], c['time_se'], '.1f')} s" for c in (a["scenes"][s] for s in SCENES)]
+        lines.append(f"| {method} | {', '.join(map(str, a['actors']))} | " + " | ".join(cells) + " |")
+    if any(targets.values()):
+        lines += ["", "The issue's targets judged on those means:", "",
+                  "| scene | CRL ANC = 0 | CRL: every UAV arrives | CRL time vs paper (within 15 %) "
+                  "| PPO-NC collides most |", "|---|---|---|---|---|"]
+        for s, t in targets.items():
+            time = (f"{100 * t['crl_time_vs_paper']:+.1f} % ({_yn(t, 'crl_time_within_15pct')})"
+                    if "crl_time_vs_paper" in t else "–")
+            lines.append(f"| {s} | {_yn(t, 'crl_zero_anc')} | {_yn(t, 'crl_all_arrive')} | {time} "
+                         f"| {_yn(t, 'ppo_nc_most_collisions')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -112,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
         name = f"{method}-iter{iteration}"
         copy = args.out / "actors" / f"{name}.pt"
         if file.resolve() != copy.resolve():
-            shutil.copyfile(file, copy)
+            keep(file, copy)
         row: dict[str, Any] = {"method": method, "iteration": iteration, "samples": samples,
                                "file": os.path.relpath(copy), "given": str(file), "scenes": {}}
         for scene in SCENES:

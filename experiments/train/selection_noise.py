@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import shutil
 import sys
 import tempfile
@@ -50,9 +49,7 @@ def paired(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     out = []
     for r in rows:
         scenes = {k: v["score"] for k, v in r.items() if isinstance(v, dict) and "repeats" in v}
-        d = [a - b for a, b in zip(r["scores"], best["scores"], strict=True)]
-        m = sum(d) / len(d)
-        se = math.sqrt(sum((x - m) ** 2 for x in d) / (len(d) - 1) / len(d))
+        m, se = select.mean_se([a - b for a, b in zip(r["scores"], best["scores"], strict=True)])
         out.append({"iteration": r["iteration"], "samples": r["samples"], "score": r["score"],
                     "score_se": r["score_se"], "scores": r["scores"], "minus_best": m, "minus_best_se": se,
                     "by_scene": scenes})
