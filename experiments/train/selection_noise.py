@@ -7,7 +7,8 @@ by that draw alone. This flies the given iterations of a run (its snapshots; the
 with select's `--repeats` (in a scratch folder: the run is not touched), every candidate in the models and
 layout of the run's last stage (`policy.pt`, as select flies them), and reports each candidate's mean score
 with its standard error, and its difference from the best, paired by repeat (repeat k flies the same
-layouts and draws the same noise for every candidate), with that difference's standard error.
+layouts and draws the same noise for every candidate), with that difference's standard error. `--files`
+flies other policy files beside them (e.g. experiments/train/average.py's averaged actors).
 
     python experiments/train/selection_noise.py experiments/train/cacda-crl-lrv --iterations 685 990 945 \\
         --repeats 4 --name crl-lrv -- --crossing-scales 0.5 0.75 1     (select's options after --)
@@ -50,9 +51,9 @@ def paired(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     for r in rows:
         scenes = {k: v["score"] for k, v in r.items() if isinstance(v, dict) and "repeats" in v}
         m, se = select.mean_se([a - b for a, b in zip(r["scores"], best["scores"], strict=True)])
-        out.append({"iteration": r["iteration"], "samples": r["samples"], "score": r["score"],
-                    "score_se": r["score_se"], "scores": r["scores"], "minus_best": m, "minus_best_se": se,
-                    "by_scene": scenes})
+        out.append({"file": r["file"], "iteration": r["iteration"], "samples": r["samples"],
+                    "score": r["score"], "score_se": r["score_se"], "scores": r["scores"], "minus_best": m,
+                    "minus_best_se": se, "by_scene": scenes})
     return out
 
 
@@ -67,7 +68,8 @@ def report(run: Path, name: str, rows: list[dict[str, Any]], repeats: int, argv:
              "|---|---|---|---|---|---|"]
     for r in rows:
         scenes = ", ".join(f"{k} {v:+.2f}" for k, v in r["by_scene"].items())
-        lines.append(f"| {r['iteration']} | {r['samples']:,} | {r['score']:+.3f} ± {r['score_se']:.3f} | "
+        name = r["iteration"] if r["file"].startswith("snapshots/") else f"{r['iteration']}: `{r['file']}`"
+        lines.append(f"| {name} | {r['samples']:,} | {r['score']:+.3f} ± {r['score_se']:.3f} | "
                      + " ".join(f"{x:+.2f}" for x in r["scores"])
                      + f" | {r['minus_best']:+.3f} ± {r['minus_best_se']:.3f} | {scenes} |")
     return "\n".join(lines) + "\n"
@@ -80,10 +82,13 @@ def main(argv: list[str] | None = None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run", type=Path)
     ap.add_argument("--iterations", type=int, nargs="+", required=True)
+    ap.add_argument("--files", type=Path, nargs="+", default=[], metavar="FILE",
+                    help="policy files flown beside the iterations (e.g. experiments/train/average.py's)")
     ap.add_argument("--repeats", type=int, default=4)
     ap.add_argument("--name", required=True)
     ap.add_argument("--out", type=Path, default=HERE)
     args = ap.parse_args(ours)
+    given: dict[str, str] = {}
     try:
         if args.repeats < 2:
             raise UserInputError(f"--repeats {args.repeats}: a standard error needs at least 2")
@@ -94,6 +99,12 @@ def main(argv: list[str] | None = None) -> int:
             (scratch / "snapshots").mkdir(parents=True)
             for it in dict.fromkeys(args.iterations):
                 shutil.copyfile(snapshot(args.run, it), scratch / "snapshots" / f"iter{it:05d}.pt")
+            # select flies a run's policy_stage*.pt files (but stage 1's) beside its snapshots
+            for k, f in enumerate(args.files):
+                if not f.is_file():
+                    raise UserInputError(f"--files {f}: no such policy file")
+                given[f"policy_stage_file{k}.pt"] = str(f)
+                shutil.copyfile(f, scratch / f"policy_stage_file{k}.pt")
             opts = ["--repeats", str(args.repeats), "--top", "0", "--like", str(args.run / "policy.pt")]
             if select.main([str(scratch), *opts, *rest]):
                 return 2
@@ -101,6 +112,9 @@ def main(argv: list[str] | None = None) -> int:
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    for c in result["candidates"]:
+        c["file"] = given.get(c["file"], c["file"])
+    result["selected"] = given.get(result["selected"], result["selected"])
     rows = paired(result["candidates"])
     args.out.mkdir(parents=True, exist_ok=True)
     stem = args.out / f"selection_noise_{args.name}"
