@@ -59,7 +59,7 @@ def test_a_methods_mean_is_over_its_actors_and_the_targets_are_judged_on_it() ->
             _row("ppo-nc", 5, (0.0, 0.5, 3.0), (0.5, 0.5, 0.5), (20.0, 20.0, 20.0))]
     avg, targets = _script().means(rows)
     crl = avg["cacda-crl"]["scenes"]
-    assert avg["cacda-crl"]["actors"] == [1, 2] and avg["cacda-drl"]["actors"] == [3]
+    assert avg["cacda-crl"]["actors"] == ["1", "2"] and avg["cacda-drl"]["actors"] == ["3"]
     assert crl["scene2"]["anc"] == 1.0 and crl["scene2"]["anc_se"] == pytest.approx(1.0)
     assert crl["scene1"]["time"] == pytest.approx(paper_time * 1.1)
     assert avg["cacda-drl"]["scenes"]["scene1"]["anc_se"] is None  # one actor: no spread to show
@@ -83,3 +83,14 @@ def test_an_actor_already_in_a_tables_actors_folder_is_linked_others_copied(tmp_
     assert not copied.is_symlink() and copied.read_bytes() == POLICY.read_bytes()
     script.keep(POLICY, linked)  # a link is replaced, never written through
     assert not linked.is_symlink() and committed.read_bytes() != POLICY.read_bytes()
+
+
+def test_an_averaged_actor_is_named_by_its_snapshots_and_its_copy_read_back() -> None:
+    script = _script()
+    ck = {"selected": {"iteration": 1120}, "averaged": {"iterations": [925, 930, 1120]}}
+    assert script.actor_name(ck) == "avg 925-1120"
+    assert script.actor_name({"selected": {"iteration": 945}}) == "945"
+    copy = ROOT / "experiments" / "table5" / "spread" / "actors" / "ppo-nc-iter865.pt"
+    assert script.parse_actor(str(copy)) == ("ppo-nc", copy)
+    with pytest.raises(script.UserInputError, match="no such policy file"):
+        script.parse_actor("cacda-crl-avg925-1120.pt")  # the method read from the name, the file missing

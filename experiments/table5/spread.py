@@ -32,6 +32,7 @@ from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.select import mean_se
 
 HERE = Path(__file__).resolve().parent
+AVERAGED = HERE.parent / "train" / "averaged"
 sys.path.insert(0, str(HERE))
 from compare import PAPER, _yn  # noqa: E402
 
@@ -44,7 +45,8 @@ def parse_actor(text: str) -> tuple[str, Path]:
     if "=" in text:
         method, _, file = text.partition("=")
     else:
-        method, file = Path(text).stem.rpartition("-iter")[0], text
+        stem = Path(text).stem
+        method, file = stem.rpartition("-avg" if "-avg" in stem else "-iter")[0], text
     if method not in LEARNED:
         raise UserInputError(f"--actors {text}: expected METHOD=FILE with METHOD one of {', '.join(LEARNED)}")
     if not Path(file).is_file():
@@ -52,13 +54,25 @@ def parse_actor(text: str) -> tuple[str, Path]:
     return method, Path(file)
 
 
+def actor_name(ck: dict[str, Any]) -> str:
+    """An actor's name in the tables: its iteration, or `avg A-B` for experiments/train/average.py's mean of
+    snapshots A..B."""
+    its = (ck.get("averaged") or {}).get("iterations")
+    return f"avg {its[0]}-{its[-1]}" if its else str(ck["selected"]["iteration"])
+
+
+def _actor(row: dict[str, Any]) -> str:
+    return str(row.get("actor", row["iteration"]))  # rows written before session 25 name iterations only
+
+
 def keep(file: Path, copy: Path) -> None:
-    """Put the actor at `copy`: a relative link where `file` is already another table's committed copy
-    (`experiments/table5/*/actors/`: the same actor in two tables is stored once), a copy otherwise."""
+    """Put the actor at `copy`: a relative link where `file` is already a committed copy that nothing
+    rewrites (another table's, `experiments/table5/*/actors/`, or an averaged actor of
+    `experiments/train/averaged/`: the same actor in two places is stored once), a copy otherwise."""
     if copy.is_symlink() or copy.exists():
         copy.unlink()
     real = file.resolve()
-    if real.parent.name == "actors" and real.parent.parent.parent == HERE:
+    if (real.parent.name == "actors" and real.parent.parent.parent == HERE) or real.parent == AVERAGED:
         copy.symlink_to(os.path.relpath(real, copy.parent))
     else:
         shutil.copyfile(file, copy)
@@ -81,7 +95,7 @@ def means(rows: list[dict[str, Any]]) -> tuple[dict[str, dict[str, Any]], dict[s
     out: dict[str, dict[str, Any]] = {}
     for method in dict.fromkeys(r["method"] for r in rows):
         mine = [r for r in rows if r["method"] == method]
-        out[method] = {"actors": [r["iteration"] for r in mine], "scenes": {}}
+        out[method] = {"actors": [_actor(r) for r in mine], "scenes": {}}
         for s in SCENES:
             cell: dict[str, Any] = {}
             for key in ("anc", "success_rate", "time"):
@@ -124,7 +138,7 @@ def report(rows: list[dict[str, Any]], trials: int, out: Path) -> str:
     for r in rows:
         cells = [f"{c['anc']:.2f} / {100 * c['success_rate']:.0f} % / {c['time']:.1f} s"
                  for c in (r["scenes"][s] for s in SCENES)]
-        lines.append(f"| {r['method']} | {r['iteration']} ({r['samples']:,}) | " + " | ".join(cells) + " |")
+        lines.append(f"| {r['method']} | {_actor(r)} ({r['samples']:,}) | " + " | ".join(cells) + " |")
     lines += ["", "Range across each method's actors (min–max):", "",
               "| method | " + " | ".join(f"{s} ANC | {s} arrived" for s in SCENES) + " |",
               "|---|" + "---|---|" * len(SCENES)]
@@ -174,18 +188,20 @@ def main(argv: list[str] | None = None) -> int:
             ck = read_checkpoint(file)
             if ck.get("method") != method:
                 raise UserInputError(f"--actors {text}: the file holds a {ck.get('method')} policy")
-            actors.append((method, file, int(ck["selected"]["iteration"]), int(ck["selected"]["samples"])))
+            sel = ck["selected"]
+            actors.append((method, file, actor_name(ck), int(sel["iteration"]), int(sel["samples"])))
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     (args.out / "actors").mkdir(parents=True, exist_ok=True)
     rows = []
-    for method, file, iteration, samples in actors:
-        name = f"{method}-iter{iteration}"
+    for method, file, actor, iteration, samples in actors:
+        name = f"{method}-{actor.replace(' ', '')}" if actor.startswith("avg") else \
+            f"{method}-iter{iteration}"
         copy = args.out / "actors" / f"{name}.pt"
         if file.resolve() != copy.resolve():
             keep(file, copy)
-        row: dict[str, Any] = {"method": method, "iteration": iteration, "samples": samples,
+        row: dict[str, Any] = {"method": method, "actor": actor, "iteration": iteration, "samples": samples,
                                "file": os.path.relpath(copy), "given": str(file), "scenes": {}}
         for scene in SCENES:
             out = args.out / name / scene
