@@ -156,7 +156,7 @@ def report(rows: list[dict[str, Any]], trials: int, out: Path) -> str:
               "|---|---|" + "---|" * len(SCENES)]
     for method, a in avg.items():
         cells = [f"{_pm(c['anc'], c['anc_se'], '.2f')} / "
-                 f"{_pm(c['success_rate'], c['success_rate_se'], '.0f', 100)} % / "
+                 f"{_pm(c['success_rate'], c['success_rate_se'], '.1f', 100)} % / "
                  f"{_pm(c['time'], c['time_se'], '.1f')} s" for c in (a["scenes"][s] for s in SCENES)]
         lines.append(f"| {method} | {', '.join(map(str, a['actors']))} | " + " | ".join(cells) + " |")
     if any(targets.values()):
