@@ -7,8 +7,9 @@ actor on the bench as Table 5 does (`python -m cacda_bench.eval SCENE --trials N
 METHOD=FILE`, scenes 1-3), so that the spread of a method's row across such actors can be set beside the
 differences between methods, and each method reported as the mean over its actors (with the standard
 error across them), the issue's targets judged on those means. The actors are copied into `OUT/actors/`
-first (linked, where a file is already another table's committed copy), and the command written into the
-table flies those copies, so that it is regenerated from committed files (snapshots are not committed).
+first (linked where a file is already a committed copy: another table's, or experiments/train/averaged/),
+and the command written into the table flies those copies, so that it is regenerated from committed files
+(snapshots are not committed).
 
     python experiments/table5/spread.py --actors cacda-crl=FILE ... [--trials 20] [--out DIR]
     python experiments/table5/spread.py --actors experiments/table5/spread/actors/*.pt   (METHOD-iterN.pt)
