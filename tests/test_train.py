@@ -195,7 +195,7 @@ def test_smoke_run_writes_its_files_and_the_value_loss_falls(tmp_path: Path) -> 
 
 
 def test_resume_continues_exactly(tmp_path: Path) -> None:
-    cfg = dataclasses.replace(_cfg(budget=4000), eval_every=2)  # selections in both stages
+    cfg = dataclasses.replace(_cfg(budget=4000), eval_every=2, max_steps=40)  # selections in both stages
     a = Trainer(cfg, tmp_path / "a")
     a.run()
     b = Trainer(cfg, tmp_path / "b")
