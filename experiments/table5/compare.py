@@ -39,6 +39,33 @@ def _yn(t: dict, k: str) -> str:
     return "–" if k not in t else ("met" if t[k] else "NOT met")
 
 
+def judge(scene: str, crl: tuple[float, float, float] | None, learned: dict[str, float]) -> dict[str, Any]:
+    """Issue 6's targets in one scene from CRL's (ANC, arrival rate, arrival time), where flown, and the
+    learned methods' ANC (PPO-NC's judged only when all three flew)."""
+    t: dict[str, Any] = {}
+    if crl is not None:
+        anc, arrived, time = crl
+        ref = PAPER[scene]["cacda-crl"][1][0]
+        t.update(crl_zero_anc=anc == 0.0, crl_all_arrive=arrived == 1.0, crl_time_vs_paper=(time - ref) / ref,
+                 crl_time_within_15pct=abs(time - ref) <= 0.15 * ref)
+    if len(learned) == 3:
+        t["ppo_nc_most_collisions"] = learned["ppo-nc"] >= max(learned.values())
+    return t
+
+
+def targets_table(targets: dict[str, dict[str, Any]]) -> list[str]:
+    """The markdown table of `judge`'s verdicts, a row per scene."""
+    lines = ["| scene | CRL ANC = 0 | CRL: every UAV arrives | CRL time vs paper (within 15 %) "
+             "| PPO-NC collides most |", "|---|---|---|---|---|"]
+    for scene, t in targets.items():
+        tv = t.get("crl_time_vs_paper")
+        tcell = "–" if tv is None or not math.isfinite(float(tv)) else \
+            f"{100 * float(tv):+.1f} % ({_yn(t, 'crl_time_within_15pct')})"
+        lines.append(f"| {scene} | {_yn(t, 'crl_zero_anc')} | {_yn(t, 'crl_all_arrive')} | {tcell} | "
+                     f"{_yn(t, 'ppo_nc_most_collisions')} |")
+    return lines
+
+
 def main() -> int:
     lines = ["# Table 5: the bench beside the paper", "",
              "Regenerate: `bash experiments/table5/run.sh` (runs eval, then this script). Bench cells are",
@@ -71,26 +98,11 @@ def main() -> int:
                          f"| {100 * r['success_rate']:.0f} % | {uu:.2f} | {uo:.2f} |")
         lines.append("")
         crl = res["methods"].get("cacda-crl")
-        t: dict[str, object] = {}
-        if crl is not None:
-            t["crl_zero_anc"] = crl["anc"]["mean"] == 0.0
-            t["crl_all_arrive"] = crl["success_rate"] == 1.0
-            ref = paper["cacda-crl"][1][0]
-            t["crl_time_vs_paper"] = (crl["time"]["mean"] - ref) / ref
-            t["crl_time_within_15pct"] = abs(crl["time"]["mean"] - ref) <= 0.15 * ref
         learned = {m: res["methods"][m]["anc"]["mean"] for m in ("ppo-nc", "cacda-drl", "cacda-crl")
                    if m in res["methods"]}
-        if len(learned) == 3:
-            t["ppo_nc_most_collisions"] = learned["ppo-nc"] >= max(learned.values())
-        targets[scene] = t
-    lines += ["## Targets (issue 6)", "", "| scene | CRL ANC = 0 | CRL: every UAV arrives "
-              "| CRL time vs paper (within 15 %) | PPO-NC collides most |", "|---|---|---|---|---|"]
-    for scene, t in targets.items():
-        tv = t.get("crl_time_vs_paper")
-        tcell = "–" if tv is None or not math.isfinite(float(tv)) else \
-            f"{100 * float(tv):+.1f} % ({_yn(t, 'crl_time_within_15pct')})"
-        lines.append(f"| {scene} | {_yn(t, 'crl_zero_anc')} | {_yn(t, 'crl_all_arrive')} | {tcell} | "
-                     f"{_yn(t, 'ppo_nc_most_collisions')} |")
+        targets[scene] = judge(scene, None if crl is None else
+                               (crl["anc"]["mean"], crl["success_rate"], crl["time"]["mean"]), learned)
+    lines += ["## Targets (issue 6)", "", *targets_table(targets)]
     lines += ["", "## Policies flown", ""]
     for m, info in policies.items():
         sel = info.get("selected") or {}

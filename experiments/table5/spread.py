@@ -35,7 +35,7 @@ from cacda_bench.train.select import mean_se
 HERE = Path(__file__).resolve().parent
 AVERAGED = HERE.parent / "train" / "averaged"
 sys.path.insert(0, str(HERE))
-from compare import PAPER, _yn  # noqa: E402
+from compare import judge, targets_table  # noqa: E402
 
 SCENES = ("scene1", "scene2", "scene3")
 LEARNED = ("cacda-crl", "cacda-drl", "ppo-nc")
@@ -104,19 +104,9 @@ def means(rows: list[dict[str, Any]]) -> tuple[dict[str, dict[str, Any]], dict[s
                 m, se = mean_se(xs) if len(xs) > 1 else (xs[0], None)
                 cell[key], cell[f"{key}_se"] = m, se
             out[method]["scenes"][s] = cell
-    targets: dict[str, dict[str, Any]] = {}
-    for s in SCENES:
-        t: dict[str, Any] = {}
-        if "cacda-crl" in out:
-            crl = out["cacda-crl"]["scenes"][s]
-            ref = PAPER[s]["cacda-crl"][1][0]
-            t.update(crl_zero_anc=crl["anc"] == 0.0, crl_all_arrive=crl["success_rate"] == 1.0,
-                     crl_time_vs_paper=(crl["time"] - ref) / ref,
-                     crl_time_within_15pct=abs(crl["time"] - ref) <= 0.15 * ref)
-        if all(m in out for m in LEARNED):
-            anc = {m: out[m]["scenes"][s]["anc"] for m in LEARNED}
-            t["ppo_nc_most_collisions"] = anc["ppo-nc"] >= max(anc.values())
-        targets[s] = t
+    targets = {s: judge(s, tuple(out["cacda-crl"]["scenes"][s][k] for k in ("anc", "success_rate", "time"))
+                        if "cacda-crl" in out else None,
+                        {m: out[m]["scenes"][s]["anc"] for m in LEARNED if m in out}) for s in SCENES}
     return out, targets
 
 
@@ -161,14 +151,7 @@ def report(rows: list[dict[str, Any]], trials: int, out: Path) -> str:
                  f"{_pm(c['time'], c['time_se'], '.1f')} s" for c in (a["scenes"][s] for s in SCENES)]
         lines.append(f"| {method} | {', '.join(map(str, a['actors']))} | " + " | ".join(cells) + " |")
     if any(targets.values()):
-        lines += ["", "The issue's targets judged on those means:", "",
-                  "| scene | CRL ANC = 0 | CRL: every UAV arrives | CRL time vs paper (within 15 %) "
-                  "| PPO-NC collides most |", "|---|---|---|---|---|"]
-        for s, t in targets.items():
-            time = (f"{100 * t['crl_time_vs_paper']:+.1f} % ({_yn(t, 'crl_time_within_15pct')})"
-                    if "crl_time_vs_paper" in t else "–")
-            lines.append(f"| {s} | {_yn(t, 'crl_zero_anc')} | {_yn(t, 'crl_all_arrive')} | {time} "
-                         f"| {_yn(t, 'ppo_nc_most_collisions')} |")
+        lines += ["", "The issue's targets judged on those means:", "", *targets_table(targets)]
     return "\n".join(lines) + "\n"
 
 
