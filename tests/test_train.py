@@ -194,6 +194,21 @@ def test_smoke_run_writes_its_files_and_the_value_loss_falls(tmp_path: Path) -> 
     assert cfg["ppo"]["bf16"] is False  # the precision asked for is the one recorded
 
 
+def test_stop_at_iteration_checkpoints_there_and_refuses_an_iteration_already_past(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from cacda_bench.train.__main__ import main
+
+    out = tmp_path / "run"
+    args = ["cacda-drl", "--budget", "1600", "--t-max", "400", "--envs", "2", "--out", str(out), "--quiet",
+            "--precision", "fp32"]
+    assert main([*args, "--stop-at-iteration", "2"]) == 0
+    assert read_checkpoint(out / CHECKPOINT)["iteration"] == 2  # before the budget's 4 iterations
+    assert (out / "metrics.jsonl").read_text().count("\n") == 2
+    assert main([*args, "--resume", "--stop-at-iteration", "1"]) == 2
+    assert "--stop-at-iteration 1: the run is at iteration 2 already" in capsys.readouterr().err
+    assert read_checkpoint(out / CHECKPOINT)["iteration"] == 2  # nothing lost
+
+
 def test_resume_continues_exactly(tmp_path: Path) -> None:
     cfg = dataclasses.replace(_cfg(budget=4000), eval_every=2, max_steps=40)  # selections in both stages
     a = Trainer(cfg, tmp_path / "a")

@@ -37,6 +37,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--address", default=None, help="an existing Ray cluster")
     ap.add_argument("--checkpoint-minutes", type=float, default=5.0)
     ap.add_argument("--checkpoint-every-iter", type=int, default=0)
+    ap.add_argument("--stop-at-iteration", type=int, default=None, metavar="N",
+                    help="stop after iteration N with a checkpoint, before the budget (to branch a run at "
+                         "an iteration: copy the folder, resume the copy with other settings)")
     ap.add_argument("--t-max", type=int, default=8000, help="T_max of Algorithm 1 (Table 2: 8000)")
     ap.add_argument("--gae-lambda", type=float, default=0.95,
                     help="GAE's lambda of the advantages (Table 2: 0.95); smaller trusts the critic more "
@@ -182,6 +185,12 @@ def _run(args: argparse.Namespace, out: Path) -> int:
     trainer = Trainer(cfg, out)
     if args.resume:
         trainer.load(out / CHECKPOINT)
+    more = None
+    if args.stop_at_iteration is not None:
+        if args.stop_at_iteration < trainer.iteration:
+            raise UserInputError(f"--stop-at-iteration {args.stop_at_iteration}: the run is at iteration "
+                                 f"{trainer.iteration} already")
+        more = args.stop_at_iteration - trainer.iteration
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -194,7 +203,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
             bar.n = min(done, total)
             bar.refresh()
 
-    trainer.run(progress)
+    trainer.run(progress, max_iterations=more)
     if bar is not None:
         bar.close()
     if (out / METRICS).exists():

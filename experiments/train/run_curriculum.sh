@@ -68,6 +68,13 @@
 # (1e-4 raised DRL's logged explained variance 0.42 -> 0.53 but lowered CRL's 0.58 -> 0.33), beta and Adam
 # moments carried:
 #   cacda-crl-lrv3
+# Session 26: cacda-crl-lam's λ stage again to iteration 945 (7,587,280 samples: the shipped actor, whose full
+# training state no committed checkpoint holds; the run's resume is exact, so the same iterations come back),
+# then the rest as a new stage with one random moving disc per field (--moving-obstacles 1; scene 2's moving
+# cylinder gives 1.0 of the shipped actor's 1.7 UAV-obstacle events per bench trial and 1.0 of 1.5 in the
+# trainer, obstacle_hits_lrv3-945.md), beta and Adam moments carried:
+#   MOVERS=0 STOP=945 bash experiments/train/run_curriculum.sh 9000000 cacda-crl-mover1   (to iteration 945)
+#   bash experiments/train/run_curriculum.sh 9030000 cacda-crl-mover1            (the mover stage)
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -112,10 +119,13 @@ for r in $RUNS; do
       base=cacda-crl-lam ;;
     cacda-crl-lrv3) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --critic-lr 3e-4 --carry-optimizer"
       base=cacda-crl-lrv ;;
+    cacda-crl-mover1) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5"
+      if [ "${MOVERS:-1}" != 0 ]; then extra="$extra --moving-obstacles 1 --carry-optimizer"; fi
+      base=cacda-crl-lam ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
-         "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam, cacda-crl-lrv or cacda-crl-lrv3)" >&2
+         "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam, cacda-crl-lrv, cacda-crl-lrv3 or cacda-crl-mover1)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
@@ -135,6 +145,6 @@ for r in $RUNS; do
   # shellcheck disable=SC2086
   nohup nice -n 10 python -m cacda_bench.train cacda-crl --budget "$BUDGET" --stage1-scale 0.33 1.0 $extra \
     --motion world_lag --visibility ring --out "$out" --threads 1 --checkpoint-minutes 5 --snapshots \
-    --quiet $resume > "$out/train.log" 2>&1 &
+    --quiet $resume ${STOP:+--stop-at-iteration "$STOP"} > "$out/train.log" 2>&1 &
   echo "$r: pid $! -> $out (log: $out/train.log)"
 done
