@@ -350,7 +350,7 @@ def test_resume_with_another_motion_model_trains_the_rest_as_a_new_stage(tmp_pat
     from cacda_bench.policies.learned import load_policy
 
     out = tmp_path / "run"
-    cfg = dataclasses.replace(_cfg("cacda-drl", budget=800), eval_every=1)
+    cfg = dataclasses.replace(_cfg("cacda-drl", budget=800), eval_every=1, max_steps=40)
     Trainer(cfg, out).run()
     first = Trainer(cfg, out)
     first.load(out / CHECKPOINT)
