@@ -74,7 +74,8 @@
 # cylinder gives 1.0 of the shipped actor's 1.7 UAV-obstacle events per bench trial and 1.0 of 1.5 in the
 # trainer, obstacle_hits_lrv3-945.md), beta and Adam moments carried:
 #   MOVERS=0 STOP=945 bash experiments/train/run_curriculum.sh 9000000 cacda-crl-mover1   (to iteration 945)
-#   bash experiments/train/run_curriculum.sh 9030000 cacda-crl-mover1            (the mover stage)
+#   THREADS=2 bash experiments/train/run_curriculum.sh 9030000 cacda-crl-mover1  (the mover stage, two torch
+#   threads: this run has the machine to itself; a resume must keep them)
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -144,7 +145,7 @@ for r in $RUNS; do
   [ -f "$out/checkpoint.pt" ] && resume="--resume"
   # shellcheck disable=SC2086
   nohup nice -n 10 python -m cacda_bench.train cacda-crl --budget "$BUDGET" --stage1-scale 0.33 1.0 $extra \
-    --motion world_lag --visibility ring --out "$out" --threads 1 --checkpoint-minutes 5 --snapshots \
+    --motion world_lag --visibility ring --out "$out" --threads "${THREADS:-1}" --checkpoint-minutes 5 --snapshots \
     --quiet $resume ${STOP:+--stop-at-iteration "$STOP"} > "$out/train.log" 2>&1 &
   echo "$r: pid $! -> $out (log: $out/train.log)"
 done
