@@ -126,12 +126,14 @@ def _cfg(**kw: object) -> TrainConfig:
 @pytest.mark.parametrize("field, value, part, flag, default, base", [
     ("random_obstacles", True, "randobst", "--random-obstacles", False, {}),
     ("moving_obstacles", 2, "moving2", "--moving-obstacles", 0, {}),
-    ("goal_obstacles", 2, "goal2", "--goal-obstacles", 0, {"random_obstacles": True})])
+    ("goal_obstacles", 2, "goal2", "--goal-obstacles", 0, {"random_obstacles": True}),
+    ("scatter_obstacles", True, "scatter", "--scatter-obstacles", False, {"random_obstacles": True})])
 def test_resume_with_a_changed_field_trains_the_rest_as_a_new_stage(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], field: str, value: object, part: str, flag: str,
         default: object, base: dict) -> None:
-    """Random fields here, random movers (test_moving_obstacles.py) and goal obstacles
-    (test_goal_obstacles.py, on random fields from the start): a new stage named by the change."""
+    """Random fields here, random movers (test_moving_obstacles.py), goal obstacles
+    (test_goal_obstacles.py) and scattered fields (test_scatter_obstacles.py), these two on random fields
+    from the start: a new stage named by the change."""
     out = tmp_path / "run"
     Trainer(_cfg(**base), out).run()
     t = Trainer(_cfg(budget=1600, **base, **{field: value}), out)

@@ -106,6 +106,13 @@ def parser() -> argparse.ArgumentParser:
                          "before random UAVs' goals, as scenes 2-3 have obstacles 1.7-5 m from goals where "
                          "the random fields have almost none (ours; default 0). Resuming a run with a change "
                          "of it trains the rest of the budget as a new stage")
+    ap.add_argument("--scatter-obstacles", action="store_true",
+                    help="stage 2 with --random-obstacles: draw the field's obstacles at places uniform "
+                         "over the disc the UAVs cross (to the goals' distance from their centre, after "
+                         "the turn and shift) instead of about the scene's rings, so obstacles stand "
+                         "anywhere along, beside and near the ends of the paths, as in scene 3's spread "
+                         "field (ours; default: about the scene's places). Resuming a run with a change "
+                         "of it trains the rest of the budget as a new stage")
     ap.add_argument("--sigma", type=float, default=0.3,  # trainer.SIGMA (imported lazily below)
                     help="the exploration noise's standard deviation, of both actions (the paper's fixed "
                          "\"set sigma\"; default 0.3). Resuming a run with a change of it trains the rest "
@@ -159,6 +166,7 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
                       rotate_layout=args.rotate_layout,
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
+                      scatter_obstacles=args.scatter_obstacles,
                       sigma=args.sigma, clearance=args.clearance,
                       proximity=tuple(args.proximity), eval_every=args.eval_every,
                       snapshots=args.snapshots, carry_optimizer=args.carry_optimizer,

@@ -205,6 +205,7 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
         + (", the obstacle field turned" if layout.rotate else "")
         + (f", the layout shifted within {layout.shift:g} m" if layout.shift else "")
         + (", the obstacles redrawn" if layout.random_obstacles else "")
+        + (" and scattered" if layout.scatter_obstacles else "")
         + (f", {layout.moving_obstacles} moving obstacles" if layout.moving_obstacles else "")
         + (f", {layout.goal_obstacles} obstacles near the goals" if layout.goal_obstacles else ""))
 

@@ -108,6 +108,8 @@ MAX_GOAL_OBSTACLES = 6  # random obstacles near the goals per environment
 GOAL_OBSTACLE_DIST = (2.0, 6.0)  # m, a goal obstacle's centre from the goal it stands before
 GOAL_OBSTACLE_SPREAD = math.radians(45.0)  # about the way from that goal back to its start
 GOAL_OBSTACLE_DRAWS = 20  # per layout, before the layout itself is drawn again
+SCATTER_REACH = 1.0  # of the goals' mean distance from their centre: the disc scattered obstacles fill
+SCATTER_DRAWS = 50  # per scattered obstacle and layout, before the layout itself is drawn again
 PARK = 1.0e4  # m: where a collided UAV waits, out of everyone's sight, until its environment resets
 _LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
 _RING_FILE = _LAG_FILE.with_name("visibility.json")
@@ -196,6 +198,11 @@ class Sim2DConfig:
     # the goals: each 2-6 m from a random UAV's goal, within 45 deg of the way back to its start, as
     # scenes 2-3 have obstacles 1.7-5 m from goals where the random fields have almost none
     goal_obstacles: int = 0
+    # ours, with random fields: the field's obstacles are drawn at places uniform over the disc the UAVs
+    # cross (SCATTER_REACH of the goals' mean distance from their centre, after the turn and shift)
+    # instead of about the scene's places, so that obstacles stand anywhere along the paths, beside them
+    # and near starts and goals, as scene 3's spread field has them, not only in the central rings
+    scatter_obstacles: bool = False
     # ours: each environment reset keeps LO..HI of the scene's UAVs (the count uniform, then a uniformly
     # drawn subset); the others are ABSENT for the episode. None: every UAV flies, as the paper
     uavs: tuple[int, int] | None = None
@@ -204,7 +211,7 @@ class Sim2DConfig:
     @property
     def layout(self) -> Layout:
         return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles,
-                      self.goal_obstacles)
+                      self.goal_obstacles, self.scatter_obstacles)
 
 
 @dataclass(frozen=True)
@@ -217,13 +224,14 @@ class Layout:
     random_obstacles: bool = False
     moving_obstacles: int = 0
     goal_obstacles: int = 0
+    scatter_obstacles: bool = False
 
     @staticmethod
     def of(d: Mapping[str, Any]) -> Layout:
         """From a recorded dict; a file older than a field holds that field's default (the fixed layout)."""
         return Layout(bool(d.get("rotate", False)), float(d.get("shift", 0.0)),
                       bool(d.get("random_obstacles", False)), int(d.get("moving_obstacles", 0)),
-                      int(d.get("goal_obstacles", 0)))
+                      int(d.get("goal_obstacles", 0)), bool(d.get("scatter_obstacles", False)))
 
     @property
     def moved(self) -> bool:
@@ -257,6 +265,13 @@ def check_goal_obstacles(n: int, random_obstacles: bool, name: str) -> None:
     if n and not random_obstacles:
         raise UserInputError(f"{name} {n}: only with random obstacle fields (--random-obstacles), whose "
                              "shapes the goal obstacles take")
+
+
+def check_scatter(scatter: bool, random_obstacles: bool, name: str) -> None:
+    """Sim2DConfig.scatter_obstacles' domain; `name` as the caller's user wrote it."""
+    if scatter and not random_obstacles:
+        raise UserInputError(f"{name}: only with random obstacle fields (--random-obstacles), whose shapes "
+                             "the scattered obstacles take")
 
 
 def check_uavs(uavs: tuple[int, int] | None, n: int, name: str) -> None:
@@ -482,6 +497,7 @@ class Sim2D:
         self.scene = scene or load_scene(cfg.scene)
         check_moving(cfg.moving_obstacles, "moving obstacles")
         check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "goal obstacles")
+        check_scatter(cfg.scatter_obstacles, cfg.random_obstacles, "scattered obstacles")
         lo, hi = cfg.scale
         if not 0.0 < lo <= hi:
             raise UserInputError(f"scale {lo} {hi}: expected 0 < LO <= HI")
@@ -610,7 +626,7 @@ class Sim2D:
         LAYOUT_CLEARANCE from every obstacle; and the angle turned."""
         cfg = self.config
         for _ in range(LAYOUT_DRAWS):
-            if cfg.random_obstacles:
+            if cfg.random_obstacles and not cfg.scatter_obstacles:
                 self.obstacles.draw(e, self.obstacle_centres, self.obstacle_rng)
             th = self.rotate_rng.uniform(0.0, 2.0 * math.pi) if cfg.rotate else 0.0
             d = np.zeros(2)
@@ -622,6 +638,8 @@ class Sim2D:
             s, g = starts @ rot.T + d, goals @ rot.T + d
             ends = np.vstack([s, g])
             n_field = self.footprints.size
+            if cfg.scatter_obstacles and not self._scatter(e, g, ends):
+                continue
             if self.obstacles.distances(e, ends, n_field).min() < LAYOUT_CLEARANCE:
                 continue
             if not cfg.goal_obstacles:
@@ -634,6 +652,25 @@ class Sim2D:
         raise UserInputError(f"{self.scene.id}: no turn/shift (shift {cfg.shift} m) or obstacle field in "
                              f"{LAYOUT_DRAWS} draws keeps every start and goal {LAYOUT_CLEARANCE} m from "
                              "the obstacles")
+
+    def _scatter(self, e: int, goals: np.ndarray, ends: np.ndarray) -> bool:
+        """Environment e's field obstacles drawn one by one (random_obstacles' shapes, each left out by
+        DROP_SHARE) about places uniform in the disc of SCATTER_REACH times the goals' mean distance from
+        their centre, each redrawn up to SCATTER_DRAWS times while within LAYOUT_CLEARANCE of a start or
+        goal (`ends`). False where one stayed too close: the caller draws the layout again."""
+        rng = self.obstacle_rng
+        centre = goals.mean(axis=0)
+        reach = SCATTER_REACH * float(np.mean(np.hypot(*(goals - centre).T)))
+        for k in range(self.footprints.size):
+            for _ in range(SCATTER_DRAWS):
+                rho, phi = reach * math.sqrt(rng.uniform()), rng.uniform(0.0, 2.0 * math.pi)
+                at = centre + rho * np.array([math.cos(phi), math.sin(phi)])
+                self.obstacles.draw(e, at[None], rng, first=k)
+                if self.obstacles.distances(e, ends, k + 1).min() >= LAYOUT_CLEARANCE:
+                    break
+            else:
+                return False
+        return True
 
     def _goal_obstacle_centres(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
         """(goal_obstacles, 2) m: each 2-6 m from a random UAV's goal, within 45 deg of the way back."""

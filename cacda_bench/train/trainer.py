@@ -50,6 +50,7 @@ from cacda_bench.train.sim2d import (
     Sim2DConfig,
     check_goal_obstacles,
     check_moving,
+    check_scatter,
     check_shift,
     check_uavs,
 )
@@ -116,6 +117,8 @@ class StagePlan:
     moving_obstacles: int = 0
     # Sim2DConfig.goal_obstacles of `scene` (ours; stages recorded before session 16: none)
     goal_obstacles: int = 0
+    # Sim2DConfig.scatter_obstacles of `scene` (ours; stages recorded before session 27: no)
+    scatter_obstacles: bool = False
     sigma: float = SIGMA  # the stage's exploration noise (stages recorded before session 18: SIGMA)
     # RewardConfig.d_c of the stage, m: the obstacle clearance shaping's range (ours; 0: off, the paper's
     # reward, as every stage recorded before session 19)
@@ -140,7 +143,7 @@ class StagePlan:
     @property
     def layout(self) -> Layout:
         return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles,
-                      self.goal_obstacles)
+                      self.goal_obstacles, self.scatter_obstacles)
 
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
@@ -261,6 +264,9 @@ class TrainConfig:
     # stage 2's random fields given this many more random obstacles near the goals at every reset
     # (Sim2DConfig.goal_obstacles; ours); a resume with another value starts a new stage "<stage>_goalK"
     goal_obstacles: int = 0
+    # stage 2's random fields' obstacles placed uniformly over the disc the UAVs cross at every reset
+    # (Sim2DConfig.scatter_obstacles; ours); a resume with another value starts a new stage "<stage>_scatter"
+    scatter_obstacles: bool = False
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -275,7 +281,7 @@ class TrainConfig:
     def layout(self) -> Layout:
         """Stage 2's layout options as one value (the fields above, named as their flags)."""
         return Layout(self.rotate_layout, self.layout_shift, self.random_obstacles, self.moving_obstacles,
-                      self.goal_obstacles)
+                      self.goal_obstacles, self.scatter_obstacles)
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -340,6 +346,7 @@ class Trainer:
         check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
         check_moving(cfg.moving_obstacles, "--moving-obstacles")
         check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "--goal-obstacles")
+        check_scatter(cfg.scatter_obstacles, cfg.random_obstacles, "--scatter-obstacles")
         check_sigma(cfg.sigma, "--sigma")
         check_clearance(cfg.clearance, RewardConfig().R_s, "--clearance")
         check_proximity(*cfg.proximity, RewardConfig().R_s, "--proximity")
@@ -678,6 +685,8 @@ class Trainer:
                   ("moving-obstacles", self.cfg.moving_obstacles, last.moving_obstacles,
                    lambda v: f"moving{v}"),
                   ("goal-obstacles", self.cfg.goal_obstacles, last.goal_obstacles, lambda v: f"goal{v}"),
+                  ("scatter-obstacles", self.cfg.scatter_obstacles, last.scatter_obstacles,
+                   lambda v: "scatter" if v else "placed"),
                   ("sigma", float(self.cfg.sigma), float(last.sigma), lambda v: f"sigma{v:g}"),
                   ("clearance", float(self.cfg.clearance), float(last.clearance), lambda v: f"clear{v:g}"),
                   ("proximity", _prox(self.cfg.proximity), _prox(last.proximity),

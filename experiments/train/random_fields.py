@@ -2,7 +2,9 @@
 5 m shift, and the session-13 `--moving-obstacles 2`: each mover drawn at its start, with its path over
 the first 40 s), as the trainer's first four environments start them, beside Table 3's fixed field;
 below, four draws of session 16's layout (the same field with `--goal-obstacles 3`: three more random
-shapes 2-6 m before random UAVs' goals, in orange; no movers).
+shapes 2-6 m before random UAVs' goals, in orange; no movers); at the bottom, four draws of session 27's
+`--scatter-obstacles` (that layout with the field's obstacles at places uniform over the disc the UAVs
+cross instead of about stage 2's rings).
 
     python experiments/train/random_fields.py     (-> experiments/train/random_fields.png, a few s)
 """
@@ -44,7 +46,7 @@ def main() -> None:
     sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True,
                             moving_obstacles=2))
     path = np.stack([sim.movers.positions(np.full(4, t)) for t in np.linspace(0.0, 40.0, 81)])  # (T, E, D, 2)
-    fig, grid = plt.subplots(2, 5, figsize=(17, 7.6))
+    fig, grid = plt.subplots(3, 5, figsize=(17, 11.4))
     axs = grid[0]
     _draw(axs[0], [o.shape for o in fixed.scene.obstacles], fixed.pos[0], fixed.env_goals[0],
           "stage 2 as Table 3 (our reconstruction)")
@@ -71,6 +73,15 @@ def main() -> None:
               f"with --goal-obstacles 3, environment {e}")
         _draw(grid[1, e + 1], shapes[n:], goal.pos[e], goal.env_goals[e],
               f"with --goal-obstacles 3, environment {e}", color="tab:orange")
+    scatter = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True,
+                                goal_obstacles=3, scatter_obstacles=True))
+    grid[2, 0].axis("off")
+    for e in range(4):
+        n = int(scatter.obstacles.present(e)[:n_field].sum())
+        shapes = scatter.obstacles.footprints(e)
+        title = f"with --scatter-obstacles too, environment {e}"
+        _draw(grid[2, e + 1], shapes[:n], scatter.pos[e], scatter.env_goals[e], title)
+        _draw(grid[2, e + 1], shapes[n:], scatter.pos[e], scatter.env_goals[e], title, color="tab:orange")
     fig.tight_layout()
     fig.savefig(OUT, dpi=90)
     print(f"wrote {OUT}")

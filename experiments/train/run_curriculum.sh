@@ -123,10 +123,14 @@ for r in $RUNS; do
     cacda-crl-mover1) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5"
       if [ "${MOVERS:-1}" != 0 ]; then extra="$extra --moving-obstacles 1 --carry-optimizer"; fi
       base=cacda-crl-lam ;;
+    cacda-crl-scatter) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5"
+      if [ "${SCATTER:-1}" != 0 ]; then extra="$extra --scatter-obstacles --carry-optimizer"; fi
+      base=cacda-crl-lam ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
-         "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam, cacda-crl-lrv, cacda-crl-lrv3 or cacda-crl-mover1)" >&2
+         "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam, cacda-crl-lrv, cacda-crl-lrv3, cacda-crl-mover1 or" \
+         "cacda-crl-scatter)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
