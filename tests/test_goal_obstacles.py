@@ -103,10 +103,11 @@ def test_no_goal_obstacles_draw_nothing() -> None:
     assert sim.movers.first == sim.footprints.size
 
 
-def test_goal_obstacles_resume_exactly() -> None:
-    a = _sim()
+@pytest.mark.parametrize("scatter", [False, True])
+def test_goal_obstacles_resume_exactly_about_placed_or_scattered_fields(scatter: bool) -> None:
+    a = _sim(scatter_obstacles=scatter)
     a.reset_env(0)
-    b = _sim()
+    b = _sim(scatter_obstacles=scatter)
     b.load_state_dict(a.state_dict())
     for sim in (a, b):
         sim.reset_env(1)

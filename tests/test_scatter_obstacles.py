@@ -3,8 +3,8 @@ every reset draws the random field's obstacles about places uniform over the dis
 (SCATTER_REACH of the goals' mean distance from their centre) instead of about stage 2's rings, so
 obstacles stand beside the paths and near their ends; every start and goal stays clear of them; the
 goal obstacles and the fixed-place fields are drawn as before; scattering without random fields is
-refused by name; the draws resume exactly. (A resume that adds it trains on as a new stage:
-test_random_obstacles.py.)"""
+refused by name. (The draws resume exactly: test_goal_obstacles.py; a resume that adds it trains on
+as a new stage: test_random_obstacles.py.)"""
 
 from __future__ import annotations
 
@@ -67,22 +67,9 @@ def test_every_start_and_goal_keeps_clear_of_the_scattered_field_and_the_goal_ob
         assert sim.obstacles.present(e)[sim.footprints.size:].all()  # the goal obstacles: none left out
 
 
-def test_scattered_fields_resume_exactly() -> None:
-    a = _sim()
-    a.reset_env(0)
-    b = _sim()
-    b.load_state_dict(a.state_dict())
-    for sim in (a, b):
-        sim.reset_env(1)
-        sim.step(np.full((2, sim.N, 2), 0.5))
-    for name in ("pos", "lidar", "env_goals"):
-        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
-    for name in ("verts", "circ", "kind", "start", "bound"):
-        np.testing.assert_array_equal(getattr(a.obstacles, name), getattr(b.obstacles, name))
-
-
 def test_scattering_without_random_fields_is_refused_by_name(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(UserInputError, match="scattered obstacles: only with random obstacle fields"):
         _sim(random_obstacles=False, goal_obstacles=0)
     assert train_main(["ppo-nc", "--scatter-obstacles", "--out", "/nonexistent/x"]) == 2
-    assert "--scatter-obstacles: only with random obstacle fields (--random-obstacles)" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--scatter-obstacles: only with random obstacle fields (--random-obstacles)" in err
