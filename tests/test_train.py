@@ -209,6 +209,29 @@ def test_stop_at_iteration_checkpoints_there_and_refuses_an_iteration_already_pa
     assert read_checkpoint(out / CHECKPOINT)["iteration"] == 2  # nothing lost
 
 
+def test_a_resume_keeps_the_runs_precision_unless_another_is_asked_for(tmp_path: Path) -> None:
+    """--precision auto picks by the machine for a new run, but a resume computes as the run did, so that
+    it stays exact on a machine whose choice differs (both precisions, so either machine's auto is passed
+    over once); an explicit --precision switches."""
+    from cacda_bench.train.__main__ import main
+
+    def recorded(out: Path) -> bool:
+        return bool(json.loads((out / "config.json").read_text())["ppo"]["bf16"])
+
+    def args(out: Path) -> list[str]:
+        return ["cacda-drl", "--budget", "1600", "--t-max", "400", "--envs", "2", "--out", str(out),
+                "--quiet"]
+
+    for precision in ("bf16", "fp32"):
+        out = tmp_path / precision
+        assert main([*args(out), "--precision", precision, "--stop-at-iteration", "1"]) == 0
+        assert main([*args(out), "--resume", "--stop-at-iteration", "2"]) == 0  # --precision auto
+        assert recorded(out) is (precision == "bf16")
+    assert main([*args(tmp_path / "fp32"), "--resume", "--precision", "bf16",
+                 "--stop-at-iteration", "3"]) == 0
+    assert recorded(tmp_path / "fp32") is True
+
+
 def test_resume_continues_exactly(tmp_path: Path) -> None:
     cfg = dataclasses.replace(_cfg(budget=4000), eval_every=2, max_steps=40)  # selections in both stages
     a = Trainer(cfg, tmp_path / "a")

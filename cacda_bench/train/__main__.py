@@ -9,6 +9,8 @@ Ctrl-C/SIGTERM), DIR/policy.pt (the final actor) and DIR/curve.png.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -55,7 +57,8 @@ def parser() -> argparse.ArgumentParser:
                          "whose first updates overshoot KL_target (ours; recorded in the stage)")
     ap.add_argument("--precision", choices=("auto", "bf16", "fp32"), default="auto",
                     help="the update's passes; auto: bfloat16 where the device has it natively (CUDA, "
-                         "AVX512-BF16/AMX CPUs), else float32")
+                         "AVX512-BF16/AMX CPUs), else float32, and with --resume the run's recorded "
+                         "precision, so that a resume on another machine stays exact")
     ap.add_argument("--collisions-continue", action="store_true",
                     help="a collision is penalized but does not end the UAV's episode (as on the bench)")
     ap.add_argument("--motion", choices=("unicycle", "world_lag"), default="unicycle",
@@ -184,6 +187,10 @@ def _run(args: argparse.Namespace, out: Path) -> int:
     if args.device.startswith("cuda") and not torch.cuda.is_available():
         raise UserInputError(f"--device {args.device}: no CUDA device is available here")
     cfg = train_config(args)
+    if args.resume and args.precision == "auto" and (out / "config.json").is_file():
+        recorded = json.loads((out / "config.json").read_text()).get("ppo", {}).get("bf16")
+        if isinstance(recorded, bool) and recorded != cfg.ppo.bf16:  # as the run computed until now
+            cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, bf16=recorded))
     if not args.resume and (out / CHECKPOINT).exists():
         raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "
                              "another --out")
