@@ -11,10 +11,12 @@ a new shape, a disc (DISC_SHARE of the rest) or a convex polygon of 3 to MAX_VER
 on a circle at random angles (in convex position, no two closer than MIN_GAP rad), stretched along
 one axis and turned at random, so that triangles, walls, diamonds and pentagons of many sizes all
 occur (Sim2DConfig.goal_obstacles draws more such shapes, none left out, before the goals, in the
-slots after the field's). Leaving obstacles out varies the field's density and, when the centre's
-disc is out, makes the UAVs cross in the open, as in scene 1 (a stage-2 actor that met the centre's
-disc in every episode circles the centre of an open crossing in a ring too tight for six UAVs:
-experiments/curriculum/README.md, session 12). No obstacle of an evaluation scene is copied.
+slots after the field's; Sim2DConfig.scatter_obstacles draws the field's own shapes about places spread
+over the whole disc the UAVs cross instead of about the scene's). Leaving obstacles out varies the
+field's density and, when the centre's disc is out, makes the UAVs cross in the open, as in scene 1 (a
+stage-2 actor that met the centre's disc in every episode circles the centre of an open crossing in a
+ring too tight for six UAVs: experiments/curriculum/README.md, session 12). No obstacle of an evaluation
+scene is copied.
 
 Moving obstacles (`Movers`): discs in the last slots of every environment's footprints that move
 from a start towards an end at a speed from the episode's t = 0 and stop at the end, as the scenes'

@@ -58,7 +58,11 @@ lines at up to 1 m/s (train/obstacles.py's Movers), as scenes 2-3's cylinders do
 `goal_obstacles` = K (ours, with random fields): every reset also puts K more random shapes 2-6 m
 before random UAVs' goals (GOAL_OBSTACLE_DIST, within GOAL_OBSTACLE_SPREAD of the way back to the
 start), as scenes 2-3 have obstacles 1.7-5 m from their goals where the random fields, drawn about
-stage 2's places, have almost none (experiments/transfer_gap/README.md, session 16). A draw (turn,
+stage 2's places, have almost none (experiments/transfer_gap/README.md, session 16), and
+`scatter_obstacles` (ours, with random fields): the field's obstacles are drawn one by one about places
+uniform over the disc the UAVs cross (SCATTER_REACH of the goals' mean distance from their centre),
+each redrawn while within LAYOUT_CLEARANCE of a start or goal, instead of about stage 2's rings, as
+scene 3 spreads its obstacles beside long paths (experiments/train/cacda-crl-scatter/). A draw (turn,
 shift and field together) that puts a start or goal within LAYOUT_CLEARANCE of an obstacle is drawn
 again (the goal obstacles up to GOAL_OBSTACLE_DRAWS times first). `uavs` = (lo, hi) (ours): every
 reset keeps a uniformly drawn subset of lo..hi of the scene's UAVs and parks the others (ABSENT) out
