@@ -76,6 +76,13 @@
 #   MOVERS=0 STOP=945 bash experiments/train/run_curriculum.sh 9000000 cacda-crl-mover1   (to iteration 945)
 #   THREADS=2 bash experiments/train/run_curriculum.sh 9030000 cacda-crl-mover1  (the mover stage, two torch
 #   threads: this run has the machine to itself; a resume must keep them)
+# Session 27: cacda-crl-lam's λ stage again to iteration 945 (on a CPU without native bfloat16 this resume ran
+# in float32 before --precision auto kept a run's recorded precision, so its 927-945 are a float32
+# continuation), then the rest as a new stage whose random fields put their obstacles about places uniform over
+# the disc the UAVs cross (--scatter-obstacles), beta and Adam moments carried:
+#   SCATTER=0 STOP=945 bash experiments/train/run_curriculum.sh 9000000 cacda-crl-scatter   (to iteration 945)
+#   THREADS=2 bash experiments/train/run_curriculum.sh 9030000 cacda-crl-scatter  (the scatter stage; a resume
+#   must keep the two threads)
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
