@@ -642,9 +642,10 @@ class Sim2D:
             s, g = starts @ rot.T + d, goals @ rot.T + d
             ends = np.vstack([s, g])
             n_field = self.footprints.size
-            if cfg.scatter_obstacles and not self._scatter(e, g, ends):
-                continue
-            if self.obstacles.distances(e, ends, n_field).min() < LAYOUT_CLEARANCE:
+            # a scattered field keeps the clearance obstacle by obstacle as it is drawn
+            clear = (self._scatter(e, g, ends) if cfg.scatter_obstacles
+                     else self.obstacles.distances(e, ends, n_field).min() >= LAYOUT_CLEARANCE)
+            if not clear:
                 continue
             if not cfg.goal_obstacles:
                 return s, g, th

@@ -41,6 +41,20 @@ def _draw(ax: Axes, shapes: list[Footprint], starts, goals, title: str, color: s
     ax.tick_params(labelsize=7)
 
 
+def _goal_row(axs: np.ndarray, label: str, scatter: bool) -> None:
+    """Four draws of the random field with three goal obstacles (in orange), scattered or placed."""
+    sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True,
+                            goal_obstacles=3, scatter_obstacles=scatter))
+    n_field = sim.footprints.size
+    axs[0].axis("off")
+    for e in range(4):
+        n = int(sim.obstacles.present(e)[:n_field].sum())
+        shapes = sim.obstacles.footprints(e)
+        title = f"{label}, environment {e}"
+        _draw(axs[e + 1], shapes[:n], sim.pos[e], sim.env_goals[e], title)
+        _draw(axs[e + 1], shapes[n:], sim.pos[e], sim.env_goals[e], title, color="tab:orange")
+
+
 def main() -> None:
     fixed = Sim2D(Sim2DConfig(scene="stage2", n_envs=1))
     sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True,
@@ -62,26 +76,8 @@ def main() -> None:
                             label="moving obstacle, 0-40 s" if j == 0 else None)
     axs[1].legend(fontsize=7, loc="lower left")
     axs[0].legend(fontsize=7, loc="lower left")
-    goal = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True,
-                             goal_obstacles=3))
-    n_field = goal.footprints.size
-    grid[1, 0].axis("off")
-    for e in range(4):
-        n = int(goal.obstacles.present(e)[:n_field].sum())
-        shapes = goal.obstacles.footprints(e)
-        _draw(grid[1, e + 1], shapes[:n], goal.pos[e], goal.env_goals[e],
-              f"with --goal-obstacles 3, environment {e}")
-        _draw(grid[1, e + 1], shapes[n:], goal.pos[e], goal.env_goals[e],
-              f"with --goal-obstacles 3, environment {e}", color="tab:orange")
-    scatter = Sim2D(Sim2DConfig(scene="stage2", n_envs=4, rotate=True, shift=5.0, random_obstacles=True,
-                                goal_obstacles=3, scatter_obstacles=True))
-    grid[2, 0].axis("off")
-    for e in range(4):
-        n = int(scatter.obstacles.present(e)[:n_field].sum())
-        shapes = scatter.obstacles.footprints(e)
-        title = f"with --scatter-obstacles too, environment {e}"
-        _draw(grid[2, e + 1], shapes[:n], scatter.pos[e], scatter.env_goals[e], title)
-        _draw(grid[2, e + 1], shapes[n:], scatter.pos[e], scatter.env_goals[e], title, color="tab:orange")
+    _goal_row(grid[1], "with --goal-obstacles 3", scatter=False)
+    _goal_row(grid[2], "with --scatter-obstacles too", scatter=True)
     fig.tight_layout()
     fig.savefig(OUT, dpi=90)
     print(f"wrote {OUT}")
