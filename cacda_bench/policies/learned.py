@@ -1,6 +1,7 @@
 """Learned policies (CACDA-CRL, CACDA-DRL, PPO-NC) as the bench flies them: the actor of a
 trainer checkpoint, fed eq. 5's observation at the policy period, its mean action sent as
-[vx, wz] (§4.1); PPO-NC's neighbour input reads 0, as in its training."""
+[vx, wz] (§4.1); PPO-NC's neighbour input reads 0, as in its training, and an actor trained with a
+communication range (`train --comm-range`, ours) sees its neighbour saturated at that range, as it trained."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import torch
 from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import SELECTED, read_checkpoint
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
+from cacda_bench.task.observation import saturate_neighbor
 from cacda_bench.train.sim2d import Layout
 
 POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
@@ -133,13 +135,16 @@ class LearnedPolicy:
         path = path or default_checkpoint(method)
         ck, self.model = load_policy(path, method)
         self.comm = bool(ck.get("comm", True))
+        # the range the actor trained to see its neighbour within (None: any distance, as files before
+        # session 28)
+        self.comm_range = None if ck.get("comm_range") is None else float(ck["comm_range"])
         self.path = path
         self.samples = int(ck.get("samples", 0))
         self.info: dict[str, Any] = {
             "path": shown_path(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
             "samples": self.samples, "iteration": ck.get("iteration"), "selected": ck.get("selected"),
             "finished": ck.get("finished"), "stage_budget": ck.get("stage_budget"),
-            "stage_samples": ck.get("stage_samples"), "comm": self.comm,
+            "stage_samples": ck.get("stage_samples"), "comm": self.comm, "comm_range": self.comm_range,
             "stage": ck.get("stage"), "motion": ck.get("motion", "unicycle"),
             "visibility": ck.get("visibility", "full"), **Layout.of(ck).fields()}
 
@@ -147,7 +152,8 @@ class LearnedPolicy:
     def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:
         """(n, 2) mean actions for the observations of n UAVs."""
         lidar = torch.from_numpy(np.stack([o["lidar"] for o in obs]))
-        nb = [o["neighbor"] if self.comm else np.zeros(2, np.float32) for o in obs]
+        nb = [saturate_neighbor(o["neighbor"], self.comm_range) if self.comm else np.zeros(2, np.float32)
+              for o in obs]
         low = torch.from_numpy(np.stack([np.concatenate([o["goal"], n, o["velocity"]])
                                          for o, n in zip(obs, nb, strict=True)]).astype(np.float32))
         return self.model.mean(lidar, low).numpy().astype(float)

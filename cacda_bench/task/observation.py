@@ -3,15 +3,19 @@
 - lidar: the last three LiDAR frames, m, oldest first, 270° FOV, 5 m range (max range on a miss);
 - goal: goal position relative to the UAV in its body frame (x forward, y left), m;
 - neighbor: nearest other UAV's relative position in the body frame (x forward, y left), m;
-  (0, 0) when the scene has no other UAV;
+  (0, 0) when the scene has no other UAV; with a communication range R (ours, `saturate_neighbor`;
+  the paper has none), a neighbour farther than R is reported at R in its own direction;
 - velocity: [forward speed (body x, m/s), yaw rate (rad/s, CCW)].
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from cacda_bench.errors import UserInputError
 
 LIDAR_FRAMES = 3
 LIDAR_BEAMS = 512
@@ -43,3 +47,21 @@ def to_body(rel_world_xy: np.ndarray, yaw: float) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     x, y = rel_world_xy[..., 0], rel_world_xy[..., 1]
     return np.stack([c * x + s * y, -s * x + c * y], axis=-1)
+
+
+def check_comm_range(r: float | None, name: str) -> None:
+    """A communication range's domain (None: unlimited, as the paper); `name` as the user wrote it."""
+    if r is not None and not (isinstance(r, (int, float)) and math.isfinite(r) and r > 0.0):
+        raise UserInputError(f"{name} {r}: expected a range > 0 m")
+
+
+def saturate_neighbor(nb: np.ndarray, comm_range: float | None) -> np.ndarray:
+    """Neighbour offsets (..., 2) m with every one farther than `comm_range` moved in along its own
+    direction to that range (None: unchanged). Ours: the paper reports the nearest neighbour at any
+    distance, and an actor trained where neighbours stand within a few metres steers on a far one as if
+    it were close (experiments/transfer_gap/neighbour_range.md)."""
+    if comm_range is None:
+        return nb
+    d = np.hypot(nb[..., 0], nb[..., 1])
+    k = np.where(d > comm_range, comm_range / np.where(d > 0.0, d, 1.0), 1.0)
+    return (nb * k[..., None]).astype(nb.dtype)

@@ -116,6 +116,11 @@ def parser() -> argparse.ArgumentParser:
                          "anywhere along, beside and near the ends of the paths, as in scene 3's spread "
                          "field (ours; default: about the scene's places). Resuming a run with a change "
                          "of it trains the rest of the budget as a new stage")
+    ap.add_argument("--comm-range", type=float, default=None, metavar="R",
+                    help="observe the nearest neighbour at most R m away: a farther one is reported at R m "
+                         "in its own direction (ours; default: at any distance, as the paper). The policy "
+                         "file records it and the bench's adapter applies it. Resuming a run with a change "
+                         "of it trains the rest of the budget as a new stage")
     ap.add_argument("--sigma", type=float, default=0.3,  # trainer.SIGMA (imported lazily below)
                     help="the exploration noise's standard deviation, of both actions (the paper's fixed "
                          "\"set sigma\"; default 0.3). Resuming a run with a change of it trains the rest "
@@ -170,6 +175,7 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
                       scatter_obstacles=args.scatter_obstacles,
+                      comm_range=args.comm_range,
                       sigma=args.sigma, clearance=args.clearance,
                       proximity=tuple(args.proximity), eval_every=args.eval_every,
                       snapshots=args.snapshots, carry_optimizer=args.carry_optimizer,

@@ -88,7 +88,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.model.geometry import FootprintSet, _point_polygon_distance
 from cacda_bench.model.scene import SceneSpec, load_scene
 from cacda_bench.sensors.lidar import policy_beam_angles
-from cacda_bench.task.observation import LIDAR_FRAMES, LIDAR_RANGE
+from cacda_bench.task.observation import LIDAR_FRAMES, LIDAR_RANGE, check_comm_range, saturate_neighbor
 from cacda_bench.task.reward import (
     RewardConfig,
     angular_term_c,
@@ -173,6 +173,9 @@ class Sim2DConfig:
     # bench; True (Long et al.): the collision ends the UAV's episode
     collision_terminal: bool = True
     comm: bool = True  # PPO-NC has none: the neighbour observation reads (0, 0)
+    # ours: a nearest neighbour farther than this (m) is observed at this range in its own direction
+    # (task.observation.saturate_neighbor; None: at any distance, as the paper)
+    comm_range: float | None = None
     # "unicycle" (Long et al.'s Stage robot): speed and yaw rate lag their commands, the UAV moves
     # along its heading. "world_lag": a multicopter under PX4's velocity loop: [vx, 0] is a body-frame
     # setpoint rotated into the world by the yaw, and the world-frame velocity lags it with tau_v, so
@@ -502,6 +505,7 @@ class Sim2D:
         check_moving(cfg.moving_obstacles, "moving obstacles")
         check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "goal obstacles")
         check_scatter(cfg.scatter_obstacles, cfg.random_obstacles, "scattered obstacles")
+        check_comm_range(cfg.comm_range, "communication range")
         lo, hi = cfg.scale
         if not 0.0 < lo <= hi:
             raise UserInputError(f"scale {lo} {hi}: expected 0 < LO <= HI")
@@ -735,8 +739,9 @@ class Sim2D:
         if self.N > 1 and self.config.comm:
             j = np.argmin(d, axis=2)
             near = np.take_along_axis(rel, j[..., None, None], axis=2)[:, :, 0, :]
-            neighbor = np.stack([c * near[..., 0] + s * near[..., 1],
-                                 -s * near[..., 0] + c * near[..., 1]], axis=-1)
+            neighbor = saturate_neighbor(np.stack([c * near[..., 0] + s * near[..., 1],
+                                                   -s * near[..., 0] + c * near[..., 1]], axis=-1),
+                                         self.config.comm_range)
         else:
             neighbor = np.zeros_like(goal)
         return {

@@ -83,6 +83,11 @@
 #   SCATTER=0 STOP=945 bash experiments/train/run_curriculum.sh 9000000 cacda-crl-scatter   (to iteration 945)
 #   THREADS=2 bash experiments/train/run_curriculum.sh 9030000 cacda-crl-scatter  (the scatter stage; a resume
 #   must keep the two threads)
+# Session 28: cacda-crl-mover1 (the shipped CRL's run, from its checkpoint at the end of its mover stage) with
+# the neighbour observed within 5 m (--comm-range 5: a farther nearest neighbour is seen at 5 m in its own
+# direction; experiments/transfer_gap/neighbour_range.md), beta and Adam moments carried, in float32 (the run
+# recorded bfloat16, which this CPU lacks natively):
+#   THREADS=2 PRECISION=fp32 bash experiments/train/run_curriculum.sh 9030000 cacda-crl-comm5
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -133,11 +138,14 @@ for r in $RUNS; do
     cacda-crl-scatter) extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5"
       if [ "${SCATTER:-1}" != 0 ]; then extra="$extra --scatter-obstacles --carry-optimizer"; fi
       base=cacda-crl-lam ;;
+    cacda-crl-comm5)
+      extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --comm-range 5 --carry-optimizer"
+      base=cacda-crl-mover1 ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
-         "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam, cacda-crl-lrv, cacda-crl-lrv3, cacda-crl-mover1 or" \
-         "cacda-crl-scatter)" >&2
+         "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam, cacda-crl-lrv, cacda-crl-lrv3, cacda-crl-mover1," \
+         "cacda-crl-scatter or cacda-crl-comm5)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
@@ -157,6 +165,6 @@ for r in $RUNS; do
   # shellcheck disable=SC2086
   nohup nice -n 10 python -m cacda_bench.train cacda-crl --budget "$BUDGET" --stage1-scale 0.33 1.0 $extra \
     --motion world_lag --visibility ring --out "$out" --threads "${THREADS:-1}" --checkpoint-minutes 5 --snapshots \
-    --quiet $resume ${STOP:+--stop-at-iteration "$STOP"} > "$out/train.log" 2>&1 &
+    --quiet $resume ${STOP:+--stop-at-iteration "$STOP"} ${PRECISION:+--precision "$PRECISION"} > "$out/train.log" 2>&1 &
   echo "$r: pid $! -> $out (log: $out/train.log)"
 done

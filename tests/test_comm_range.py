@@ -1,0 +1,106 @@
+"""A communication range (`python -m cacda_bench.train METHOD --comm-range R`, ours): a nearest neighbour
+farther than R m is observed at R m in its own direction, nearer ones as they are; the trainer observes
+it so, its policy files record R, and the bench's adapter hands the network the trainer's input for the
+same poses; a resume that changes R trains the rest as a new stage; a range that is not > 0 m is refused
+by name."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.model.scene import load_scene
+from cacda_bench.policies.files import read_checkpoint
+from cacda_bench.policies.learned import LearnedPolicy
+from cacda_bench.policies.network import ActorCritic
+from cacda_bench.task.observation import saturate_neighbor
+from cacda_bench.train.__main__ import main as train_main
+from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
+from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
+from tests.test_adapters import bench_obs, scattered
+
+
+def test_saturation_keeps_the_direction_and_caps_only_the_far_neighbours() -> None:
+    rng = np.random.default_rng(0)
+    nb = rng.normal(0.0, 6.0, size=(500, 2)).astype(np.float32)
+    r = 4.0
+    got = saturate_neighbor(nb, r)
+    d, d_got = np.hypot(*nb.T), np.hypot(*got.T)
+    np.testing.assert_allclose(d_got, np.minimum(d, r), rtol=1e-5)
+    np.testing.assert_allclose(np.arctan2(got[:, 1], got[:, 0]), np.arctan2(nb[:, 1], nb[:, 0]), atol=1e-5)
+    assert np.array_equal(got[d <= r], nb[d <= r])
+    assert 0.1 < np.mean(d > r) < 0.9  # both kinds were drawn
+    assert saturate_neighbor(nb, None) is nb
+    assert got.dtype == nb.dtype
+
+
+def _policy_file(tmp: Path, comm_range: float | None) -> Path:
+    torch.manual_seed(4)
+    m = ActorCritic(lidar=True, sigma=0.3)
+    path = tmp / "crl.pt"
+    torch.save({"method": "cacda-crl", "stage": "stage2", "network": m.describe(), "comm": True,
+                "comm_range": comm_range, "actor": m.actor.state_dict(), "samples": 8000, "iteration": 1},
+               path)
+    return path
+
+
+def test_the_adapter_feeds_the_trainers_saturated_neighbour(tmp_path: Path) -> None:
+    scene = scattered(load_scene("scene1"), 4)
+    full = Sim2D(Sim2DConfig(scene=scene.id, n_envs=1, lidar=True), scene=scene).observation()["neighbor"][0]
+    d = np.hypot(*full.T)
+    r = float(d.min() + d.max()) / 2  # some neighbours beyond the range, some within
+    policy = LearnedPolicy("cacda-crl", _policy_file(tmp_path, r))
+    assert policy.comm_range == r and policy.info["comm_range"] == r
+    got = policy.act(bench_obs(scene))
+    s2 = Sim2D(Sim2DConfig(scene=scene.id, n_envs=1, lidar=True, comm_range=r), scene=scene)
+    t = {k: v[0] for k, v in s2.observation().items()}
+    assert (d > r).any() and (d < r).any()
+    np.testing.assert_allclose(np.hypot(*t["neighbor"].T), np.minimum(d, r), rtol=1e-5)
+    low = np.concatenate([t["goal"], t["neighbor"], t["velocity"]], axis=1)
+    with torch.no_grad():
+        want = policy.model.mean(torch.from_numpy(t["lidar"]), torch.from_numpy(low)).numpy()
+    np.testing.assert_allclose(got, want, atol=1e-4)
+    # the same file without a range (every file before session 28) sees the neighbour at any distance
+    plain = LearnedPolicy("cacda-crl", _policy_file(tmp_path, None))
+    assert plain.comm_range is None
+    assert not np.allclose(plain.act(bench_obs(scene)), got, atol=1e-4)
+
+
+def _cfg(**kw: object) -> TrainConfig:
+    base = TrainConfig(method="cacda-drl", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=1,
+                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
+    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+
+
+def test_resume_with_a_range_trains_the_rest_as_a_new_stage_recorded_in_the_policy(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run"
+    Trainer(_cfg(), out).run()
+    assert read_checkpoint(out / "policy.pt")["comm_range"] is None
+    t = Trainer(_cfg(budget=1600, comm_range=5.0), out)
+    t.load(out / CHECKPOINT)
+    assert [(s.name, s.comm_range) for s in t.stages] == [("stage2", None), ("stage2_comm5", 5.0)]
+    t.run()
+    assert t.sim.config.comm_range == 5.0
+    ck = read_checkpoint(out / "policy.pt")
+    assert (ck["stage"], ck["comm_range"]) == ("stage2_comm5", 5.0)
+    assert LearnedPolicy("cacda-drl", out / "policy.pt").comm_range == 5.0
+    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
+    assert train_main(["cacda-drl", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
+                       "--t-max", "400", "--quiet"]) == 2
+    assert "--comm-range None differs from the run's 5.0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("r", [0.0, -1.0, float("inf"), float("nan")])
+def test_a_range_that_is_not_positive_and_finite_is_refused_by_name(
+        r: float, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(UserInputError, match="communication range"):
+        Sim2D(Sim2DConfig(scene="stage1", n_envs=1, comm_range=r))
+    assert train_main(["cacda-crl", "--comm-range", str(r), "--out", "/nonexistent/x"]) == 2
+    assert f"--comm-range {r}: expected a range > 0 m" in capsys.readouterr().err
