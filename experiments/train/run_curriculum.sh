@@ -149,7 +149,7 @@ for r in $RUNS; do
        exit 2 ;;
   esac
   out=experiments/train/$r
-  if [ -n "$base" ] && [ ! -d "$out" ]; then  # a continuation of $base in its own folder
+  if [ -n "$base" ] && [ ! -f "$out/checkpoint.pt" ]; then  # a continuation of $base in its own folder
     mkdir -p "$out"
     cp experiments/train/"$base"/{checkpoint.pt,config.json,metrics.jsonl} experiments/train/"$base"/policy*.pt "$out"/
     # the base's last selection, so that its choice stays a candidate of the continuation's
