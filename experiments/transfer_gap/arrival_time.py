@@ -80,8 +80,9 @@ def bench_case(method: str, scene: str, seed: int, policy: LearnedPolicy | None 
 
 def trainer_case(policy: LearnedPolicy, scene: str) -> list[dict]:
     sc = load_scene(scene)
-    sim = Sim2D(Sim2DConfig(n_envs=1, lidar=True, comm=policy.comm, motion="world_lag", visibility="ring",
-                            max_steps=round(sc.time_limit / DT), collision_terminal=False), scene=sc)
+    sim = Sim2D(Sim2DConfig(n_envs=1, lidar=True, comm=policy.comm, comm_range=policy.comm_range,
+                            motion="world_lag", visibility="ring", max_steps=round(sc.time_limit / DT),
+                            collision_terminal=False), scene=sc)
     pos, cmds = [sim.pos[0].copy()], []
     t_arr = np.full(sim.N, np.nan)
     while not sim.finished().all():

@@ -53,6 +53,7 @@ def trainer_rates(policy: LearnedPolicy, scene: str, terminal: bool, motion: str
     out: dict[str, list] = {"collided": [], "arrived_clean": [], "closest_uav": []}
     for ep in range(episodes):
         sim = Sim2D(Sim2DConfig(scene=scene, n_envs=1, lidar=True, comm=policy.comm,
+                                comm_range=policy.comm_range,
                                 collision_terminal=terminal, motion=motion, visibility=visibility, seed=ep,
                                 scale=(scale, scale)))
         if ep:

@@ -49,7 +49,8 @@ def bench_rates(method: str, scene: str, trials: int) -> dict[str, float]:
 
 
 def trainer_rates(policy: LearnedPolicy, scene: str) -> dict[str, float | None]:
-    r = evaluate_policy(policy.model, scene, lidar=True, comm=policy.comm, n_envs=1, deterministic=True)
+    r = evaluate_policy(policy.model, scene, lidar=True, comm=policy.comm, comm_range=policy.comm_range,
+                        n_envs=1, deterministic=True)
     return {"arrived_clean": r["success_rate"], "collided": r["collision_rate"], "uav_trials": None}
 
 

@@ -103,8 +103,9 @@ def main(argv: list[str] | None = None) -> int:
             r["hits"][s] = hits
         for k in GOAL_OBSTACLES:
             lay = Layout(rotate=True, shift=5.0, random_obstacles=True, goal_obstacles=k)
-            ev = [evaluate_policy(pol.model, "stage2", lidar=True, comm=pol.comm, n_envs=8, seed=seed,
-                                  motion="world_lag", visibility="ring", layout=lay) for seed in range(3)]
+            ev = [evaluate_policy(pol.model, "stage2", lidar=True, comm=pol.comm, comm_range=pol.comm_range,
+                                  n_envs=8, seed=seed, motion="world_lag", visibility="ring", layout=lay)
+                  for seed in range(3)]
             r["field"][str(k)] = {m: float(np.mean([e[m] for e in ev]))
                                   for m in ("success_rate", "collision_rate")}
         res["actors"][_shown(p)] = r

@@ -54,8 +54,9 @@ def _tail(track: np.ndarray, goal: np.ndarray) -> dict:
 
 
 def trainer_case(policy: LearnedPolicy, scale: float) -> dict:
-    sim = Sim2D(Sim2DConfig(scene="stage1", n_envs=1, lidar=True, comm=policy.comm, motion="world_lag",
-                            visibility="ring", scale=(scale, scale), max_steps=1000,
+    sim = Sim2D(Sim2DConfig(scene="stage1", n_envs=1, lidar=True, comm=policy.comm,
+                            comm_range=policy.comm_range,
+                            motion="world_lag", visibility="ring", scale=(scale, scale), max_steps=1000,
                             collision_terminal=False))  # UAVs fly on after a contact, as on the bench
     pos, acts = [], []
     while not sim.finished().all():

@@ -82,7 +82,8 @@ def trainer_scans(sim: Sim2D, xy: np.ndarray, yaw: np.ndarray, with_uavs: bool) 
 def ring_model_misses(policy: LearnedPolicy, scene: str) -> dict[str, float]:
     """One mean-action episode in the trainer's world_lag/ring model: UAV beams a full-visibility
     scan at the same poses has, and the ring scan missed; the rings' tilt."""
-    sim = Sim2D(Sim2DConfig(scene=scene, n_envs=1, comm=policy.comm, motion="world_lag", visibility="ring"))
+    sim = Sim2D(Sim2DConfig(scene=scene, n_envs=1, comm=policy.comm, comm_range=policy.comm_range,
+                            motion="world_lag", visibility="ring"))
     beams = missed = 0
     tilt: list[float] = []
     while not sim.finished().all():

@@ -85,8 +85,9 @@ def trainer_run(policy: LearnedPolicy, scene: SceneSpec, seed: int) -> tuple[lis
     """Case 3: the trainer's episode of `scene` (ring noise seed `seed`): its eq. 9 events, each with
     the UAV's distance to its own goal then ("goal_distance", m), and the UAVs arrived."""
     steps = round(scene.time_limit / DT)
-    sim = Sim2D(Sim2DConfig(n_envs=1, lidar=True, comm=policy.comm, motion="world_lag", visibility="ring",
-                            max_steps=steps, collision_terminal=False, seed=seed), scene=scene)
+    sim = Sim2D(Sim2DConfig(n_envs=1, lidar=True, comm=policy.comm, comm_range=policy.comm_range,
+                            motion="world_lag", visibility="ring", max_steps=steps, collision_terminal=False,
+                            seed=seed), scene=scene)
     mon = CollisionMonitor(scene)
     no_contact = np.zeros(scene.n_uavs, dtype=bool)
 
@@ -126,8 +127,9 @@ def turned(scene: SceneSpec, deg: float) -> SceneSpec:
 
 
 def turned_case(policy: LearnedPolicy, deg: float) -> dict:
-    sim = Sim2D(Sim2DConfig(n_envs=4, lidar=True, comm=policy.comm, motion="world_lag", visibility="ring",
-                            max_steps=1000, seed=1), scene=turned(load_scene("stage2"), deg))
+    sim = Sim2D(Sim2DConfig(n_envs=4, lidar=True, comm=policy.comm, comm_range=policy.comm_range,
+                            motion="world_lag", visibility="ring", max_steps=1000, seed=1),
+                scene=turned(load_scene("stage2"), deg))
     while not sim.finished().all():
         sim.step(mean_actions(policy.model, sim))
     return {"arrived": float(np.mean(sim.status == ARRIVED)),
