@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cacda_bench.eval.report import summarize
 from cacda_bench.eval.runner import TrialSpec, run_trial
 from cacda_bench.policies.learned import LearnedPolicy, default_checkpoint, shown_path
 from cacda_bench.task.observation import LIDAR_BEAMS, LIDAR_FRAMES, LIDAR_RANGE
@@ -62,18 +63,20 @@ def _fly(args: tuple[str, str, int, str, float | None]) -> dict:
     method, scene, seed, path, r = args
     policy = LearnedPolicy(method, Path(path))
     policy.comm_range = r
-    m = run_trial(TrialSpec(scene, method, seed, seed), policy=policy).metrics
-    return {k: m[k] for k in ("anc", "uav_uav", "uav_obstacle", "success_rate", "time", "arrival_times")}
+    return run_trial(TrialSpec(scene, method, seed, seed), policy=policy).metrics
 
 
 def summary(trials: list[dict]) -> dict:
-    arr = np.array([t["arrival_times"] for t in trials], dtype=float)
-    times = [t["time"] for t in trials if np.isfinite(t["time"])]
-    return {"trials": len(trials), "anc": float(np.mean([t["anc"] for t in trials])),
+    """eval's per-scene summary of the trials (ANC, time, arrivals) with the contacts' split and each
+    UAV's arrival share."""
+    m = summarize("", len(trials), 0, {"m": trials}, False)["methods"]["m"]
+    arr = np.isfinite(np.array([t["arrival_times"] for t in trials], dtype=float))
+    return {"trials": len(trials), "anc": m["anc"]["mean"],
             "uav_uav": float(np.mean([t["uav_uav"] for t in trials])),
             "uav_obstacle": float(np.mean([t["uav_obstacle"] for t in trials])),
-            "arrived": float(np.mean(np.isfinite(arr))), "time": float(np.mean(times)) if times else None,
-            "arrived_per_uav": [round(float(x), 2) for x in np.mean(np.isfinite(arr), axis=0)]}
+            "arrived": m["success_rate"],
+            "time": m["time"]["mean"] if math.isfinite(m["time"]["mean"]) else None,
+            "arrived_per_uav": [round(float(x), 2) for x in np.mean(arr, axis=0)]}
 
 
 def committed(method: str, scene: str, sha: str, trials: int) -> list[dict] | None:
