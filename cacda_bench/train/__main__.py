@@ -116,6 +116,12 @@ def parser() -> argparse.ArgumentParser:
                          "anywhere along, beside and near the ends of the paths, as in scene 3's spread "
                          "field (ours; default: about the scene's places). Resuming a run with a change "
                          "of it trains the rest of the budget as a new stage")
+    ap.add_argument("--goal-starts", type=float, default=0.0, metavar="P",
+                    help="stage 2: at every reset also start each UAV, with probability P, 1-5 m from its "
+                         "goal at a random bearing and heading (kept 1 m from obstacles, 2 m from other "
+                         "starts and goals), so episodes also begin near a goal off the heading, which the "
+                         "shipped actors circle (ours; default 0). Resuming a run with a change of it "
+                         "trains the rest of the budget as a new stage")
     ap.add_argument("--comm-range", type=float, default=None, metavar="R",
                     help="observe the nearest neighbour at most R m away: a farther one is reported at R m "
                          "in its own direction (ours; default: at any distance, as the paper). The policy "
@@ -174,7 +180,7 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
                       rotate_layout=args.rotate_layout,
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
-                      scatter_obstacles=args.scatter_obstacles,
+                      scatter_obstacles=args.scatter_obstacles, goal_starts=args.goal_starts,
                       comm_range=args.comm_range,
                       sigma=args.sigma, clearance=args.clearance,
                       proximity=tuple(args.proximity), eval_every=args.eval_every,

@@ -213,6 +213,7 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
         + (" and scattered" if layout.scatter_obstacles else "")
         + (f", {layout.moving_obstacles} moving obstacles" if layout.moving_obstacles else "")
         + (f", {layout.goal_obstacles} obstacles near the goals" if layout.goal_obstacles else "")
+        + (f", {layout.goal_starts:g} of the UAVs started near their goals" if layout.goal_starts else "")
         + (f", the neighbour seen within {comm_range:g} m" if comm_range is not None else ""))
 
     def fly(p: Path, seeds: range) -> tuple[dict[str, Any], list[dict[str, Any]]]:

@@ -62,7 +62,12 @@ stage 2's places, have almost none (experiments/transfer_gap/README.md, session 
 `scatter_obstacles` (ours, with random fields): the field's obstacles are drawn one by one about places
 uniform over the disc the UAVs cross (SCATTER_REACH of the goals' mean distance from their centre),
 each redrawn while within LAYOUT_CLEARANCE of a start or goal, instead of about stage 2's rings, as
-scene 3 spreads its obstacles beside long paths (experiments/train/cacda-crl-scatter/). A draw (turn,
+scene 3 spreads its obstacles beside long paths (experiments/train/cacda-crl-scatter/), and
+`goal_starts` = P (ours): every reset also moves each UAV's start, with probability P, to a place
+GOAL_START_DIST from its own goal at a uniform bearing, with a uniform heading (kept LAYOUT_CLEARANCE
+from every obstacle and GOAL_START_SPACING from every other start and goal, else left), so that
+episodes also begin where the shipped actors fail: a goal a few metres away, off the heading, among
+others (they circle such goals: experiments/transfer_gap/goal_capture_shipped.md). A draw (turn,
 shift and field together) that puts a start or goal within LAYOUT_CLEARANCE of an obstacle is drawn
 again (the goal obstacles up to GOAL_OBSTACLE_DRAWS times first). `uavs` = (lo, hi) (ours): every
 reset keeps a uniformly drawn subset of lo..hi of the scene's UAVs and parks the others (ABSENT) out
@@ -110,6 +115,9 @@ LAYOUT_DRAWS = 1000  # draws before a layout is declared impossible
 MAX_MOVERS = 8  # random moving obstacles per environment
 MAX_GOAL_OBSTACLES = 6  # random obstacles near the goals per environment
 GOAL_OBSTACLE_DIST = (2.0, 6.0)  # m, a goal obstacle's centre from the goal it stands before
+GOAL_START_DIST = (1.0, 5.0)  # m, a goal start's distance from its goal (goal_starts)
+GOAL_START_SPACING = 2.0  # m, a goal start's least distance from every other start and goal
+GOAL_START_DRAWS = 20  # draws of a goal start before the UAV keeps its own
 GOAL_OBSTACLE_SPREAD = math.radians(45.0)  # about the way from that goal back to its start
 GOAL_OBSTACLE_DRAWS = 20  # per layout, before the layout itself is drawn again
 SCATTER_REACH = 1.0  # of the goals' mean distance from their centre: the disc scattered obstacles fill
@@ -210,6 +218,9 @@ class Sim2DConfig:
     # instead of about the scene's places, so that obstacles stand anywhere along the paths, beside them
     # and near starts and goals, as scene 3's spread field has them, not only in the central rings
     scatter_obstacles: bool = False
+    # ours: each environment reset moves each UAV's start, with this probability, to GOAL_START_DIST from
+    # its goal at a random bearing and heading, so that episodes also begin near a goal off the heading
+    goal_starts: float = 0.0
     # ours: each environment reset keeps LO..HI of the scene's UAVs (the count uniform, then a uniformly
     # drawn subset); the others are ABSENT for the episode. None: every UAV flies, as the paper
     uavs: tuple[int, int] | None = None
@@ -218,7 +229,7 @@ class Sim2DConfig:
     @property
     def layout(self) -> Layout:
         return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles,
-                      self.goal_obstacles, self.scatter_obstacles)
+                      self.goal_obstacles, self.scatter_obstacles, self.goal_starts)
 
 
 @dataclass(frozen=True)
@@ -232,18 +243,20 @@ class Layout:
     moving_obstacles: int = 0
     goal_obstacles: int = 0
     scatter_obstacles: bool = False
+    goal_starts: float = 0.0
 
     @staticmethod
     def of(d: Mapping[str, Any]) -> Layout:
         """From a recorded dict; a file older than a field holds that field's default (the fixed layout)."""
         return Layout(bool(d.get("rotate", False)), float(d.get("shift", 0.0)),
                       bool(d.get("random_obstacles", False)), int(d.get("moving_obstacles", 0)),
-                      int(d.get("goal_obstacles", 0)), bool(d.get("scatter_obstacles", False)))
+                      int(d.get("goal_obstacles", 0)), bool(d.get("scatter_obstacles", False)),
+                      float(d.get("goal_starts") or 0.0))
 
     @property
     def moved(self) -> bool:
         """True where episodes differ from the scene's one fixed layout."""
-        return self.redrawn or self.moving_obstacles > 0
+        return self.redrawn or self.moving_obstacles > 0 or self.goal_starts > 0.0
 
     @property
     def redrawn(self) -> bool:
@@ -279,6 +292,12 @@ def check_scatter(scatter: bool, random_obstacles: bool, name: str) -> None:
     if scatter and not random_obstacles:
         raise UserInputError(f"{name}: only with random obstacle fields (--random-obstacles), whose shapes "
                              "the scattered obstacles take")
+
+
+def check_goal_starts(p: float, name: str) -> None:
+    """Sim2DConfig.goal_starts' domain; `name` as the caller's user wrote it."""
+    if not (isinstance(p, (int, float)) and math.isfinite(p) and 0.0 <= p <= 1.0):
+        raise UserInputError(f"{name} {p}: expected a share of the UAVs, 0 to 1")
 
 
 def check_uavs(uavs: tuple[int, int] | None, n: int, name: str) -> None:
@@ -505,6 +524,7 @@ class Sim2D:
         check_moving(cfg.moving_obstacles, "moving obstacles")
         check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "goal obstacles")
         check_scatter(cfg.scatter_obstacles, cfg.random_obstacles, "scattered obstacles")
+        check_goal_starts(cfg.goal_starts, "goal starts")
         check_comm_range(cfg.comm_range, "communication range")
         lo, hi = cfg.scale
         if not 0.0 < lo <= hi:
@@ -558,6 +578,7 @@ class Sim2D:
         self.mover_rng = np.random.default_rng([cfg.seed, 5])  # likewise: no random movers, no draws
         self.uav_rng = np.random.default_rng([cfg.seed, 6])  # likewise: every UAV flying draws none
         self.goal_obstacle_rng = np.random.default_rng([cfg.seed, 7])  # likewise: none asked, none drawn
+        self.goal_start_rng = np.random.default_rng([cfg.seed, 8])  # likewise: goal_starts 0 draws none
         E, N = self.E, self.N
         self.env_goals = np.broadcast_to(self.goals, (E, N, 2)).copy()  # this episode's goals per env
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
@@ -589,6 +610,8 @@ class Sim2D:
         if self.config.layout.redrawn:
             starts, self.env_goals[e], th = self._moved_layout(e, starts, self.env_goals[e])
             yaw = self.start_yaw + th
+        if self.config.goal_starts > 0.0:
+            starts, yaw = self._goal_starts(e, starts, self.env_goals[e], yaw)
         self.pos[e] = starts
         self.yaw[e] = yaw
         self.vel[e] = 0.0
@@ -661,6 +684,26 @@ class Sim2D:
         raise UserInputError(f"{self.scene.id}: no turn/shift (shift {cfg.shift} m) or obstacle field in "
                              f"{LAYOUT_DRAWS} draws keeps every start and goal {LAYOUT_CLEARANCE} m from "
                              "the obstacles")
+
+    def _goal_starts(self, e: int, starts: np.ndarray, goals: np.ndarray,
+                     yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The starts and headings with each UAV's start moved, with probability goal_starts, to
+        GOAL_START_DIST from its goal at a uniform bearing and a uniform heading; a place within
+        LAYOUT_CLEARANCE of an obstacle or GOAL_START_SPACING of another start or goal is drawn again,
+        up to GOAL_START_DRAWS times, and then the UAV keeps its start."""
+        rng = self.goal_start_rng
+        starts, yaw = starts.copy(), np.array(yaw, dtype=float)
+        moved = rng.uniform(size=self.N) < self.config.goal_starts
+        for i in np.flatnonzero(moved):
+            others = np.vstack([np.delete(starts, i, axis=0), np.delete(goals, i, axis=0)])
+            for _ in range(GOAL_START_DRAWS):
+                r, phi = rng.uniform(*GOAL_START_DIST), rng.uniform(0.0, 2.0 * math.pi)
+                at = goals[i] + r * np.array([math.cos(phi), math.sin(phi)])
+                if (np.hypot(*(others - at).T).min() >= GOAL_START_SPACING and
+                        self.obstacles.distances(e, at[None], self.movers.first).min() >= LAYOUT_CLEARANCE):
+                    starts[i], yaw[i] = at, rng.uniform(-math.pi, math.pi)
+                    break
+        return starts, yaw
 
     def _scatter(self, e: int, goals: np.ndarray, ends: np.ndarray) -> bool:
         """Environment e's field obstacles drawn one by one (random_obstacles' shapes, each left out by
@@ -764,6 +807,8 @@ class Sim2D:
                                                        "uav_rng": self.uav_rng.bit_generator.state,
                                                        "goal_obstacle_rng":
                                                            self.goal_obstacle_rng.bit_generator.state,
+                                                       "goal_start_rng":
+                                                           self.goal_start_rng.bit_generator.state,
                                                        **self.obstacles.state_dict(),
                                                        **self.movers.state_dict()}
 
@@ -799,3 +844,5 @@ class Sim2D:
             self.uav_rng.bit_generator.state = d["uav_rng"]
         if "goal_obstacle_rng" in d:  # checkpoints before session 16 had no goal obstacles
             self.goal_obstacle_rng.bit_generator.state = d["goal_obstacle_rng"]
+        if "goal_start_rng" in d:  # checkpoints before session 29 had no goal starts
+            self.goal_start_rng.bit_generator.state = d["goal_start_rng"]

@@ -50,6 +50,7 @@ from cacda_bench.train.sim2d import (
     Sim2D,
     Sim2DConfig,
     check_goal_obstacles,
+    check_goal_starts,
     check_moving,
     check_scatter,
     check_shift,
@@ -120,6 +121,8 @@ class StagePlan:
     goal_obstacles: int = 0
     # Sim2DConfig.scatter_obstacles of `scene` (ours; stages recorded before session 27: no)
     scatter_obstacles: bool = False
+    # Sim2DConfig.goal_starts of `scene` (ours; stages recorded before session 29: none)
+    goal_starts: float = 0.0
     sigma: float = SIGMA  # the stage's exploration noise (stages recorded before session 18: SIGMA)
     # RewardConfig.d_c of the stage, m: the obstacle clearance shaping's range (ours; 0: off, the paper's
     # reward, as every stage recorded before session 19)
@@ -147,7 +150,7 @@ class StagePlan:
     @property
     def layout(self) -> Layout:
         return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles,
-                      self.goal_obstacles, self.scatter_obstacles)
+                      self.goal_obstacles, self.scatter_obstacles, self.goal_starts)
 
 
 def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
@@ -274,6 +277,10 @@ class TrainConfig:
     # stage 2's random fields' obstacles placed uniformly over the disc the UAVs cross at every reset
     # (Sim2DConfig.scatter_obstacles; ours); a resume with another value starts a new stage "<stage>_scatter"
     scatter_obstacles: bool = False
+    # stage 2's UAVs each started, with this probability, 1-5 m from their goals at a random bearing and
+    # heading at every reset (Sim2DConfig.goal_starts; ours); a resume with another value starts a new
+    # stage "<stage>_gstartP"
+    goal_starts: float = 0.0
     # every stage's neighbour observation saturates at this range, m (Sim2DConfig.comm_range; ours, None:
     # unlimited, as the paper); a resume with another value starts a new stage "<stage>_commR"
     comm_range: float | None = None
@@ -291,7 +298,7 @@ class TrainConfig:
     def layout(self) -> Layout:
         """Stage 2's layout options as one value (the fields above, named as their flags)."""
         return Layout(self.rotate_layout, self.layout_shift, self.random_obstacles, self.moving_obstacles,
-                      self.goal_obstacles, self.scatter_obstacles)
+                      self.goal_obstacles, self.scatter_obstacles, self.goal_starts)
 
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -357,6 +364,7 @@ class Trainer:
         check_moving(cfg.moving_obstacles, "--moving-obstacles")
         check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "--goal-obstacles")
         check_scatter(cfg.scatter_obstacles, cfg.random_obstacles, "--scatter-obstacles")
+        check_goal_starts(cfg.goal_starts, "--goal-starts")
         check_comm_range(cfg.comm_range, "--comm-range")
         check_sigma(cfg.sigma, "--sigma")
         check_clearance(cfg.clearance, RewardConfig().R_s, "--clearance")
@@ -699,6 +707,8 @@ class Trainer:
                   ("moving-obstacles", self.cfg.moving_obstacles, last.moving_obstacles,
                    lambda v: f"moving{v}"),
                   ("goal-obstacles", self.cfg.goal_obstacles, last.goal_obstacles, lambda v: f"goal{v}"),
+                  ("goal-starts", float(self.cfg.goal_starts), float(last.goal_starts),
+                   lambda v: f"gstart{v:g}"),
                   ("scatter-obstacles", self.cfg.scatter_obstacles, last.scatter_obstacles,
                    lambda v: "scatter" if v else "placed"),
                   ("sigma", float(self.cfg.sigma), float(last.sigma), lambda v: f"sigma{v:g}"),

@@ -88,6 +88,11 @@
 # direction; experiments/transfer_gap/neighbour_range.md), beta and Adam moments carried, in float32 (the run
 # recorded bfloat16, which this CPU lacks natively):
 #   THREADS=2 PRECISION=fp32 bash experiments/train/run_curriculum.sh 9030000 cacda-crl-comm5
+# Session 29: cacda-crl-mover1 (from its checkpoint at the end of its mover stage) with a quarter of the UAVs
+# of every reset started 1-5 m from their goals at a random bearing and heading (--goal-starts 0.25: the
+# shipped actors circle such goals, experiments/transfer_gap/goal_capture_shipped.md), beta and Adam moments
+# carried, in float32:
+#   THREADS=2 PRECISION=fp32 bash experiments/train/run_curriculum.sh 9030000 cacda-crl-gstart
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -141,11 +146,14 @@ for r in $RUNS; do
     cacda-crl-comm5)
       extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --comm-range 5 --carry-optimizer"
       base=cacda-crl-mover1 ;;
+    cacda-crl-gstart)
+      extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --goal-starts 0.25 --carry-optimizer"
+      base=cacda-crl-mover1 ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
          "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam, cacda-crl-lrv, cacda-crl-lrv3, cacda-crl-mover1," \
-         "cacda-crl-scatter or cacda-crl-comm5)" >&2
+         "cacda-crl-scatter, cacda-crl-comm5 or cacda-crl-gstart)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
