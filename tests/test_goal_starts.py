@@ -1,12 +1,11 @@
 """Goal starts (`python -m cacda_bench.train METHOD --goal-starts P`, ours): every reset moves each UAV's
 start, with probability P, to 1-5 m from its own goal at a random bearing and heading, clear of the
 obstacles, the other starts and the goals; the goals and the static obstacle field stay as without it
-(the moving discs are drawn across the starts); P = 0 draws nothing; the draws resume exactly; a resume that changes P trains the rest as a
-new stage; a P outside [0, 1] is refused by name."""
+(the moving discs are drawn across the starts); P = 0 draws nothing; the draws resume exactly; a resume
+that changes P trains the rest as a new stage; a P outside [0, 1] is refused by name."""
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +15,6 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.model.geometry import FootprintSet
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.sim2d import (
     GOAL_START_DIST,
     GOAL_START_SPACING,
@@ -25,7 +23,8 @@ from cacda_bench.train.sim2d import (
     Sim2D,
     Sim2DConfig,
 )
-from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
+from cacda_bench.train.trainer import CHECKPOINT, Trainer
+from tests.test_comm_range import _cfg
 
 FIELD = dict(scene="stage2", n_envs=2, rotate=True, shift=5.0, random_obstacles=True, goal_obstacles=3,
              moving_obstacles=1, seed=3)
@@ -80,12 +79,6 @@ def test_no_goal_starts_draws_nothing_and_the_draws_resume_exactly() -> None:
     np.testing.assert_array_equal(a.pos, b.pos)
     np.testing.assert_array_equal(a.yaw, b.yaw)
     assert Layout.of({}).goal_starts == 0.0  # a file recorded before goal starts: none
-
-
-def _cfg(**kw: object) -> TrainConfig:
-    base = TrainConfig(method="cacda-drl", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=1,
-                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
 
 
 def test_resume_with_goal_starts_trains_the_rest_as_a_new_stage(

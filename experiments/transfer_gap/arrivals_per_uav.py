@@ -105,7 +105,8 @@ def trainer_run(args: tuple[str, str, float | None, int]) -> dict:
             "ends": {str(i): _ends(tr[:, i], sim.env_goals[0, i]) for i in range(scene.n_uavs) if not arr[i]}}
 
 
-def _rng(s: str) -> float | None:
+def parse_range(s: str) -> float | None:
+    """A --range/--ranges value: 'none' (eq. 5's neighbour at any distance) or metres > 0."""
     if s == "none":
         return None
     try:
@@ -120,7 +121,7 @@ def _rng(s: str) -> float | None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", type=Path, required=True, help="a learned policy file")
-    ap.add_argument("--ranges", type=_rng, nargs="+", default=[None, 5.0])
+    ap.add_argument("--ranges", type=parse_range, nargs="+", default=[None, 5.0])
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--scenes", nargs="+", default=["scene2"])
     ap.add_argument("--workers", type=int, default=2)

@@ -37,7 +37,7 @@ from cacda_bench.train.sim2d import ACTIVE, ARRIVED, Sim2D, Sim2DConfig
 from cacda_bench.train.trainer import mean_actions
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from arrivals_per_uav import TAIL, is_orbit  # the same orbit test
+from arrivals_per_uav import TAIL, is_orbit, parse_range  # the same orbit test and range values
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -130,18 +130,6 @@ def _fly_placement(policy: LearnedPolicy, comm_range: float | None, seconds: flo
     return out
 
 
-def _rng(s: str) -> float | None:
-    if s == "none":
-        return None
-    try:
-        v = float(s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"neighbour range {s!r}: give 'none' or metres") from None
-    if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"neighbour range {s!r}: must be > 0 m and finite")
-    return v
-
-
 def _cell(rows: list[dict]) -> str:
     a = np.mean([r["arrived"] for r in rows])
     o = np.mean([r["orbit"] for r in rows])
@@ -190,7 +178,7 @@ def report(res: dict, cmd: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--policy", type=Path, nargs="+", required=True, help="learned policy files")
-    ap.add_argument("--range", type=_rng, default=None, dest="r", metavar="R",
+    ap.add_argument("--range", type=parse_range, default=None, dest="r", metavar="R",
                     help="the neighbour range to fly with ('none' or metres; default: each file's own)")
     ap.add_argument("--seconds", type=float, default=30.0)
     ap.add_argument("--sample", type=float, default=0.0, metavar="SIGMA",
