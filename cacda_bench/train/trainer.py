@@ -777,9 +777,10 @@ class Trainer:
 
 
 @torch.no_grad()
-def mean_actions(model: ActorCritic, sim: Sim2D) -> np.ndarray:
-    """(E, N, 2) the actor's mean actions for the active UAVs of `sim` (zeros for the others)."""
-    obs = sim.observation()
+def mean_actions(model: ActorCritic, sim: Sim2D, obs: dict[str, np.ndarray] | None = None) -> np.ndarray:
+    """(E, N, 2) the actor's mean actions for the active UAVs of `sim` (zeros for the others), from
+    `obs` where given (sim.observation()'s arrays, changed by a probe), else sim's observation now."""
+    obs = sim.observation() if obs is None else obs
     acted = sim.status == ACTIVE
     low = np.concatenate([obs["goal"][acted], obs["neighbor"][acted], obs["velocity"][acted]], axis=1)
     dev = next(model.parameters()).device

@@ -33,7 +33,7 @@ import torch
 from cacda_bench.model.scene import UavSpec, load_scene
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.learned import LearnedPolicy
-from cacda_bench.train.sim2d import ACTIVE, ARRIVED, Sim2D, Sim2DConfig
+from cacda_bench.train.sim2d import ARRIVED, Sim2D, Sim2DConfig
 from cacda_bench.train.trainer import mean_actions
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -59,18 +59,18 @@ def _polar(r: float, deg: float) -> np.ndarray:
     return np.array([r * math.cos(a), r * math.sin(a)])
 
 
-@torch.no_grad()
+def floor_goal(goal: np.ndarray, floor: float) -> np.ndarray:
+    """Goals (..., 2) in the body frame, each at least `floor` m away in its own direction (a goal at
+    the UAV stays (0, 0)); the ratio computed in float64, then applied in the goals' dtype."""
+    d = np.hypot(goal[..., 0], goal[..., 1]).astype(float)
+    scale = np.where((d > 0.0) & (d < floor), floor / np.where(d > 0.0, d, 1.0), 1.0)
+    return goal * scale.astype(goal.dtype)[..., None]
+
+
 def floored_mean_actions(policy: LearnedPolicy, sim: Sim2D, floor: float) -> np.ndarray:
     """mean_actions with each goal observed at least `floor` m away in its own direction."""
     obs = sim.observation()
-    acted = sim.status == ACTIVE
-    g = obs["goal"][acted]
-    d = np.hypot(g[:, 0], g[:, 1])[:, None]
-    g = np.where(d < floor, g * (floor / np.maximum(d, 1e-6)), g).astype(np.float32)
-    low = np.concatenate([g, obs["neighbor"][acted], obs["velocity"][acted]], axis=1)
-    act = np.zeros((sim.E, sim.N, 2))
-    act[acted] = policy.model.mean(torch.from_numpy(obs["lidar"][acted]), torch.from_numpy(low)).numpy()
-    return act
+    return mean_actions(policy.model, sim, obs | {"goal": floor_goal(obs["goal"], floor)})
 
 
 def fly(policy: LearnedPolicy, comm_range: float | None, seconds: float, sigma: float = 0.0,

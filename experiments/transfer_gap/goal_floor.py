@@ -28,6 +28,7 @@ from cacda_bench.eval.runner import TrialSpec, run_trial
 from cacda_bench.policies.learned import LearnedPolicy, default_checkpoint, shown_path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from goal_capture import floor_goal  # the trainer probe's goal floor
 from neighbour_range import summary  # eval's summary with each UAV's arrival share
 
 HERE = Path(__file__).resolve().parent
@@ -41,14 +42,7 @@ class FlooredGoal(LearnedPolicy):
         self.floor = floor
 
     def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:
-        out = []
-        for o in obs:
-            g = o["goal"]
-            d = float(np.hypot(g[0], g[1]))
-            if 0.0 < d < self.floor:
-                o = o | {"goal": (g * (self.floor / d)).astype(np.float32)}
-            out.append(o)
-        return super().act(out)
+        return super().act([o | {"goal": floor_goal(o["goal"], self.floor)} for o in obs])
 
 
 def _fly(job: tuple[str, str, int, float]) -> dict:
