@@ -78,23 +78,33 @@ def _cfg(**kw: object) -> TrainConfig:
     return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
 
 
-def test_resume_with_a_range_trains_the_rest_as_a_new_stage_recorded_in_the_policy(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def resume_starts_a_stage(tmp_path: Path, capsys: pytest.CaptureFixture[str], field: str, value: object,
+                          unset: object, stage: str) -> Path:
+    """A run trained without `field`, resumed with it: the rest of the budget is a new `stage` whose
+    simulator and policy file carry `value`; a resume back to `unset` with no budget left is refused, by
+    the flag's name. The run's folder, for the caller's own checks of its policy file."""
     out = tmp_path / "run"
     Trainer(_cfg(), out).run()
-    assert read_checkpoint(out / "policy.pt")["comm_range"] is None
-    t = Trainer(_cfg(budget=1600, comm_range=5.0), out)
+    assert read_checkpoint(out / "policy.pt")[field] == unset
+    t = Trainer(_cfg(budget=1600, **{field: value}), out)
     t.load(out / CHECKPOINT)
-    assert [(s.name, s.comm_range) for s in t.stages] == [("stage2", None), ("stage2_comm5", 5.0)]
+    assert [(s.name, getattr(s, field)) for s in t.stages] == [("stage2", unset), (stage, value)]
     t.run()
-    assert t.sim.config.comm_range == 5.0
+    assert getattr(t.sim.config, field) == value
     ck = read_checkpoint(out / "policy.pt")
-    assert (ck["stage"], ck["comm_range"]) == ("stage2_comm5", 5.0)
-    assert LearnedPolicy("cacda-drl", out / "policy.pt").comm_range == 5.0
+    assert (ck["stage"], ck[field]) == (stage, value)
     done = int(read_checkpoint(out / CHECKPOINT)["samples"])
     assert train_main(["cacda-drl", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
                        "--t-max", "400", "--quiet"]) == 2
-    assert "--comm-range None differs from the run's 5.0" in capsys.readouterr().err
+    flag = field.replace("_", "-")
+    assert f"--{flag} {unset} differs from the run's {value}" in capsys.readouterr().err
+    return out
+
+
+def test_resume_with_a_range_trains_the_rest_as_a_new_stage_recorded_in_the_policy(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = resume_starts_a_stage(tmp_path, capsys, "comm_range", 5.0, None, "stage2_comm5")
+    assert LearnedPolicy("cacda-drl", out / "policy.pt").comm_range == 5.0
 
 
 @pytest.mark.parametrize("r", [0.0, -1.0, float("inf"), float("nan")])

@@ -13,7 +13,6 @@ import pytest
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.model.geometry import FootprintSet
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.sim2d import (
     GOAL_START_DIST,
@@ -23,8 +22,7 @@ from cacda_bench.train.sim2d import (
     Sim2D,
     Sim2DConfig,
 )
-from cacda_bench.train.trainer import CHECKPOINT, Trainer
-from tests.test_comm_range import _cfg
+from tests.test_comm_range import resume_starts_a_stage
 
 FIELD = dict(scene="stage2", n_envs=2, rotate=True, shift=5.0, random_obstacles=True, goal_obstacles=3,
              moving_obstacles=1, seed=3)
@@ -83,19 +81,7 @@ def test_no_goal_starts_draws_nothing_and_the_draws_resume_exactly() -> None:
 
 def test_resume_with_goal_starts_trains_the_rest_as_a_new_stage(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = tmp_path / "run"
-    Trainer(_cfg(), out).run()
-    t = Trainer(_cfg(budget=1600, goal_starts=0.25), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.goal_starts) for s in t.stages] == [("stage2", 0.0), ("stage2_gstart0.25", 0.25)]
-    t.run()
-    assert t.sim.config.goal_starts == 0.25
-    ck = read_checkpoint(out / "policy.pt")
-    assert (ck["stage"], ck["goal_starts"]) == ("stage2_gstart0.25", 0.25)
-    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
-    assert train_main(["cacda-drl", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
-                       "--t-max", "400", "--quiet"]) == 2
-    assert "--goal-starts 0.0 differs from the run's 0.25" in capsys.readouterr().err
+    resume_starts_a_stage(tmp_path, capsys, "goal_starts", 0.25, 0.0, "stage2_gstart0.25")
 
 
 @pytest.mark.parametrize("p", [-0.1, 1.5, float("nan")])

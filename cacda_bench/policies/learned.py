@@ -1,7 +1,8 @@
 """Learned policies (CACDA-CRL, CACDA-DRL, PPO-NC) as the bench flies them: the actor of a
 trainer checkpoint, fed eq. 5's observation at the policy period, its mean action sent as
 [vx, wz] (§4.1); PPO-NC's neighbour input reads 0, as in its training, and an actor trained with a
-communication range (`train --comm-range`, ours) sees its neighbour saturated at that range, as it trained."""
+communication range (`train --comm-range`, ours) sees its neighbour saturated at that range, and one
+trained with a goal floor (`train --goal-floor`, ours) its goal at least that far, as it trained."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ import torch
 from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import SELECTED, read_checkpoint
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
-from cacda_bench.task.observation import saturate_neighbor
+from cacda_bench.task.observation import floor_goal, saturate_neighbor
 from cacda_bench.train.sim2d import Layout
 
 POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
@@ -138,6 +139,8 @@ class LearnedPolicy:
         # the range the actor trained to see its neighbour within (None: any distance, as files before
         # session 28)
         self.comm_range = None if ck.get("comm_range") is None else float(ck["comm_range"])
+        # the distance the actor trained to see its goal at least (0: as it is, as files before session 30)
+        self.goal_floor = float(ck.get("goal_floor") or 0.0)
         self.path = path
         self.samples = int(ck.get("samples", 0))
         self.info: dict[str, Any] = {
@@ -145,6 +148,7 @@ class LearnedPolicy:
             "samples": self.samples, "iteration": ck.get("iteration"), "selected": ck.get("selected"),
             "finished": ck.get("finished"), "stage_budget": ck.get("stage_budget"),
             "stage_samples": ck.get("stage_samples"), "comm": self.comm, "comm_range": self.comm_range,
+            "goal_floor": self.goal_floor,
             "stage": ck.get("stage"), "motion": ck.get("motion", "unicycle"),
             "visibility": ck.get("visibility", "full"), **Layout.of(ck).fields()}
 
@@ -154,6 +158,7 @@ class LearnedPolicy:
         lidar = torch.from_numpy(np.stack([o["lidar"] for o in obs]))
         nb = [saturate_neighbor(o["neighbor"], self.comm_range) if self.comm else np.zeros(2, np.float32)
               for o in obs]
-        low = torch.from_numpy(np.stack([np.concatenate([o["goal"], n, o["velocity"]])
+        low = torch.from_numpy(np.stack([np.concatenate([floor_goal(o["goal"], self.goal_floor), n,
+                                                         o["velocity"]])
                                          for o, n in zip(obs, nb, strict=True)]).astype(np.float32))
         return self.model.mean(lidar, low).numpy().astype(float)

@@ -5,6 +5,8 @@
 - neighbor: nearest other UAV's relative position in the body frame (x forward, y left), m;
   (0, 0) when the scene has no other UAV; with a communication range R (ours, `saturate_neighbor`;
   the paper has none), a neighbour farther than R is reported at R in its own direction;
+  with a goal floor F (ours, `floor_goal`; the paper has none), a goal nearer than F is reported at F
+  in its own direction;
 - velocity: [forward speed (body x, m/s), yaw rate (rad/s, CCW)].
 """
 
@@ -65,3 +67,22 @@ def saturate_neighbor(nb: np.ndarray, comm_range: float | None) -> np.ndarray:
     d = np.hypot(nb[..., 0], nb[..., 1])
     k = np.where(d > comm_range, comm_range / np.where(d > 0.0, d, 1.0), 1.0)
     return (nb * k[..., None]).astype(nb.dtype)
+
+
+def check_goal_floor(f: float, name: str) -> None:
+    """A goal floor's domain (0: off, as the paper); `name` as the user wrote it."""
+    if not (isinstance(f, (int, float)) and math.isfinite(f) and f >= 0.0):
+        raise UserInputError(f"{name} {f}: expected a distance >= 0 m (0: off)")
+
+
+def floor_goal(goal: np.ndarray, floor: float) -> np.ndarray:
+    """Goals (..., 2) in the body frame, each nearer than `floor` m moved out along its own direction
+    to that distance (0: unchanged; a goal at the UAV stays (0, 0)); the ratio computed in float64,
+    then applied in the goals' dtype. Ours: the goal enters the network in 10 m units, and the actors
+    trained without it steer weakly within a few metres of their goals and circle them
+    (experiments/transfer_gap/goal_capture_floor3.md)."""
+    if floor <= 0.0:
+        return goal
+    d = np.hypot(goal[..., 0], goal[..., 1]).astype(float)
+    scale = np.where((d > 0.0) & (d < floor), floor / np.where(d > 0.0, d, 1.0), 1.0)
+    return goal * scale.astype(goal.dtype)[..., None]

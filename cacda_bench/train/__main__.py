@@ -127,6 +127,12 @@ def parser() -> argparse.ArgumentParser:
                          "in its own direction (ours; default: at any distance, as the paper). The policy "
                          "file records it and the bench's adapter applies it. Resuming a run with a change "
                          "of it trains the rest of the budget as a new stage")
+    ap.add_argument("--goal-floor", type=float, default=0.0, metavar="F",
+                    help="observe each goal at least F m away: a nearer one is reported at F m in its own "
+                         "direction, so the actor steers on a near goal's bearing as on a far one's (ours; "
+                         "default 0: as it is, as the paper). The policy file records it and the bench's "
+                         "adapter applies it. Resuming a run with a change of it trains the rest of the "
+                         "budget as a new stage")
     ap.add_argument("--sigma", type=float, default=0.3,  # trainer.SIGMA (imported lazily below)
                     help="the exploration noise's standard deviation, of both actions (the paper's fixed "
                          "\"set sigma\"; default 0.3). Resuming a run with a change of it trains the rest "
@@ -181,7 +187,7 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
                       layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
                       moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
                       scatter_obstacles=args.scatter_obstacles, goal_starts=args.goal_starts,
-                      comm_range=args.comm_range,
+                      comm_range=args.comm_range, goal_floor=args.goal_floor,
                       sigma=args.sigma, clearance=args.clearance,
                       proximity=tuple(args.proximity), eval_every=args.eval_every,
                       snapshots=args.snapshots, carry_optimizer=args.carry_optimizer,

@@ -99,11 +99,12 @@ def candidates(run: Path, top: int = 0) -> list[Path]:
 def _fly(model: ActorCritic, comm: bool, scene: str, sampled: int, max_steps: int, motion: str,
          visibility: str, layout: Layout, scale: float,
          uavs: tuple[int, int] | None = None, seed: int = 0,
-         comm_range: float | None = None) -> dict[str, Any]:
+         comm_range: float | None = None, goal_floor: float = 0.0) -> dict[str, Any]:
     """One scene's mean-action and sampled episodes, and its score (arrivals minus collisions); with
     `uavs`, ROTATED_EVALS mean-action episodes, each with its own subset of the UAVs. Repeat `seed`
     draws other layouts, subsets and action noise (the mean action in a fixed layout flies the same)."""
-    kw: dict[str, Any] = dict(lidar=True, comm=comm, comm_range=comm_range, max_steps=max_steps,
+    kw: dict[str, Any] = dict(lidar=True, comm=comm, comm_range=comm_range, goal_floor=goal_floor,
+                              max_steps=max_steps,
                               motion=motion, visibility=visibility, scale=(scale, scale), layout=layout,
                               uavs=uavs)
     det = evaluate_policy(model, scene, n_envs=mean_action_envs(layout, uavs), deterministic=True,
@@ -120,18 +121,18 @@ def score_candidate(model: ActorCritic, comm: bool, scenes: tuple[str, ...], sam
                     max_steps: int, motion: str = "unicycle", visibility: str = "full",
                     layout: Layout = FIXED_LAYOUT, crossing_scales: tuple[float, ...] = (1.0,),
                     crossing_uavs: tuple[int, int] | None = None, seed: int = 0,
-                    comm_range: float | None = None) -> dict[str, Any]:
+                    comm_range: float | None = None, goal_floor: float = 0.0) -> dict[str, Any]:
     """The candidate's score summed over `scenes`; an obstacle-free scene (stage 1's crossing) scores the
     mean over its `crossing_scales`, flown by `crossing_uavs` of its UAVs (None: all), the obstacle
-    field as the run's last stage moved and redrew it, the neighbour seen within its `comm_range`;
-    `seed` 0 is the selection's first repeat."""
+    field as the run's last stage moved and redrew it, the neighbour seen within its `comm_range`, each
+    goal at least its `goal_floor` away; `seed` 0 is the selection's first repeat."""
     out: dict[str, Any] = {"score": 0.0}
     for scene in scenes:
         moved = bool(load_scene(scene).obstacles)  # the stage that turned or shifted is the obstacle field's
         here = layout if moved else FIXED_LAYOUT
         uavs = None if moved else crossing_uavs
         fly = partial(_fly, model, comm, scene, sampled, max_steps, motion, visibility, here, uavs=uavs,
-                      seed=seed, comm_range=comm_range)
+                      seed=seed, comm_range=comm_range, goal_floor=goal_floor)
         if moved or crossing_scales == (1.0,):
             out[scene] = fly(1.0)
         else:
@@ -206,6 +207,7 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     motion, visibility = str(last.get("motion", "unicycle")), str(last.get("visibility", "full"))
     layout = Layout.of(last)  # files before sessions 10-13 hold the fixed layout's parts
     comm_range = last.get("comm_range")  # files before session 28: None, the neighbour at any distance
+    goal_floor = float(last.get("goal_floor") or 0.0)  # files before session 30: 0, the goal as it is
     log(f"every candidate flies in the 2-D models {motion}/{visibility}"
         + (", the obstacle field turned" if layout.rotate else "")
         + (f", the layout shifted within {layout.shift:g} m" if layout.shift else "")
@@ -214,7 +216,8 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
         + (f", {layout.moving_obstacles} moving obstacles" if layout.moving_obstacles else "")
         + (f", {layout.goal_obstacles} obstacles near the goals" if layout.goal_obstacles else "")
         + (f", {layout.goal_starts:g} of the UAVs started near their goals" if layout.goal_starts else "")
-        + (f", the neighbour seen within {comm_range:g} m" if comm_range is not None else ""))
+        + (f", the neighbour seen within {comm_range:g} m" if comm_range is not None else "")
+        + (f", each goal seen at least {goal_floor:g} m away" if goal_floor else ""))
 
     def fly(p: Path, seeds: range) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         ck, model = load_policy(p)
@@ -222,7 +225,7 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
         with torch.no_grad():
             return ck, [score_candidate(model, bool(ck.get("comm", True)), scenes, sampled, max_steps, motion,
                                         visibility, layout, crossing_scales, crossing_uavs, seed=k,
-                                        comm_range=comm_range)
+                                        comm_range=comm_range, goal_floor=goal_floor)
                         for k in seeds]
 
     def show(row: dict[str, Any]) -> None:
@@ -266,15 +269,16 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     like_name = None if like is None else str(like)
     how = {"by": "train.select", "like": like_name, "scenes": list(scenes), "repeats": repeats,
            "finalists": finalists, "sigma": sigma, "motion": motion, "visibility": visibility,
-           **layout.fields(), "comm_range": comm_range, "crossing_scales": list(crossing_scales),
+           **layout.fields(), "comm_range": comm_range, "goal_floor": goal_floor,
+           "crossing_scales": list(crossing_scales),
            "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs)}
-    # the bench flies the chosen actor with the communication range it was chosen under
-    write_compressed(state | {"actor": chosen["actor"], "comm_range": comm_range,
+    # the bench flies the chosen actor with the communication range and goal floor it was chosen under
+    write_compressed(state | {"actor": chosen["actor"], "comm_range": comm_range, "goal_floor": goal_floor,
                               "selected": chosen["selected"] | how}, run / SELECTED)
     result = {"scenes": list(scenes), "like": like_name, "sampled_envs": sampled, "repeats": repeats,
               "finalists": finalists, "sigma": sigma, "top": top,
               "max_steps": max_steps, "motion": motion, "visibility": visibility, **layout.fields(),
-              "comm_range": comm_range,
+              "comm_range": comm_range, "goal_floor": goal_floor,
               "crossing_scales": list(crossing_scales),
               "crossing_uavs": None if crossing_uavs is None else list(crossing_uavs),
               "selected": best[0]["file"], "selected_iteration": best[0]["iteration"],

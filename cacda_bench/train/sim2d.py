@@ -93,7 +93,14 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.model.geometry import FootprintSet, _point_polygon_distance
 from cacda_bench.model.scene import SceneSpec, load_scene
 from cacda_bench.sensors.lidar import policy_beam_angles
-from cacda_bench.task.observation import LIDAR_FRAMES, LIDAR_RANGE, check_comm_range, saturate_neighbor
+from cacda_bench.task.observation import (
+    LIDAR_FRAMES,
+    LIDAR_RANGE,
+    check_comm_range,
+    check_goal_floor,
+    floor_goal,
+    saturate_neighbor,
+)
 from cacda_bench.task.reward import (
     RewardConfig,
     angular_term_c,
@@ -184,6 +191,9 @@ class Sim2DConfig:
     # ours: a nearest neighbour farther than this (m) is observed at this range in its own direction
     # (task.observation.saturate_neighbor; None: at any distance, as the paper)
     comm_range: float | None = None
+    # ours: a goal nearer than this (m) is observed at this distance in its own direction
+    # (task.observation.floor_goal; 0: as it is, as the paper)
+    goal_floor: float = 0.0
     # "unicycle" (Long et al.'s Stage robot): speed and yaw rate lag their commands, the UAV moves
     # along its heading. "world_lag": a multicopter under PX4's velocity loop: [vx, 0] is a body-frame
     # setpoint rotated into the world by the yaw, and the world-frame velocity lags it with tau_v, so
@@ -526,6 +536,7 @@ class Sim2D:
         check_scatter(cfg.scatter_obstacles, cfg.random_obstacles, "scattered obstacles")
         check_goal_starts(cfg.goal_starts, "goal starts")
         check_comm_range(cfg.comm_range, "communication range")
+        check_goal_floor(cfg.goal_floor, "goal floor")
         lo, hi = cfg.scale
         if not 0.0 < lo <= hi:
             raise UserInputError(f"scale {lo} {hi}: expected 0 < LO <= HI")
@@ -789,7 +800,7 @@ class Sim2D:
             neighbor = np.zeros_like(goal)
         return {
             "lidar": self.lidar.astype(np.float32),
-            "goal": goal.astype(np.float32),
+            "goal": floor_goal(goal.astype(np.float32), self.config.goal_floor),
             "neighbor": neighbor.astype(np.float32),
             "velocity": self.vel.astype(np.float32),
         }

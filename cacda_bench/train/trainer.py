@@ -36,7 +36,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
-from cacda_bench.task.observation import check_comm_range
+from cacda_bench.task.observation import check_comm_range, check_goal_floor
 from cacda_bench.task.reward import RewardConfig, check_clearance, check_proximity
 from cacda_bench.train.ppo import Batch, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
@@ -146,6 +146,9 @@ class StagePlan:
     # Sim2DConfig.comm_range of every scene of the stage, m (ours; None: unlimited, the paper's, as every
     # stage recorded before session 28)
     comm_range: float | None = None
+    # Sim2DConfig.goal_floor of every scene of the stage, m (ours; 0: the goal as it is, the paper's, as
+    # every stage recorded before session 30)
+    goal_floor: float = 0.0
 
     @property
     def layout(self) -> Layout:
@@ -160,22 +163,24 @@ def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "
          rehearsal_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
          clearance: float = 0.0, proximity: tuple[float, float] = (0.0, 0.0),
          t_max: int = 8000, lam: float = 0.95, lr_v: float = 1e-3,
-         comm_range: float | None = None) -> list[StagePlan]:
+         comm_range: float | None = None, goal_floor: float = 0.0) -> list[StagePlan]:
     """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
     crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
     UAVs (None: all); every stage explores with `sigma`, rewards with the obstacle `clearance`
     shaping (0: off) and `proximity` penalty (K, D; K 0: off), collects `t_max` samples per iteration,
     estimates advantages with GAE's `lam`, fits the critic with Adam's step `lr_v` and observes the
-    nearest neighbour within `comm_range` (None: at any distance)."""
+    nearest neighbour within `comm_range` (None: at any distance) and each goal at least `goal_floor`
+    m away (0: as it is)."""
     prox = _prox(proximity)
     moved = {**layout.fields(), "sigma": sigma, "clearance": clearance, "proximity": prox, "t_max": t_max,
-             "lam": lam, "lr_v": lr_v, "comm_range": comm_range}
+             "lam": lam, "lr_v": lr_v, "comm_range": comm_range,
+             "goal_floor": goal_floor}
     if method == "cacda-crl":
         half = budget // 2
         scale = (float(stage1_scale[0]), float(stage1_scale[1]))
         return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale, sigma=sigma,
                           clearance=clearance, proximity=prox, t_max=t_max, lam=lam, lr_v=lr_v,
-                          comm_range=comm_range),
+                          comm_range=comm_range, goal_floor=goal_floor),
                 StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
                           rehearsal=stage2_rehearsal,
                           rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
@@ -284,6 +289,9 @@ class TrainConfig:
     # every stage's neighbour observation saturates at this range, m (Sim2DConfig.comm_range; ours, None:
     # unlimited, as the paper); a resume with another value starts a new stage "<stage>_commR"
     comm_range: float | None = None
+    # every stage's goal observation is floored at this distance, m (Sim2DConfig.goal_floor; ours, 0: off,
+    # as the paper); a resume with another value starts a new stage "<stage>_gfloorF"
+    goal_floor: float = 0.0
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -305,7 +313,8 @@ class TrainConfig:
         stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
                                  self.stage2_rehearsal, self.layout, self.rehearsal_scale,
                                  self.rehearsal_uavs, self.sigma, self.clearance, self.proximity,
-                                 self.ppo.t_max, self.ppo.lam, self.ppo.lr_v, self.comm_range)
+                                 self.ppo.t_max, self.ppo.lam, self.ppo.lr_v, self.comm_range,
+                                 self.goal_floor)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         lag = Sim2DConfig()
@@ -366,6 +375,7 @@ class Trainer:
         check_scatter(cfg.scatter_obstacles, cfg.random_obstacles, "--scatter-obstacles")
         check_goal_starts(cfg.goal_starts, "--goal-starts")
         check_comm_range(cfg.comm_range, "--comm-range")
+        check_goal_floor(cfg.goal_floor, "--goal-floor")
         check_sigma(cfg.sigma, "--sigma")
         check_clearance(cfg.clearance, RewardConfig().R_s, "--clearance")
         check_proximity(*cfg.proximity, RewardConfig().R_s, "--proximity")
@@ -375,7 +385,8 @@ class Trainer:
         check_lr(cfg.ppo.lr_v, "--critic-lr")
         self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
                            cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma, cfg.clearance,
-                           cfg.proximity, cfg.ppo.t_max, cfg.ppo.lam, cfg.ppo.lr_v, cfg.comm_range)
+                           cfg.proximity, cfg.ppo.t_max, cfg.ppo.lam, cfg.ppo.lr_v, cfg.comm_range,
+                           cfg.goal_floor)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -398,6 +409,7 @@ class Trainer:
         sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs - st.rehearsal,
                               max_steps=self.cfg.max_steps,
                               lidar=st.lidar, comm=st.comm, comm_range=st.comm_range,
+                              goal_floor=st.goal_floor,
                               collision_terminal=self.cfg.collision_terminal,
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
                               scale=st.scale,
@@ -555,11 +567,12 @@ class Trainer:
         """Model selection on the stage's own training scene; keeps the best actor of the stage."""
         self.model.eval()
         det = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, comm_range=st.comm_range,
-                              n_envs=mean_action_envs(st.layout), max_steps=self.cfg.max_steps,
+                              goal_floor=st.goal_floor, n_envs=mean_action_envs(st.layout),
+                              max_steps=self.cfg.max_steps,
                               deterministic=True, motion=st.motion, visibility=st.visibility,
                               layout=st.layout)
         smp = evaluate_policy(self.model, st.scene, lidar=st.lidar, comm=st.comm, comm_range=st.comm_range,
-                              n_envs=2,
+                              goal_floor=st.goal_floor, n_envs=2,
                               max_steps=self.cfg.max_steps, deterministic=False, seed=self.iteration,
                               motion=st.motion, visibility=st.visibility, layout=st.layout)
         score = (det["success_rate"] - det["collision_rate"]
@@ -568,7 +581,7 @@ class Trainer:
         if st.rehearsal:  # the rehearsed crossing counts as much as the stage's own scene
             lo, hi = st.rehearsal_scale
             reh = [evaluate_policy(self.model, "stage1", lidar=st.lidar, comm=st.comm,
-                                   comm_range=st.comm_range, n_envs=1,
+                                   comm_range=st.comm_range, goal_floor=st.goal_floor, n_envs=1,
                                    max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
                                    visibility=st.visibility, scale=(k, k), uavs=st.rehearsal_uavs)
                    for k in sorted({lo, (lo + hi) / 2, hi})]
@@ -605,6 +618,7 @@ class Trainer:
                         else {"iteration": self.iteration, "samples": self.samples, "score": None})
         self._atomic_save({"method": self.cfg.method, "stage": st.name,
                            "network": self.model.describe(), "comm": st.comm, "comm_range": st.comm_range,
+                           "goal_floor": st.goal_floor,
                            "motion": st.motion, "visibility": st.visibility,
                            "scale": list(st.scale), "rehearsal": st.rehearsal,
                            "rehearsal_scale": list(st.rehearsal_scale),
@@ -720,6 +734,8 @@ class Trainer:
                   ("critic-lr", float(self.cfg.ppo.lr_v), float(last.lr_v), lambda v: f"lrv{v:g}"),
                   ("comm-range", self.cfg.comm_range, last.comm_range,
                    lambda v: "commall" if v is None else f"comm{v:g}"),
+                  ("goal-floor", float(self.cfg.goal_floor), float(last.goal_floor),
+                   lambda v: f"gfloor{v:g}"),
                   ("stage2-rehearsal", rehearsal,
                    Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
         changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
@@ -738,7 +754,7 @@ class Trainer:
                 visibility=self.cfg.visibility, **self.cfg.layout.fields(), sigma=float(self.cfg.sigma),
                 clearance=float(self.cfg.clearance), proximity=_prox(self.cfg.proximity),
                 t_max=int(self.cfg.ppo.t_max), lam=float(self.cfg.ppo.lam), lr_v=float(self.cfg.ppo.lr_v),
-                comm_range=self.cfg.comm_range, rehearsal=rehearsal.n,
+                comm_range=self.cfg.comm_range, goal_floor=float(self.cfg.goal_floor), rehearsal=rehearsal.n,
                 rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs,
                 carry=bool(self.cfg.carry_optimizer)))
         elif self.cfg.carry_optimizer and not self.stages[-1].carry:
@@ -792,7 +808,7 @@ def mean_actions(model: ActorCritic, sim: Sim2D, obs: dict[str, np.ndarray] | No
 
 @torch.no_grad()
 def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool,
-                    comm_range: float | None = None, n_envs: int = 2,
+                    comm_range: float | None = None, goal_floor: float = 0.0, n_envs: int = 2,
                     max_steps: int = 1000, deterministic: bool = True, seed: int = 0,
                     motion: str = "unicycle", visibility: str = "full",
                     scale: tuple[float, float] = (1.0, 1.0),
@@ -800,7 +816,8 @@ def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool,
     """One episode of every environment in the 2-D simulator: with the mean action
     (`deterministic`) or sampling as in training. Rates are per UAV episode (of the UAVs flying)."""
     sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
-                            comm_range=comm_range, motion=motion, visibility=visibility, seed=seed,
+                            comm_range=comm_range, goal_floor=goal_floor, motion=motion,
+                            visibility=visibility, seed=seed,
                             scale=scale, uavs=uavs, **layout.fields()))
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():

@@ -33,6 +33,9 @@
 #     the lambda stage fitting its critic with Adam's step 1e-4 instead of 1e-3, beta and moments carried)
 #   FROM=-lrv LAYOUT="... --gae-lambda 0.5 --critic-lr 3e-4 --carry-optimizer" SUFFIX=-lrv3 ...   (session 24:
 #     the same stage with the critic's step 3e-4, between the two)
+#   MOTION=world_lag VISIBILITY=ring FROM=-lrv LAYOUT="... --critic-lr 3e-4 --goal-starts 0.25 --carry-optimizer --precision fp32" \
+#     SUFFIX=-gstart ... 9050000 cacda-drl ppo-nc   (session 30: -lrv3's stage with a quarter of the UAVs of
+#     every reset started 1-5 m from their goals, as cacda-crl-gstart; READMEs in the run folders)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -49,7 +52,8 @@ export OMP_WAIT_POLICY=PASSIVE
 for m in $METHODS; do
   out=experiments/train/$m$SUFFIX
   src=experiments/train/$m$FROM
-  if [ -n "$SUFFIX" ] && [ ! -d "$out" ] && [ -f "$src/checkpoint.pt" ]; then
+  # (a folder holding only its README, written before the run, is made too)
+  if [ -n "$SUFFIX" ] && [ ! -f "$out/checkpoint.pt" ] && [ -f "$src/checkpoint.pt" ]; then
     mkdir -p "$out"
     cp "$src"/{checkpoint.pt,config.json,metrics.jsonl} "$out"/
     cp "$src"/policy*.pt "$out"/ 2>/dev/null || true

@@ -59,20 +59,6 @@ def _polar(r: float, deg: float) -> np.ndarray:
     return np.array([r * math.cos(a), r * math.sin(a)])
 
 
-def floor_goal(goal: np.ndarray, floor: float) -> np.ndarray:
-    """Goals (..., 2) in the body frame, each at least `floor` m away in its own direction (a goal at
-    the UAV stays (0, 0)); the ratio computed in float64, then applied in the goals' dtype."""
-    d = np.hypot(goal[..., 0], goal[..., 1]).astype(float)
-    scale = np.where((d > 0.0) & (d < floor), floor / np.where(d > 0.0, d, 1.0), 1.0)
-    return goal * scale.astype(goal.dtype)[..., None]
-
-
-def floored_mean_actions(policy: LearnedPolicy, sim: Sim2D, floor: float) -> np.ndarray:
-    """mean_actions with each goal observed at least `floor` m away in its own direction."""
-    obs = sim.observation()
-    return mean_actions(policy.model, sim, obs | {"goal": floor_goal(obs["goal"], floor)})
-
-
 def fly(policy: LearnedPolicy, comm_range: float | None, seconds: float, sigma: float = 0.0,
         goal_floor: float = 0.0) -> list[dict]:
     """Every (d, b) cell with every partner placement: per placement, one trainer episode of 2 x 40 UAVs;
@@ -100,14 +86,14 @@ def _fly_placement(policy: LearnedPolicy, comm_range: float | None, seconds: flo
                                 dynamic_obstacles=(), time_limit=seconds)
     steps = round(seconds / DT)
     sim = Sim2D(Sim2DConfig(n_envs=1, lidar=True, comm=policy.comm, comm_range=comm_range,
+                            goal_floor=goal_floor,
                             motion="world_lag", visibility="ring", max_steps=steps, collision_terminal=False,
                             seed=0), scene=scene)
     movers = np.arange(0, len(uavs), 2)
     track = [sim.pos[0, movers].copy()]
     arrival = np.full(len(movers), np.nan)
     while not sim.finished().all():
-        act = (floored_mean_actions(policy, sim, goal_floor) if goal_floor > 0.0
-               else mean_actions(policy.model, sim))
+        act = mean_actions(policy.model, sim)
         if sigma > 0.0:
             act += sigma * rng.standard_normal(act.shape)
         sim.step(act)
@@ -203,8 +189,11 @@ def main(argv: list[str] | None = None) -> int:
     for p in args.policy:
         pol = LearnedPolicy(str(read_checkpoint(p)["method"]), p)
         r = args.r if args.r is not None else pol.comm_range
-        res["actors"][_shown(p)] = {"range": r, "sample": args.sample, "goal_floor": args.goal_floor,
-                                    "cells": fly(pol, r, args.seconds, args.sample, args.goal_floor)}
+        # the floor the actor sees: the probe's, or its own trained one if that is farther (flooring twice
+        # is flooring at the larger)
+        floor = max(pol.goal_floor, args.goal_floor)
+        res["actors"][_shown(p)] = {"range": r, "sample": args.sample, "goal_floor": floor,
+                                    "cells": fly(pol, r, args.seconds, args.sample, floor)}
         print(_shown(p), sum(x["arrived"] for x in res["actors"][_shown(p)]["cells"]), flush=True)
     stem = "goal_capture" + (f"_{args.name}" if args.name else "")
     cmd = ("python experiments/transfer_gap/goal_capture.py --policy "

@@ -22,27 +22,22 @@ import sys
 from multiprocessing import get_context
 from pathlib import Path
 
-import numpy as np
-
 from cacda_bench.eval.runner import TrialSpec, run_trial
 from cacda_bench.policies.learned import LearnedPolicy, default_checkpoint, shown_path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from goal_capture import floor_goal  # the trainer probe's goal floor
 from neighbour_range import summary  # eval's summary with each UAV's arrival share
 
 HERE = Path(__file__).resolve().parent
 
 
 class FlooredGoal(LearnedPolicy):
-    """The shipped adapter, each goal observed at least `floor` m away in its own direction."""
+    """The shipped adapter, each goal observed at least `floor` m away in its own direction (or at
+    least the actor's own trained floor, if that is farther)."""
 
     def __init__(self, method: str, path: Path, floor: float):
         super().__init__(method, path)
-        self.floor = floor
-
-    def act(self, obs: list[dict[str, np.ndarray]]) -> np.ndarray:
-        return super().act([o | {"goal": floor_goal(o["goal"], self.floor)} for o in obs])
+        self.goal_floor = max(self.goal_floor, floor)
 
 
 def _fly(job: tuple[str, str, int, float]) -> dict:

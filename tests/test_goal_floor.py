@@ -1,0 +1,117 @@
+"""A goal floor (`python -m cacda_bench.train METHOD --goal-floor F`, ours): a goal nearer than F m is
+observed at F m in its own direction, farther ones as they are; only the observation changes (the UAVs
+fly, arrive and are rewarded by their true distances); the trainer observes it so, its policy files
+record F, and the bench's adapter hands the network the trainer's input for the same poses; a resume
+that changes F trains the rest as a new stage; a floor that is negative or not finite is refused by
+name."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from cacda_bench.errors import UserInputError
+from cacda_bench.model.scene import SceneSpec, UavSpec, load_scene
+from cacda_bench.policies.learned import LearnedPolicy
+from cacda_bench.policies.network import ActorCritic
+from cacda_bench.task.observation import floor_goal
+from cacda_bench.train.__main__ import main as train_main
+from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
+from tests.test_adapters import bench_obs, scattered
+from tests.test_comm_range import resume_starts_a_stage
+
+
+def test_the_floor_keeps_the_direction_and_moves_out_only_the_near_goals() -> None:
+    rng = np.random.default_rng(0)
+    goal = rng.normal(0.0, 3.0, size=(500, 2)).astype(np.float32)
+    f = 3.0
+    got = floor_goal(goal, f)
+    d, d_got = np.hypot(*goal.T), np.hypot(*got.T)
+    np.testing.assert_allclose(d_got, np.maximum(d, f), rtol=1e-5)
+    np.testing.assert_allclose(np.arctan2(got[:, 1], got[:, 0]), np.arctan2(goal[:, 1], goal[:, 0]),
+                               atol=1e-5)
+    assert np.array_equal(got[d >= f], goal[d >= f])
+    assert 0.1 < np.mean(d < f) < 0.9  # both kinds were drawn
+    assert floor_goal(goal, 0.0) is goal
+    assert got.dtype == goal.dtype
+    at = np.zeros((1, 2), np.float32)  # a goal at the UAV has no direction: it stays where it is
+    assert np.array_equal(floor_goal(at, f), at)
+
+
+def near_goals(scene: SceneSpec, seed: int) -> SceneSpec:
+    """The scene with each UAV's goal 0.6-6 m from its start, at a random bearing."""
+    rng = np.random.default_rng(seed)
+    uavs = []
+    for u in scene.uavs:
+        r, a = float(rng.uniform(0.6, 6.0)), float(rng.uniform(-math.pi, math.pi))
+        goal = (u.start[0] + r * math.cos(a), u.start[1] + r * math.sin(a))
+        uavs.append(UavSpec(start=u.start, goal=goal, yaw=u.yaw))
+    return dataclasses.replace(scene, uavs=tuple(uavs))
+
+
+def _policy_file(tmp: Path, goal_floor: float | None) -> Path:
+    torch.manual_seed(4)
+    m = ActorCritic(lidar=True, sigma=0.3)
+    path = tmp / "crl.pt"
+    ck = {"method": "cacda-crl", "stage": "stage2", "network": m.describe(), "comm": True,
+          "actor": m.actor.state_dict(), "samples": 8000, "iteration": 1}
+    torch.save(ck if goal_floor is None else ck | {"goal_floor": goal_floor}, path)
+    return path
+
+
+def test_the_adapter_feeds_the_trainers_floored_goal(tmp_path: Path) -> None:
+    scene = near_goals(scattered(load_scene("scene1"), 4), 1)
+    plain = Sim2D(Sim2DConfig(scene=scene.id, n_envs=1, lidar=True), scene=scene).observation()["goal"][0]
+    d = np.hypot(*plain.T)
+    f = 3.0
+    assert (d < f).any() and (d > f).any()  # some goals within the floor, some beyond
+    policy = LearnedPolicy("cacda-crl", _policy_file(tmp_path, f))
+    assert policy.goal_floor == f and policy.info["goal_floor"] == f
+    got = policy.act(bench_obs(scene))
+    s2 = Sim2D(Sim2DConfig(scene=scene.id, n_envs=1, lidar=True, goal_floor=f), scene=scene)
+    t = {k: v[0] for k, v in s2.observation().items()}
+    np.testing.assert_allclose(np.hypot(*t["goal"].T), np.maximum(d, f), rtol=1e-5)
+    low = np.concatenate([t["goal"], t["neighbor"], t["velocity"]], axis=1)
+    with torch.no_grad():
+        want = policy.model.mean(torch.from_numpy(t["lidar"]), torch.from_numpy(low)).numpy()
+    np.testing.assert_allclose(got, want, atol=1e-4)
+    # the same file without a floor (every file before session 30) sees the goal as it is
+    unfloored = LearnedPolicy("cacda-crl", _policy_file(tmp_path, None))
+    assert unfloored.goal_floor == 0.0
+    assert not np.allclose(unfloored.act(bench_obs(scene)), got, atol=1e-4)
+
+
+def test_the_floor_changes_what_the_uavs_see_not_how_they_fly_or_arrive() -> None:
+    scene = near_goals(load_scene("scene1"), 2)
+    sims = [Sim2D(Sim2DConfig(scene=scene.id, n_envs=2, lidar=True, goal_floor=f, max_steps=60,
+                              seed=3), scene=scene) for f in (0.0, 3.0)]
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        act = np.stack([rng.uniform(0.0, 1.0, (2, sims[0].N)), rng.uniform(-1.0, 1.0, (2, sims[0].N))], -1)
+        for s in sims:
+            s.step(act.copy())
+        np.testing.assert_array_equal(sims[0].terms, sims[1].terms)  # every reward term, every step
+    np.testing.assert_array_equal(sims[0].pos, sims[1].pos)
+    np.testing.assert_array_equal(sims[0].status, sims[1].status)
+    g0, g1 = (s.observation()["goal"] for s in sims)
+    assert not np.array_equal(g0, g1)
+
+
+def test_resume_with_a_floor_trains_the_rest_as_a_new_stage_recorded_in_the_policy(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = resume_starts_a_stage(tmp_path, capsys, "goal_floor", 3.0, 0.0, "stage2_gfloor3")
+    assert LearnedPolicy("cacda-drl", out / "policy.pt").goal_floor == 3.0
+
+
+@pytest.mark.parametrize("f", [-1.0, float("inf"), float("nan")])
+def test_a_floor_that_is_negative_or_not_finite_is_refused_by_name(
+        f: float, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(UserInputError, match="goal floor"):
+        Sim2D(Sim2DConfig(scene="stage1", n_envs=1, goal_floor=f))
+    assert train_main(["cacda-crl", "--goal-floor", str(f), "--out", "/nonexistent/x"]) == 2
+    assert f"--goal-floor {f}: expected a distance >= 0 m (0: off)" in capsys.readouterr().err
