@@ -40,14 +40,21 @@ def test_saturation_keeps_the_direction_and_caps_only_the_far_neighbours() -> No
     assert got.dtype == nb.dtype
 
 
-def _policy_file(tmp: Path, comm_range: float | None) -> Path:
+def crl_file(tmp: Path, **fields: object) -> Path:
+    """A CRL policy file of a fixed random actor, with `fields` added to (or replacing) its record."""
     torch.manual_seed(4)
     m = ActorCritic(lidar=True, sigma=0.3)
     path = tmp / "crl.pt"
     torch.save({"method": "cacda-crl", "stage": "stage2", "network": m.describe(), "comm": True,
-                "comm_range": comm_range, "actor": m.actor.state_dict(), "samples": 8000, "iteration": 1},
-               path)
+                "actor": m.actor.state_dict(), "samples": 8000, "iteration": 1, **fields}, path)
     return path
+
+
+def trainer_action(policy: LearnedPolicy, obs: dict[str, np.ndarray]) -> np.ndarray:
+    """The policy network's mean action on one trainer environment's observation, as the trainer feeds it."""
+    low = np.concatenate([obs["goal"], obs["neighbor"], obs["velocity"]], axis=1)
+    with torch.no_grad():
+        return policy.model.mean(torch.from_numpy(obs["lidar"]), torch.from_numpy(low)).numpy()
 
 
 def test_the_adapter_feeds_the_trainers_saturated_neighbour(tmp_path: Path) -> None:
@@ -55,19 +62,16 @@ def test_the_adapter_feeds_the_trainers_saturated_neighbour(tmp_path: Path) -> N
     full = Sim2D(Sim2DConfig(scene=scene.id, n_envs=1, lidar=True), scene=scene).observation()["neighbor"][0]
     d = np.hypot(*full.T)
     r = float(d.min() + d.max()) / 2  # some neighbours beyond the range, some within
-    policy = LearnedPolicy("cacda-crl", _policy_file(tmp_path, r))
+    policy = LearnedPolicy("cacda-crl", crl_file(tmp_path, comm_range=r))
     assert policy.comm_range == r and policy.info["comm_range"] == r
     got = policy.act(bench_obs(scene))
     s2 = Sim2D(Sim2DConfig(scene=scene.id, n_envs=1, lidar=True, comm_range=r), scene=scene)
     t = {k: v[0] for k, v in s2.observation().items()}
     assert (d > r).any() and (d < r).any()
     np.testing.assert_allclose(np.hypot(*t["neighbor"].T), np.minimum(d, r), rtol=1e-5)
-    low = np.concatenate([t["goal"], t["neighbor"], t["velocity"]], axis=1)
-    with torch.no_grad():
-        want = policy.model.mean(torch.from_numpy(t["lidar"]), torch.from_numpy(low)).numpy()
-    np.testing.assert_allclose(got, want, atol=1e-4)
+    np.testing.assert_allclose(got, trainer_action(policy, t), atol=1e-4)
     # the same file without a range (every file before session 28) sees the neighbour at any distance
-    plain = LearnedPolicy("cacda-crl", _policy_file(tmp_path, None))
+    plain = LearnedPolicy("cacda-crl", crl_file(tmp_path, comm_range=None))
     assert plain.comm_range is None
     assert not np.allclose(plain.act(bench_obs(scene)), got, atol=1e-4)
 

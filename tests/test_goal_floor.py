@@ -13,17 +13,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.model.scene import SceneSpec, UavSpec, load_scene
 from cacda_bench.policies.learned import LearnedPolicy
-from cacda_bench.policies.network import ActorCritic
 from cacda_bench.task.observation import floor_goal
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
 from tests.test_adapters import bench_obs, scattered
-from tests.test_comm_range import resume_starts_a_stage
+from tests.test_comm_range import crl_file, resume_starts_a_stage, trainer_action
 
 
 def test_the_floor_keeps_the_direction_and_moves_out_only_the_near_goals() -> None:
@@ -54,34 +52,21 @@ def near_goals(scene: SceneSpec, seed: int) -> SceneSpec:
     return dataclasses.replace(scene, uavs=tuple(uavs))
 
 
-def _policy_file(tmp: Path, goal_floor: float | None) -> Path:
-    torch.manual_seed(4)
-    m = ActorCritic(lidar=True, sigma=0.3)
-    path = tmp / "crl.pt"
-    ck = {"method": "cacda-crl", "stage": "stage2", "network": m.describe(), "comm": True,
-          "actor": m.actor.state_dict(), "samples": 8000, "iteration": 1}
-    torch.save(ck if goal_floor is None else ck | {"goal_floor": goal_floor}, path)
-    return path
-
-
 def test_the_adapter_feeds_the_trainers_floored_goal(tmp_path: Path) -> None:
     scene = near_goals(scattered(load_scene("scene1"), 4), 1)
     plain = Sim2D(Sim2DConfig(scene=scene.id, n_envs=1, lidar=True), scene=scene).observation()["goal"][0]
     d = np.hypot(*plain.T)
     f = 3.0
     assert (d < f).any() and (d > f).any()  # some goals within the floor, some beyond
-    policy = LearnedPolicy("cacda-crl", _policy_file(tmp_path, f))
+    policy = LearnedPolicy("cacda-crl", crl_file(tmp_path, goal_floor=f))
     assert policy.goal_floor == f and policy.info["goal_floor"] == f
     got = policy.act(bench_obs(scene))
     s2 = Sim2D(Sim2DConfig(scene=scene.id, n_envs=1, lidar=True, goal_floor=f), scene=scene)
     t = {k: v[0] for k, v in s2.observation().items()}
     np.testing.assert_allclose(np.hypot(*t["goal"].T), np.maximum(d, f), rtol=1e-5)
-    low = np.concatenate([t["goal"], t["neighbor"], t["velocity"]], axis=1)
-    with torch.no_grad():
-        want = policy.model.mean(torch.from_numpy(t["lidar"]), torch.from_numpy(low)).numpy()
-    np.testing.assert_allclose(got, want, atol=1e-4)
+    np.testing.assert_allclose(got, trainer_action(policy, t), atol=1e-4)
     # the same file without a floor (every file before session 30) sees the goal as it is
-    unfloored = LearnedPolicy("cacda-crl", _policy_file(tmp_path, None))
+    unfloored = LearnedPolicy("cacda-crl", crl_file(tmp_path))
     assert unfloored.goal_floor == 0.0
     assert not np.allclose(unfloored.act(bench_obs(scene)), got, atol=1e-4)
 
