@@ -97,6 +97,9 @@
 # (--goal-floor 3: a nearer goal is seen at 3 m in its own direction; experiments/transfer_gap/goal_floor.md),
 # beta and Adam moments carried, in float32:
 #   THREADS=2 PRECISION=fp32 bash experiments/train/run_curriculum.sh 9030000 cacda-crl-gfloor
+# Session 31: the shipped cacda-crl-gstart (stopped for time at 8.93 M) in a copy, its stage on to DRL's
+# and PPO-NC's 9.05 M budget:
+#   THREADS=2 PRECISION=fp32 bash experiments/train/run_curriculum.sh 9050000 cacda-crl-gstart-eq
 #   bash experiments/train/run_curriculum.sh [BUDGET] [RUN ...]
 #     (default 3000000 and the session-14 run)
 set -euo pipefail
@@ -153,6 +156,9 @@ for r in $RUNS; do
     cacda-crl-gstart)
       extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --goal-starts 0.25 --carry-optimizer"
       base=cacda-crl-mover1 ;;
+    cacda-crl-gstart-eq)
+      extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --goal-starts 0.25 --carry-optimizer"
+      base=cacda-crl-gstart ;;
     cacda-crl-gfloor)
       extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --goal-starts 0.25 --goal-floor 3"
       extra="$extra --carry-optimizer"
@@ -161,7 +167,7 @@ for r in $RUNS; do
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \
          "cacda-crl-prox, cacda-crl-batch, cacda-crl-lam, cacda-crl-lrv, cacda-crl-lrv3, cacda-crl-mover1," \
-         "cacda-crl-scatter, cacda-crl-comm5, cacda-crl-gstart or cacda-crl-gfloor)" >&2
+         "cacda-crl-scatter, cacda-crl-comm5, cacda-crl-gstart, cacda-crl-gstart-eq or cacda-crl-gfloor)" >&2
        exit 2 ;;
   esac
   out=experiments/train/$r
