@@ -7,10 +7,12 @@ inference, per UAV and for the 6 UAVs of a scene batched, many repetitions, medi
 Pre-processing: one raw 1025-beam UST-05LX frame -> readings (misses read 5 m) -> 512 decimated
 beams pushed into the 3-frame stack; goal into the body frame; the nearest neighbour among the
 broadcast positions, into the body frame (PPO-NC skips it); the network's input tensors.
-Inference: the shipped actor's mean action (torch, inference mode). NH-ORCA: its whole decision
+Inference: the shipped actor's mean action (torch, inference mode). Total: pre-processing, then
+the bench's own adapter (`LearnedPolicy.act`: the observations' input assembly, the policy's
+recorded neighbour range and goal floor, the network), as eval flies it. NH-ORCA: its whole decision
 for 6 UAVs (neighbours, the LP, the non-holonomic tracking) from the same poses.
-The learned networks are the shipped policies (experiments/train/METHOD/policy.pt); a missing
-one is an error, not a stand-in.
+The learned networks are the shipped policies (experiments/train/shipped.json's runs, each run's
+selected.pt, as eval loads them); a missing one is an error, not a stand-in.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import torch
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.model.scene import load_scene
-from cacda_bench.policies.learned import LearnedPolicy
+from cacda_bench.policies.learned import METHODS, LearnedPolicy
 from cacda_bench.policies.orca import NhOrcaPolicy
 from cacda_bench.sensors.lidar import DECIMATION, RAW_BEAMS
 
@@ -83,8 +85,8 @@ def measure(pol: LearnedPolicy, comm: bool, own: np.ndarray, yaw: np.ndarray, go
 
     def total() -> None:
         a, b = preprocess(raw, stack, own, yaw, goals, broadcast, vel, comm)
-        with torch.inference_mode():
-            pol.model.mean(a, b)
+        pol.act([{"lidar": a[i].numpy(), "goal": b[i, 0:2].numpy(), "neighbor": b[i, 2:4].numpy(),
+                  "velocity": b[i, 4:6].numpy()} for i in range(len(own))])
 
     return {"preprocessing": _time(pre, reps), "inference": _time(infer, reps), "total": _time(total, reps)}
 
@@ -108,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     raw_all = np.where(rng.random((n, RAW_BEAMS)) < 0.5, -1.0, rng.uniform(0.1, 5.5, (n, RAW_BEAMS)))
     vel_all = rng.uniform(0.0, 1.0, (n, 2))
     results: dict[str, dict] = {}
-    for method, comm in (("cacda-crl", True), ("ppo-nc", False)):
+    for method in METHODS:
         try:
             pol = LearnedPolicy(method)
         except UserInputError as exc:
@@ -116,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         row: dict[str, object] = {"policy": pol.info}
         for label, k in (("per_uav", 1), ("batched_6", n)):
-            row[label] = measure(pol, comm, own_all[:k], yaw_all[:k], goals_all[:k], raw_all[:k],
+            row[label] = measure(pol, pol.comm, own_all[:k], yaw_all[:k], goals_all[:k], raw_all[:k],
                                  vel_all[:k], own_all, args.reps)
         results[method] = row
     orca = NhOrcaPolicy(scene, dt=0.1)
@@ -147,8 +149,9 @@ def table(meta: dict, res: dict) -> str:
              f"{meta['threads']} CPU thread(s) of this machine ({meta['cpu']}).", "",
              "| Method | UAVs | Pre-processing | Network inference | Total | Paper's total (Table 6) |",
              "|---|---|---|---|---|---|"]
-    paper = {"cacda-crl": "12.3 (2.1 + 10.3), Xavier NX", "ppo-nc": "11.6 (1.6 + 10.0), Xavier NX"}
-    for m in ("cacda-crl", "ppo-nc"):
+    paper = {"cacda-crl": "12.3 (2.1 + 10.3), Xavier NX", "cacda-drl": "not reported (CRL's network)",
+             "ppo-nc": "11.6 (1.6 + 10.0), Xavier NX"}
+    for m in METHODS:
         for label, k in (("per_uav", "1"), ("batched_6", "6")):
             r = res[m][label]
             lines.append(f"| {m} | {k} | {f(r['preprocessing'])} | {f(r['inference'])} | {f(r['total'])} "
@@ -156,7 +159,13 @@ def table(meta: dict, res: dict) -> str:
     lines.append(f"| nh-orca | 6 | – | – | {f(res['nh-orca']['batched_6']['total'])} | not reported |")
     lines.append("| FastPlanner | 1 | – | – | – | 65.2 (14.6 + mapping 49.2 + 1.4), i7-8700 + RTX2080 |")
     per_uav = res["cacda-crl"]["per_uav"]["total"]["median_ms"]
-    lines += ["", "CACDA-DRL has CACDA-CRL's network and processing (the paper tests one of them; so do we).",
+    pol = {m: res[m]["policy"] for m in METHODS}
+    files = "; ".join(f"{m} `{p['path']}` (sha256 {p['sha256'][:12]}, "
+                      f"iteration {(p.get('selected') or {}).get('iteration')})" for m, p in pol.items())
+    lines += ["", f"Networks timed (the shipped files eval flies): {files}.", "",
+              "Total is the pre-processing and the bench's adapter (`LearnedPolicy.act`: input assembly and "
+              "the network), as eval calls it: it exceeds the two columns' sum by that input assembly.",
+              "CACDA-DRL has CACDA-CRL's network and processing (the paper times one of them; we time both).",
               "PPO-NC flies the same network with the neighbour input zeroed, so its inference costs the "
               "same; its pre-processing skips the neighbour search.",
               f"Rate: {1000 / per_uav:.0f} Hz per UAV (the paper: {1000 / 12.3:.0f} Hz)."]
