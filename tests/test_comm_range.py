@@ -26,18 +26,21 @@ from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
 from tests.test_adapters import bench_obs, scattered
 
 
+def assert_moved_radially(x: np.ndarray, got: np.ndarray, dist: np.ndarray, kept: np.ndarray) -> None:
+    """`got` is `x` (n, 2) moved along each point's own direction to distance `dist`, the points
+    `kept` untouched bit for bit, in `x`'s dtype; both kinds of point were drawn."""
+    np.testing.assert_allclose(np.hypot(*got.T), dist, rtol=1e-5)
+    np.testing.assert_allclose(np.arctan2(got[:, 1], got[:, 0]), np.arctan2(x[:, 1], x[:, 0]), atol=1e-5)
+    assert np.array_equal(got[kept], x[kept])
+    assert 0.1 < np.mean(kept) < 0.9
+    assert got.dtype == x.dtype
+
+
 def test_saturation_keeps_the_direction_and_caps_only_the_far_neighbours() -> None:
-    rng = np.random.default_rng(0)
-    nb = rng.normal(0.0, 6.0, size=(500, 2)).astype(np.float32)
-    r = 4.0
-    got = saturate_neighbor(nb, r)
-    d, d_got = np.hypot(*nb.T), np.hypot(*got.T)
-    np.testing.assert_allclose(d_got, np.minimum(d, r), rtol=1e-5)
-    np.testing.assert_allclose(np.arctan2(got[:, 1], got[:, 0]), np.arctan2(nb[:, 1], nb[:, 0]), atol=1e-5)
-    assert np.array_equal(got[d <= r], nb[d <= r])
-    assert 0.1 < np.mean(d > r) < 0.9  # both kinds were drawn
+    nb = np.random.default_rng(0).normal(0.0, 6.0, size=(500, 2)).astype(np.float32)
+    r, d = 4.0, np.hypot(*nb.T)
+    assert_moved_radially(nb, saturate_neighbor(nb, r), np.minimum(d, r), d <= r)
     assert saturate_neighbor(nb, None) is nb
-    assert got.dtype == nb.dtype
 
 
 def crl_file(tmp: Path, **fields: object) -> Path:

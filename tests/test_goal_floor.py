@@ -21,22 +21,14 @@ from cacda_bench.task.observation import floor_goal
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
 from tests.test_adapters import bench_obs, scattered
-from tests.test_comm_range import crl_file, resume_starts_a_stage, trainer_action
+from tests.test_comm_range import assert_moved_radially, crl_file, resume_starts_a_stage, trainer_action
 
 
 def test_the_floor_keeps_the_direction_and_moves_out_only_the_near_goals() -> None:
-    rng = np.random.default_rng(0)
-    goal = rng.normal(0.0, 3.0, size=(500, 2)).astype(np.float32)
-    f = 3.0
-    got = floor_goal(goal, f)
-    d, d_got = np.hypot(*goal.T), np.hypot(*got.T)
-    np.testing.assert_allclose(d_got, np.maximum(d, f), rtol=1e-5)
-    np.testing.assert_allclose(np.arctan2(got[:, 1], got[:, 0]), np.arctan2(goal[:, 1], goal[:, 0]),
-                               atol=1e-5)
-    assert np.array_equal(got[d >= f], goal[d >= f])
-    assert 0.1 < np.mean(d < f) < 0.9  # both kinds were drawn
+    goal = np.random.default_rng(0).normal(0.0, 3.0, size=(500, 2)).astype(np.float32)
+    f, d = 3.0, np.hypot(*goal.T)
+    assert_moved_radially(goal, floor_goal(goal, f), np.maximum(d, f), d >= f)
     assert floor_goal(goal, 0.0) is goal
-    assert got.dtype == goal.dtype
     at = np.zeros((1, 2), np.float32)  # a goal at the UAV has no direction: it stays where it is
     assert np.array_equal(floor_goal(at, f), at)
 
