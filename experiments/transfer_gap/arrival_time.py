@@ -1,8 +1,8 @@
 """Where CACDA-CRL's arrival time goes: the detour, the speed the policy asks for, the speed flown.
 
     python experiments/transfer_gap/arrival_time.py [--trials 5] [--scenes scene1 scene2 scene3]
-        [--methods cacda-crl nh-orca]
-        -> experiments/transfer_gap/arrival_time.json, arrival_time.md
+        [--methods cacda-crl nh-orca] [--name NAME]
+        -> experiments/transfer_gap/arrival_time[_NAME].json, arrival_time[_NAME].md
 
 Table 5's time is the mean arrival time of the UAVs that arrive. For each of them this splits it as
 
@@ -109,7 +109,12 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=5)
     ap.add_argument("--scenes", nargs="+", default=["scene1", "scene2", "scene3"])
     ap.add_argument("--methods", nargs="+", default=["cacda-crl", "nh-orca"])
+    ap.add_argument("--name", default="", help="suffix of the output files (default: none)")
     args = ap.parse_args()
+    if args.trials < 1:
+        ap.error(f"--trials {args.trials}: expected at least 1")
+    stem = "arrival_time" + (f"_{args.name}" if args.name else "")
+    command = " ".join(["python experiments/transfer_gap/arrival_time.py", *sys.argv[1:]])
     res: dict = {"trials": args.trials, "policies": {}, "cases": []}
     for m in args.methods:
         pol = LearnedPolicy(m) if m != "nh-orca" else None
@@ -124,9 +129,9 @@ def main() -> None:
                 res["cases"].append({"method": m, "scene": scene, "where": "trainer (1 episode)",
                                      **_summary(trainer_case(pol, scene), n)})
             print(res["cases"][-1], flush=True)
-    (HERE / "arrival_time.json").write_text(json.dumps(res, indent=1) + "\n")
+    (HERE / f"{stem}.json").write_text(json.dumps(res, indent=1) + "\n")
     lines = ["# Where the arrival time goes", "",
-             f"`python experiments/transfer_gap/arrival_time.py --trials {args.trials}` (the shipped "
+             f"`{command}` (the shipped "
              "policies: " + ", ".join(f"{m} `{p['path']}`" for m, p in res["policies"].items()) + ").",
              "Means over the UAVs that arrived: time = ideal x detour x v_max / v_cmd x v_cmd / v_flown "
              f"(ideal = (D - d_g) / v_max, d_g = {D_G} m, v_max = {V_MAX} m/s; v_cmd = mean commanded vx "
@@ -139,7 +144,7 @@ def main() -> None:
                      f"{c['time']:.2f} | {p if p is not None else '–'} | {c['ideal']:.2f} | "
                      f"{c['detour']:.2f} | {c['v_cmd']:.2f} | {c['v_flown']:.2f} | "
                      f"{c['v_flown'] / c['v_cmd']:.2f} |")
-    (HERE / "arrival_time.md").write_text("\n".join(lines) + "\n")
+    (HERE / f"{stem}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
