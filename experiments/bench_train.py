@@ -71,7 +71,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    cfg = PPOConfig()
+    cfg = PPOConfig(bf16=True)  # the bf16 autocast this benchmark measured (session 3)
     tr = Trainer(TrainConfig(method="cacda-drl", budget=10**9, n_envs=args.envs, threads=args.threads),
                  args.out / "scratch")
     res: dict[str, list[float]] = {"env": [], "raw": [], "update": [], "iteration": []}

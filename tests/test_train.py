@@ -218,8 +218,8 @@ def test_a_resume_keeps_the_runs_precision_unless_another_is_asked_for(tmp_path:
     def recorded(out: Path) -> bool:
         return bool(json.loads((out / "config.json").read_text())["ppo"]["bf16"])
 
-    def args(out: Path) -> list[str]:
-        return ["cacda-drl", "--budget", "1600", "--t-max", "400", "--envs", "2", "--out", str(out),
+    def args(out: Path) -> list[str]:  # 100-sample iterations: bfloat16 is emulated, slowly, on most CPUs
+        return ["cacda-drl", "--budget", "400", "--t-max", "100", "--envs", "2", "--out", str(out),
                 "--quiet"]
 
     for precision in ("bf16", "fp32"):

@@ -48,7 +48,10 @@ class PPOConfig:
     beta_low: float = 0.5
     alpha: float = 1.5
     minibatch: int = 1024
-    bf16: bool = True  # autocast the update's passes to bfloat16 (the CLI: where fast_bf16)
+    # autocast the update's passes to bfloat16; off by default (exact float32 everywhere): a CPU without
+    # bfloat16 instructions emulates them, 14x slower than float32 for a 400-sample update on an AVX2
+    # EPYC (session 32). The CLI's --precision auto turns it on where fast_bf16
+    bf16: bool = False
 
 
 def gae(rewards: np.ndarray, values: np.ndarray, next_values: np.ndarray, terminal: np.ndarray,
