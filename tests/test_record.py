@@ -129,7 +129,12 @@ def test_rrd_loads_with_the_expected_entities(logged) -> None:
         assert e[f"/world/lidar/uav{i}"] == round(SECONDS / 0.025) + 1
         assert e[f"/plots/uav{i}/altitude"] == ticks
         assert f"/world/trajectories/uav{i}" in e
-    assert "/world/goals" in e and "/world/obstacles/0" in e and "/world/dynamic0" in e
+    assert "/world/goals" in e and "/world/dynamic0" in e
+    assert b.scene.obstacles and b.scene.dynamic_obstacles  # the scene has both kinds to draw
+    for k in range(len(b.scene.obstacles)):
+        assert e[f"/world/obstacles/{k}"] == 1  # one static mesh each
+    for k in range(len(b.scene.dynamic_obstacles)):
+        assert e[f"/world/dynamic{k}/body"] == 1
 
 
 def test_replay_shows_the_same_flight(logged, tmp_path: Path) -> None:

@@ -121,20 +121,14 @@ class RerunSink(BenchListener):
     def on_start(self, bench: Bench) -> None:
         self.rec.send_blueprint(blueprint(bench.n))
         self._time(0.0)
-        for k, o in enumerate(bench.scene.obstacles):
-            v, tr = prism_mesh(o.shape, o.height)
-            self.rec.log(
-                f"world/obstacles/{k}",
-                rr.Mesh3D(vertex_positions=v, triangle_indices=tr, albedo_factor=[0.25, 0.25, 0.25]),
-                static=True,
-            )
-        for k, d in enumerate(bench.scene.dynamic_obstacles):
-            v, tr = prism_mesh(d.shape, d.height)
-            self.rec.log(
-                f"world/dynamic{k}/body",
-                rr.Mesh3D(vertex_positions=v, triangle_indices=tr, albedo_factor=[0.95, 0.95, 0.95]),
-                static=True,
-            )
+        scene = bench.scene
+        prisms = [(f"world/obstacles/{k}", o.shape, o.height, 0.25) for k, o in enumerate(scene.obstacles)]
+        prisms += [(f"world/dynamic{k}/body", d.shape, d.height, 0.95)
+                   for k, d in enumerate(scene.dynamic_obstacles)]
+        for path, shape, height, grey in prisms:  # static obstacles dark, moving ones light (posed below)
+            v, tr = prism_mesh(shape, height)
+            self.rec.log(path, rr.Mesh3D(vertex_positions=v, triangle_indices=tr, albedo_factor=[grey] * 3),
+                         static=True)
         goals = np.c_[bench.goals, np.full(bench.n, bench.scene.altitude)]
         self.rec.log(
             "world/goals",
