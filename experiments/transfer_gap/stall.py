@@ -34,7 +34,7 @@ def fly(pol: LearnedPolicy, scene: str, uav: int, seed: int) -> dict:
     obs, infos = env.reset(seed=seed)
     name = env.possible_agents[uav - 1]
     acts: list[np.ndarray] = []
-    goal, pos = obs[name]["goal"], infos[name]["position"][:2]
+    goal, pos, arrived = obs[name]["goal"], infos[name]["position"][:2], False
     while env.agents:
         a = pol.act([obs[g] for g in env.agents])
         act = {g: a[i] for i, g in enumerate(env.agents)}
@@ -42,10 +42,10 @@ def fly(pol: LearnedPolicy, scene: str, uav: int, seed: int) -> dict:
             acts.append(act[name])
             goal = obs[name]["goal"]
         obs, _, _, _, infos = env.step(act)
-        if name in infos:
-            pos = infos[name]["position"][:2]
+        if name in infos:  # the step a UAV arrives on is its last in the env
+            pos, arrived = infos[name]["position"][:2], bool(infos[name]["arrived"])
     last = np.array(acts[-LAST:])
-    return {"seed": seed, "arrived": bool(infos[name]["arrived"]) if name in infos else True,
+    return {"seed": seed, "arrived": arrived,
             "steps": len(acts), "end": [round(float(v), 2) for v in pos],
             "goal_body": [round(float(v), 2) for v in goal],
             "goal_distance": round(math.hypot(*goal), 2),
