@@ -71,9 +71,10 @@ def _time(fn, reps: int) -> dict[str, float]:
             "mean_ms": float(ms.mean())}
 
 
-def measure(pol: LearnedPolicy, comm: bool, own: np.ndarray, yaw: np.ndarray, goals: np.ndarray,
+def measure(pol: LearnedPolicy, own: np.ndarray, yaw: np.ndarray, goals: np.ndarray,
             raw: np.ndarray, vel: np.ndarray, broadcast: np.ndarray, reps: int) -> dict[str, dict]:
     stack = np.full((len(own), 3, 512), 5.0, np.float32)
+    comm = pol.comm  # PPO-NC's pre-processing skips the neighbour search
     lid, low = preprocess(raw, stack, own, yaw, goals, broadcast, vel, comm)
 
     def pre() -> None:
@@ -118,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         row: dict[str, object] = {"policy": pol.info}
         for label, k in (("per_uav", 1), ("batched_6", n)):
-            row[label] = measure(pol, pol.comm, own_all[:k], yaw_all[:k], goals_all[:k], raw_all[:k],
+            row[label] = measure(pol, own_all[:k], yaw_all[:k], goals_all[:k], raw_all[:k],
                                  vel_all[:k], own_all, args.reps)
         results[method] = row
     orca = NhOrcaPolicy(scene, dt=0.1)

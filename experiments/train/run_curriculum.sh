@@ -113,6 +113,8 @@ FIELD="--rotate-layout --shift-layout 5 --random-obstacles --stage2-rehearsal 1 
 FIELD="$FIELD --rehearsal-uavs 4 12"
 # session 18's (the shipped actor's): that field with three goal obstacles, exploring with sigma 0.15
 SIGMA_STAGE="$FIELD --goal-obstacles 3 --sigma 0.15"
+# session 29's goal-start stage (the shipped actor's), on the mover stage's field
+GSTART="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --goal-starts 0.25"
 for r in $RUNS; do
   base=""
   case $r in
@@ -153,16 +155,9 @@ for r in $RUNS; do
     cacda-crl-comm5)
       extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --comm-range 5 --carry-optimizer"
       base=cacda-crl-mover1 ;;
-    cacda-crl-gstart)
-      extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --goal-starts 0.25 --carry-optimizer"
-      base=cacda-crl-mover1 ;;
-    cacda-crl-gstart-eq)
-      extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --goal-starts 0.25 --carry-optimizer"
-      base=cacda-crl-gstart ;;
-    cacda-crl-gfloor)
-      extra="$FIELD --goal-obstacles 3 --gae-lambda 0.5 --moving-obstacles 1 --goal-starts 0.25 --goal-floor 3"
-      extra="$extra --carry-optimizer"
-      base=cacda-crl-mover1 ;;
+    cacda-crl-gstart) extra="$GSTART --carry-optimizer"; base=cacda-crl-mover1 ;;
+    cacda-crl-gstart-eq) extra="$GSTART --carry-optimizer"; base=cacda-crl-gstart ;;
+    cacda-crl-gfloor) extra="$GSTART --goal-floor 3 --carry-optimizer"; base=cacda-crl-mover1 ;;
     *) echo "error: unknown run '$r' (cacda-crl-scale, cacda-crl-rehearse, either with -rotate or -shift," \
          "cacda-crl-scale-randobst, cacda-crl-rehearse-moving, cacda-crl-rehearse-sparse," \
          "cacda-crl-rehearse1-sparse, cacda-crl-goal, cacda-crl-goal6, cacda-crl-sigma, cacda-crl-clear," \

@@ -23,6 +23,7 @@ import numpy as np
 
 from cacda_bench import parallel_env
 from cacda_bench.errors import UserInputError
+from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.learned import LearnedPolicy
 
 HERE = Path(__file__).resolve().parent
@@ -65,7 +66,7 @@ def main() -> int:
         ap.error(f"--seeds {args.seeds}: expected at least 1")
     try:
         pol = LearnedPolicy(args.method)
-        n = len(parallel_env(scene=args.scene).possible_agents)
+        n = load_scene(args.scene).n_uavs
     except UserInputError as exc:
         ap.error(str(exc))
     if not 1 <= args.uav <= n:
