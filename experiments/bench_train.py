@@ -2,6 +2,11 @@
 throughput, and one Algorithm-1 iteration, measured in the same run.
 
     python experiments/bench_train.py            # writes experiments/train_speed/results.{json,md}
+    python experiments/bench_train.py --baseline 4c2ab27   # this tree's training speed over a commit's
+
+With --baseline REV: whole stage-2 iterations (experiments/train_speed/iterations.py) of this tree
+and of REV (checked out in a temporary git worktree), alternating, each in its own one-thread
+process, --repeats times; the ratio of the medians is written to train_speed/baseline.{json,md}.
 
 - env: agent-steps/s of `Sim2D` (stage2, 12 UAVs x --envs environments, 512-beam LiDAR),
   numba-parallel over environments on all cores;
@@ -63,13 +68,68 @@ def raw_network(n: int, epochs_pi: int, epochs_v: int, mb: int) -> float:
     return n / (time.perf_counter() - t)
 
 
+def against_baseline(rev: str, repeats: int, iterations: int, out: Path) -> None:
+    """This tree's stage-2 samples/s over REV's, measured alternately in one run."""
+    import subprocess
+    import tempfile
+
+    root = Path(__file__).resolve().parents[1]
+    script = root / "experiments" / "train_speed" / "iterations.py"
+    sha = subprocess.run(["git", "rev-parse", rev], cwd=root, capture_output=True, text=True,
+                         check=True).stdout.strip()
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
+                          check=True).stdout.strip()
+    dirty = bool(subprocess.run(["git", "status", "--porcelain", "cacda_bench"], cwd=root,
+                                capture_output=True, text=True, check=True).stdout.strip())
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(tmp) / "base"
+        subprocess.run(["git", "worktree", "add", "--detach", str(base), sha], cwd=root, check=True,
+                       capture_output=True)
+        try:
+            runs: dict[str, list[float]] = {"this": [], "baseline": []}
+            for r in range(repeats):
+                sides = [("this", root), ("baseline", base)]
+                for name, tree in sides if r % 2 == 0 else sides[::-1]:
+                    env = {**os.environ, "PYTHONPATH": str(tree)}
+                    res = subprocess.run(["python", str(script), "--iterations", str(iterations)], cwd=tree,
+                                         env=env, capture_output=True, text=True, check=True)
+                    runs[name].append(json.loads(res.stdout.strip().splitlines()[-1])["samples_per_s"])
+                    print(name, f"{runs[name][-1]:.1f} samples/s", flush=True)
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=root, check=False)
+    med = {k: statistics.median(v) for k, v in runs.items()}
+    ratio = med["this"] / med["baseline"]
+    cmd = f"python experiments/bench_train.py --baseline {rev} --repeats {repeats} --iterations {iterations}"
+    meta = {"command": cmd, "this": head + (" + uncommitted changes" if dirty else ""), "baseline": sha,
+            "statistic": f"median of {repeats}, sides alternating", "load_avg_at_end": os.getloadavg(),
+            "samples_per_s": runs, "median": med, "ratio": ratio}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "baseline.json").write_text(json.dumps(meta, indent=2) + "\n")
+    lines = ["# Stage-2 training speed against a baseline commit", "",
+             f"Command: `{cmd}`; {meta['statistic']}; one thread per process; load average at end "
+             f"{tuple(round(x, 2) for x in meta['load_avg_at_end'])}.", "",
+             f"This tree: {meta['this']}; baseline: {sha}.", "",
+             "| side | samples/s (each repeat) | median |", "|---|---|---|"]
+    for k in ("this", "baseline"):
+        lines.append(f"| {k} | {', '.join(f'{v:.1f}' for v in runs[k])} | {med[k]:.1f} |")
+    lines += ["", f"**Ratio: {ratio:.2f}x**"]
+    (out / "baseline.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--baseline", metavar="REV", default=None,
+                    help="compare whole stage-2 iterations with this commit's instead")
+    ap.add_argument("--iterations", type=int, default=5, help="timed iterations per process (--baseline)")
     ap.add_argument("--envs", type=int, default=8)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args()
+    if args.baseline is not None:
+        against_baseline(args.baseline, args.repeats, args.iterations, args.out)
+        return
     torch.set_num_threads(args.threads)
     cfg = PPOConfig(bf16=True)  # the bf16 autocast this benchmark measured (session 3)
     tr = Trainer(TrainConfig(method="cacda-drl", budget=10**9, n_envs=args.envs, threads=args.threads),

@@ -104,7 +104,10 @@ def test_update_reports_the_critics_explained_variance_before_it_fits_the_batch(
     def run(ret: torch.Tensor) -> dict[str, float]:
         m = ActorCritic(lidar=False)
         m.load_state_dict(model.state_dict())
-        batch = Batch(lidar=None, low=low, action=torch.rand(n, 2), adv=torch.randn(n), ret=ret)
+        with torch.no_grad():
+            mean_old, v_old = m.mean(None, low), m.value(None, low)
+        batch = Batch(lidar=None, low=low, action=torch.rand(n, 2), adv=torch.randn(n), ret=ret,
+                      mean_old=mean_old, v_old=v_old)
         return update(m, torch.optim.Adam(m.actor.parameters(), lr=5e-5),
                       torch.optim.Adam(m.critic.parameters(), lr=1e-3), batch, 1.0, cfg,
                       torch.Generator().manual_seed(1))

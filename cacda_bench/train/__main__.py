@@ -147,6 +147,18 @@ def parser() -> argparse.ArgumentParser:
                          "D m from the nearest obstacle; not refunded on leaving, so it changes what is "
                          "optimal (ours; default K 0: off, the paper's reward). Resuming a run with a "
                          "change of it trains the rest of the budget as a new stage")
+    ap.add_argument("--likelihood", choices=("censored", "gaussian"), default="censored",
+                    help="the learner's likelihood (train/ppo.py Learner): censored, of the action the "
+                         "simulator executed, the sample clipped to eq. 6's box (default); gaussian, of the "
+                         "unclipped sample (learner version 1's rule). Fixed for a run")
+    ap.add_argument("--kl-check", choices=("minibatch", "epoch"), default="minibatch",
+                    help="the learner's KL control: minibatch, stop before the first step beyond "
+                         "4 KL_target with beta in [0.01, 100] (default); epoch, the epoch's mean KL after "
+                         "the epoch, beta unbounded (learner version 1's rule). Fixed for a run")
+    ap.add_argument("--fields", choices=("dense", "parked"), default="dense",
+                    help="dense: a UAV that arrives or collides flies again from its start once that is "
+                         "2 m clear (default); parked: it waits until its whole environment resets "
+                         "(learner version 1's rule). Fixed for a run")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -170,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def train_config(args: argparse.Namespace) -> TrainConfig:
     """The run's configuration from parsed command-line arguments."""
-    from cacda_bench.train.ppo import PPOConfig, fast_bf16
+    from cacda_bench.train.ppo import Learner, PPOConfig, fast_bf16
     from cacda_bench.train.trainer import TrainConfig
 
     return TrainConfig(method=args.method, budget=args.budget, seed=args.seed, n_envs=args.envs,
@@ -191,6 +203,7 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
                       sigma=args.sigma, clearance=args.clearance,
                       proximity=tuple(args.proximity), eval_every=args.eval_every,
                       snapshots=args.snapshots, carry_optimizer=args.carry_optimizer,
+                      learner=Learner(likelihood=args.likelihood, kl_check=args.kl_check, fields=args.fields),
                       ppo=PPOConfig(t_max=args.t_max, lam=args.gae_lambda, lr_v=args.critic_lr,
                                     bf16=args.precision == "bf16" or (
                                         args.precision == "auto" and fast_bf16(args.device))))

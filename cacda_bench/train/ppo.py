@@ -10,9 +10,20 @@ it was when it made the batch's advantages (before its epochs on this batch).
 
 Our choices where the paper is silent (saved in every run's config):
 - the ξ term is subtracted (a penalty): the printed "+" would reward leaving the trust region;
-- minibatches of 1024 within each epoch (Long et al.'s code uses 512-1024); the KL that
-  drives the early stop and β is the mean over the epoch's minibatches, measured before each
-  minibatch's step, so no extra pass over the batch is needed;
+- minibatches of 1024 within each epoch (Long et al.'s code uses 512-1024), each computed as
+  micro-batches of 256 whose graphs join in one backward pass: the same loss and gradient as one
+  1024-sample pass (tested), with conv1's activations in cache (an epoch takes ~0.75x the time);
+- the likelihood (`Learner.likelihood`): "censored" (learner version 2's default) scores the
+  action the simulator executed, the sample clipped to eq. 6's box (train/distribution.py);
+  "gaussian" (version 1) scores the unclipped sample;
+- the KL check (`Learner.kl_check`): "minibatch" (version 2) measures each minibatch's KL at the
+  parameters about to step and stops before the first step beyond 4·KL_target (the full-batch KL
+  of Algorithm 1 would need an extra pass over the batch per step; a minibatch of 1024 estimates
+  it); β adapts on the KL of the stopping minibatch, or the mean of the last epoch's. "epoch"
+  (version 1): the mean of an epoch's minibatch KLs, checked after the epoch, which let single
+  epochs overshoot to 46 KL_target;
+- β is kept in [BETA_MIN, BETA_MAX] = [0.01, 100] (version 2; version 1 reached 3.7e7);
+- π_old and V_old are the rollout's own means and values (the same weights);
 - advantages normalized over the batch (Long et al.'s code does);
 - the critic's target (line 19) is the discounted reward-to-go within the collected segment,
   bootstrapped with V(s_T) when the segment ends without a terminal state (the time cap or the
@@ -21,6 +32,7 @@ Our choices where the paper is silent (saved in every run's config):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +40,45 @@ import numpy as np
 import torch
 
 from cacda_bench.policies.network import ActorCritic
+from cacda_bench.train import distribution
+
+BETA_MIN, BETA_MAX = 0.01, 100.0  # β's range (learner version 2)
+LIKELIHOODS = ("censored", "gaussian")
+KL_CHECKS = ("minibatch", "epoch")
+FIELDS = ("dense", "parked")
+
+
+@dataclass(frozen=True)
+class Learner:
+    """The learner's rules where version 1 had defects (the module docstring; version 2's defaults):
+    `likelihood` of the executed or the unclipped action, `kl_check` per minibatch or per epoch, and
+    `fields`: "dense", every UAV that arrives or collides flies again from its start once that is clear
+    (Sim2DConfig.respawn), or "parked" (version 1), it waits until its whole environment resets."""
+
+    likelihood: str = "censored"
+    kl_check: str = "minibatch"
+    fields: str = "dense"
+
+    def __post_init__(self) -> None:
+        for name, value, allowed in (("likelihood", self.likelihood, LIKELIHOODS),
+                                     ("kl-check", self.kl_check, KL_CHECKS),
+                                     ("fields", self.fields, FIELDS)):
+            if value not in allowed:
+                from cacda_bench.errors import UserInputError
+
+                raise UserInputError(f"--{name} {value!r}: choose one of {', '.join(allowed)}")
+
+    def log_prob(self, model: ActorCritic, mean: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """(B,) log-likelihood of the sampled actions (B, 2), unclipped as the rollout drew them."""
+        if self.likelihood == "censored":
+            return distribution.log_prob(mean, distribution.clip(action), model.sigma)
+        return model.log_prob(mean, action)
+
+    def kl(self, model: ActorCritic, mean_old: torch.Tensor, mean: torch.Tensor) -> torch.Tensor:
+        """(B,) KL(π_old ‖ π) of the distributions that `log_prob` scores."""
+        if self.likelihood == "censored":
+            return distribution.kl(mean_old, mean, model.sigma)
+        return model.kl(mean_old, mean)
 
 
 @dataclass(frozen=True)
@@ -48,6 +99,8 @@ class PPOConfig:
     beta_low: float = 0.5
     alpha: float = 1.5
     minibatch: int = 1024
+    # each minibatch's passes run as micro-batches of this size (the same loss and gradient)
+    micro_batch: int = 256
     # autocast the update's passes to bfloat16; off by default (exact float32 everywhere): a CPU without
     # bfloat16 instructions emulates them, 14x slower than float32 for a 400-sample update on an AVX2
     # EPYC (session 32). The CLI's --precision auto turns it on where fast_bf16
@@ -86,6 +139,8 @@ class Batch:
     action: torch.Tensor  # (B, 2) unclipped samples
     adv: torch.Tensor  # (B,)
     ret: torch.Tensor  # (B,)
+    mean_old: torch.Tensor  # (B, 2) the rollout's means (π_old)
+    v_old: torch.Tensor  # (B,) the rollout's values (the critic that made the advantages)
 
     def __len__(self) -> int:
         return int(self.low.shape[0])
@@ -113,13 +168,13 @@ def explained_variance(pred: torch.Tensor, target: torch.Tensor) -> float:
     return float("nan") if var == 0.0 else 1.0 - float((target - pred).var()) / var
 
 
-def adapt_beta(kl: float, beta: float, cfg: PPOConfig) -> float:
-    """Lines 22-27."""
+def adapt_beta(kl: float, beta: float, cfg: PPOConfig, bounded: bool = True) -> float:
+    """Lines 22-27, kept in [BETA_MIN, BETA_MAX] where `bounded` (learner version 2)."""
     if kl > cfg.beta_high * cfg.kl_target:
-        return cfg.alpha * beta
-    if kl < cfg.beta_low * cfg.kl_target:
-        return beta / cfg.alpha
-    return beta
+        beta = cfg.alpha * beta
+    elif kl < cfg.beta_low * cfg.kl_target:
+        beta = beta / cfg.alpha
+    return min(max(beta, BETA_MIN), BETA_MAX) if bounded else beta
 
 
 def fast_bf16(device: str) -> bool:
@@ -139,19 +194,32 @@ def _autocast(enabled: bool, device: str) -> torch.autocast:
     return torch.autocast(device_type=device, dtype=torch.bfloat16, enabled=enabled)
 
 
+def _micro(model_pass: Callable[[torch.Tensor], torch.Tensor], idx: torch.Tensor,
+           micro: int) -> torch.Tensor:
+    """`model_pass` over idx in slices of `micro`, joined: one graph, as one pass over idx computes."""
+    if len(idx) <= micro:
+        return model_pass(idx)
+    return torch.cat([model_pass(idx[k:k + micro]) for k in range(0, len(idx), micro)])
+
+
 def fit_critic(model: ActorCritic, opt_v: torch.optim.Optimizer, batch: Batch, epochs: int, minibatch: int,
-               gen: torch.Generator, bf16: bool = False, device: str = "cpu") -> tuple[float, float]:
+               gen: torch.Generator, bf16: bool = False, device: str = "cpu",
+               micro: int = 256) -> tuple[float, float]:
     """Lines 18-20: `epochs` passes of Adam on (reward-to-go − V)² in shuffled minibatches. Returns the
     mean minibatch loss of the first and of the last epoch (0, 0 for no epochs)."""
     n = len(batch)
     means: list[float] = []
+
+    def value(idx: torch.Tensor) -> torch.Tensor:
+        with _autocast(bf16, device):
+            return model.value(*batch.take(idx)).float()
+
     for _ in range(epochs):
         perm = torch.randperm(n, generator=gen)
         losses = []
         for i in range(0, n, minibatch):
             idx = perm[i:i + minibatch]
-            with _autocast(bf16, device):
-                v = model.value(*batch.take(idx)).float()
+            v = _micro(value, idx, micro)
             loss = ((batch.ret[idx] - v) ** 2).mean()
             opt_v.zero_grad(set_to_none=True)
             loss.backward()
@@ -163,42 +231,60 @@ def fit_critic(model: ActorCritic, opt_v: torch.optim.Optimizer, batch: Batch, e
 
 def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim.Optimizer,
            batch: Batch, beta: float, cfg: PPOConfig, gen: torch.Generator,
-           device: str = "cpu") -> dict[str, float]:
-    """Lines 10-27 of Algorithm 1. Returns statistics including the new β."""
+           device: str = "cpu", learner: Learner | None = None) -> dict[str, float]:
+    """Lines 10-27 of Algorithm 1 under `learner`'s rules (None: version 2's). Returns statistics
+    including the new β, the largest minibatch KL / KL_target and whether the KL check stopped."""
+    learner = learner or Learner()
     n = len(batch)
     adv = normalized_advantages(batch)
     bf16 = cfg.bf16 and device in ("cpu", "cuda")
-    chunks = [torch.arange(i, min(i + 4096, n)) for i in range(0, n, 4096)]
-    with torch.no_grad(), _autocast(bf16, device):
-        mean_old = torch.cat([model.mean(*batch.take(idx)) for idx in chunks]).float()
-        # the critic that made this batch's advantages, before it fits the batch's returns
-        v_old = torch.cat([model.value(*batch.take(idx)) for idx in chunks]).float()
-    logp_old = model.log_prob(mean_old, batch.action)
+    mean_old = batch.mean_old
+    with torch.no_grad():
+        logp_old = learner.log_prob(model, mean_old, batch.action)
+
+    def actor_mean(idx: torch.Tensor) -> torch.Tensor:
+        with _autocast(bf16, device):
+            return model.mean(*batch.take(idx)).float()
+
+    per_minibatch = learner.kl_check == "minibatch"
     kl = 0.0
+    kl_max = 0.0
     epochs_run = 0
+    steps = 0
+    stopped = False
     pi_loss = 0.0
     for _ in range(cfg.epochs_pi):
         perm = torch.randperm(n, generator=gen)
         kls = []
         for i in range(0, n, cfg.minibatch):
             idx = perm[i:i + cfg.minibatch]
-            with _autocast(bf16, device):
-                mean = model.mean(*batch.take(idx)).float()
-            logp = model.log_prob(mean, batch.action[idx])
+            mean = _micro(actor_mean, idx, cfg.micro_batch)
+            logp = learner.log_prob(model, mean, batch.action[idx])
             ratio = torch.exp(logp - logp_old[idx])
-            kl_mb = model.kl(mean_old[idx], mean).mean()
+            kl_mb = learner.kl(model, mean_old[idx], mean).mean()
+            kl_now = float(kl_mb.detach())
+            kl_max = max(kl_max, kl_now)
+            if per_minibatch and kl_now > 4.0 * cfg.kl_target:
+                kl, stopped = kl_now, True  # before this step
+                break
             loss = kl_penalty_loss(ratio, adv[idx], kl_mb, beta, cfg.xi, cfg.kl_target)
             opt_pi.zero_grad(set_to_none=True)
             loss.backward()
             opt_pi.step()
-            kls.append(float(kl_mb.detach()))
+            steps += 1
+            kls.append(kl_now)
             pi_loss = float(loss.detach())
+        if stopped:
+            break
         kl = float(np.mean(kls))
         epochs_run += 1
-        if kl > 4.0 * cfg.kl_target:
+        if not per_minibatch and kl > 4.0 * cfg.kl_target:
+            stopped = True
             break
-    v_first, v_loss = fit_critic(model, opt_v, batch, cfg.epochs_v, cfg.minibatch, gen, bf16, device)
-    new_beta = adapt_beta(kl, beta, cfg)
-    return {"kl": kl, "beta": new_beta, "epochs_pi": float(epochs_run), "pi_loss": pi_loss,
+    v_first, v_loss = fit_critic(model, opt_v, batch, cfg.epochs_v, cfg.minibatch, gen, bf16, device,
+                                 cfg.micro_batch)
+    new_beta = adapt_beta(kl, beta, cfg, bounded=per_minibatch)
+    return {"kl": kl, "beta": new_beta, "epochs_pi": float(epochs_run), "pi_steps": float(steps),
+            "kl_max_ratio": kl_max / cfg.kl_target, "kl_stopped": float(stopped), "pi_loss": pi_loss,
             "v_loss": v_loss, "v_loss_first_epoch": v_first,
-            "v_explained_variance": explained_variance(v_old, batch.ret)}
+            "v_explained_variance": explained_variance(batch.v_old, batch.ret)}

@@ -44,19 +44,26 @@ class Collector:
 
     @torch.no_grad()
     def collect(self, model: ActorCritic, t_max: int, gamma: float, lam: float) -> dict[str, Any]:
-        """Step the environments until >= t_max samples; returns numpy arrays and statistics."""
+        """Step the environments until >= t_max samples; returns numpy arrays and statistics.
+
+        One actor and one critic pass per step: V(s_{t+1}) of a UAV that flies on is the next step's
+        value of it; only UAVs whose environment resets at the time cap, and the last step's, are
+        valued once more. Where the simulator respawns (dense fields), a UAV that arrived or collided
+        flies again from its start once that is clear: a new episode in the same slot."""
         sim = self.sim
         E, N = sim.E, sim.N
         buf: dict[str, list[np.ndarray]] = {
             k: []
-            for k in ("lidar", "low", "action", "reward", "value", "next_value", "terminal", "cut", "acted")
+            for k in ("lidar", "low", "action", "mean", "reward", "value", "next_value", "terminal", "cut",
+                      "acted")
         }
         finished_returns: list[float] = []
-        arrived = collided = truncated = 0
+        arrived = collided = truncated = respawned = 0
         terms_sum = np.zeros(3)
         n = 0
         c0 = sim.collision_steps
         obs = sim.observation()
+        pending = np.zeros((E, N), dtype=bool)  # bootstrapped by this step's values
         while n < t_max:
             acted = sim.status == ACTIVE
             lidar_t, low_t = self._tensors(model, obs, acted)
@@ -65,6 +72,8 @@ class Collector:
             action = mean + model.sigma * noise
             value = np.zeros((E, N))
             value[acted] = model.value(lidar_t, low_t).cpu().numpy()
+            if buf["next_value"]:
+                buf["next_value"][-1][pending] = value[pending]
             act_full = np.zeros((E, N, 2))
             act_full[acted] = action.cpu().numpy()
             sim.step(act_full)
@@ -73,23 +82,29 @@ class Collector:
             terminal = acted & (sim.status != ACTIVE)
             trunc_env = sim.truncated()
             cut = ~acted | (acted & ~terminal & trunc_env[:, None])
+            arrived += int(np.sum(terminal & (sim.status == ARRIVED)))
+            collided += int(np.sum(terminal & (sim.status == COLLIDED)))
+            truncated += int(np.sum(acted & ~terminal & trunc_env[:, None]))
+            respawned += int(sim.respawn().sum())
             next_obs = sim.observation()
             next_value = np.zeros((E, N))
             boot = acted & ~terminal
-            if boot.any():
-                next_value[boot] = model.value(*self._tensors(model, next_obs, boot)).cpu().numpy()
+            reset = np.nonzero(sim.finished())[0]
+            now = boot.copy()  # valued now: their environment resets before the next step
+            now[np.setdiff1d(np.arange(E), reset)] = False
+            if now.any():
+                next_value[now] = model.value(*self._tensors(model, next_obs, now)).cpu().numpy()
+            pending = boot & ~now
             self.ep_return[acted] += reward[acted]
             done_now = terminal | (acted & trunc_env[:, None])
             for e, i in zip(*np.nonzero(done_now), strict=True):
                 finished_returns.append(float(self.ep_return[e, i]))
                 self.ep_return[e, i] = 0.0
-            arrived += int(np.sum(terminal & (sim.status == ARRIVED)))
-            collided += int(np.sum(terminal & (sim.status == COLLIDED)))
-            truncated += int(np.sum(acted & ~terminal & trunc_env[:, None]))
             if model.has_lidar:
                 buf["lidar"].append(obs["lidar"][acted])
             buf["low"].append(np.concatenate([obs["goal"], obs["neighbor"], obs["velocity"]], axis=2)[acted])
             buf["action"].append(action.cpu().numpy())
+            buf["mean"].append(mean.cpu().numpy())
             for k, v in (
                 ("reward", reward),
                 ("value", value),
@@ -100,11 +115,11 @@ class Collector:
             ):
                 buf[k].append(v)
             n += int(acted.sum())
-            reset = np.nonzero(sim.finished())[0]
             for e in reset:
                 sim.reset_env(int(e))
             obs = sim.observation() if len(reset) else next_obs
-        # the last step's live agents are cut and bootstrapped
+        if pending.any():  # the last step's live agents are cut and bootstrapped
+            buf["next_value"][-1][pending] = model.value(*self._tensors(model, obs, pending)).cpu().numpy()
         buf["cut"][-1] = buf["cut"][-1] | ~buf["terminal"][-1]
         steps = len(buf["reward"])
         grid = {
@@ -119,12 +134,16 @@ class Collector:
             "lidar": np.concatenate(buf["lidar"]) if model.has_lidar else None,
             "low": np.concatenate(buf["low"]),
             "action": np.concatenate(buf["action"]),
+            "mean_old": np.concatenate(buf["mean"]),
+            "v_old": grid["value"][mask].astype(np.float32),
             "adv": adv[mask].astype(np.float32),
             "ret": ret[mask].astype(np.float32),
             "n": n,
+            "slots": steps * E * N,
             "arrived": arrived,
             "collided": collided,
             "truncated": truncated,
+            "respawned": respawned,
             "terms_sum": terms_sum,
             "returns": finished_returns,
             "collision_steps": sim.collision_steps - c0,
@@ -143,6 +162,8 @@ def merge(parts: list[dict[str, Any]], lidar: bool, device: str) -> tuple[Batch,
         action=cat("action"),
         adv=cat("adv"),
         ret=cat("ret"),
+        mean_old=cat("mean_old"),
+        v_old=cat("v_old"),
     )
     n = sum(p["n"] for p in parts)
     arrived = sum(p["arrived"] for p in parts)
@@ -162,6 +183,10 @@ def merge(parts: list[dict[str, Any]], lidar: bool, device: str) -> tuple[Batch,
         "reward_collision": float(terms[1] / n),
         "reward_angular": float(terms[2] / n),
         "collision_steps_per_1000": 1000.0 * sum(p["collision_steps"] for p in parts) / n,
+        # the share of UAV slots that did not fly a step (parked after an arrival or a collision,
+        # waiting to respawn, or sitting the episode out)
+        "idle_fraction": 1.0 - n / sum(p["slots"] for p in parts),
+        "respawned": float(sum(p["respawned"] for p in parts)),
     }
     return batch, stats
 

@@ -81,7 +81,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -130,6 +130,7 @@ GOAL_OBSTACLE_DRAWS = 20  # per layout, before the layout itself is drawn again
 SCATTER_REACH = 1.0  # of the goals' mean distance from their centre: the disc scattered obstacles fill
 SCATTER_DRAWS = 50  # per scattered obstacle and layout, before the layout itself is drawn again
 PARK = 1.0e4  # m: where a collided UAV waits, out of everyone's sight, until its environment resets
+RESPAWN_CLEAR = 2.0  # m: a finished UAV flies again (respawn) once its start is this far from every flyer
 _LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
 _RING_FILE = _LAG_FILE.with_name("visibility.json")
 
@@ -234,6 +235,11 @@ class Sim2DConfig:
     # ours: each environment reset keeps LO..HI of the scene's UAVs (the count uniform, then a uniformly
     # drawn subset); the others are ABSENT for the episode. None: every UAV flies, as the paper
     uavs: tuple[int, int] | None = None
+    # dense fields (learner version 2, `respawn`): a UAV that arrived or collided is parked out of sight
+    # and flies again from its episode's start, with its goal, once that start is RESPAWN_CLEAR from
+    # every flying UAV (Long et al.'s training restarts each robot on its own); False: it waits until
+    # its whole environment resets (version 1). Evaluations fly one episode per UAV: False.
+    respawn: bool = False
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     @property
@@ -592,6 +598,8 @@ class Sim2D:
         self.goal_start_rng = np.random.default_rng([cfg.seed, 8])  # likewise: goal_starts 0 draws none
         E, N = self.E, self.N
         self.env_goals = np.broadcast_to(self.goals, (E, N, 2)).copy()  # this episode's goals per env
+        self.env_starts = np.broadcast_to(self.starts, (E, N, 2)).copy()  # and starts (respawn)
+        self.env_start_yaw = np.broadcast_to(self.start_yaw, (E, N)).copy()
         self.alt = np.zeros((E, N))  # altitude error now and one policy step before (visibility="ring")
         self.alt_prev = np.zeros((E, N))
         self.slope = np.zeros((E, N, 2))  # each ring's tilt as the slope of its plane
@@ -625,6 +633,8 @@ class Sim2D:
             starts, yaw = self._goal_starts(e, starts, self.env_goals[e], yaw)
         self.pos[e] = starts
         self.yaw[e] = yaw
+        self.env_starts[e] = starts
+        self.env_start_yaw[e] = yaw
         self.vel[e] = 0.0
         self.vxy[e] = 0.0
         self.status[e] = ACTIVE
@@ -639,10 +649,7 @@ class Sim2D:
             self.movers.draw(e, starts, self.mover_rng, LAYOUT_CLEARANCE)
             self.movers.place(self.obstacles, self.t * self.config.dt)
         self.prev_dist[e] = np.hypot(*(starts - self.env_goals[e]).T)
-        p = self.pos[e]  # the starts, the absent UAVs parked
-        d = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
-        np.fill_diagonal(d, np.inf)
-        self.prev_dn[e] = d.min(axis=1)
+        self.prev_dn[e] = self._nearest(e)  # from the starts, the absent UAVs parked
         self.prev_do[e] = np.inf  # the clearance shaping starts at the first step's distance
         ring = self.config.visibility == "ring"
         if ring:  # hovering at the start: level rings, altitudes from the AR(2)'s stationary law
@@ -651,15 +658,61 @@ class Sim2D:
             self.alt_prev[e] = r1 * self.alt[e] + self.rng.normal(0.0, std * math.sqrt(1 - r1 * r1), self.N)
             self.slope[e] = 0.0
         if self.config.lidar:
-            sq = np.empty((self.N, 4, 2))
-            _squares(self.pos[e], self.yaw[e], sq)
-            buf = np.empty(len(self.angles))
-            ob = self.obstacles
-            for i in range(self.N):
-                cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
-                     ob.kind[e], ob.circ[e], ob.verts[e], ob.start[e], ob.bound[e], sq, i, buf, self.alt[e],
-                     self.alt[e, i] + self.ring_cfg[0], 0.0, 0.0, self.ring_cfg[1])
-                self.lidar[e, i] = buf  # the first scan repeated over the stack (Long et al.)
+            self._first_scans(e, range(self.N))
+
+    def _first_scans(self, e: int, uavs: Iterable[int]) -> None:
+        """The scan of each of `uavs` in environment e, level, repeated over its stack (Long et al.)."""
+        sq = np.empty((self.N, 4, 2))
+        _squares(self.pos[e], self.yaw[e], sq)
+        buf = np.empty(len(self.angles))
+        ob = self.obstacles
+        for i in uavs:
+            cast(self.pos[e, i, 0], self.pos[e, i, 1], self.yaw[e, i], self.angles, LIDAR_RANGE,
+                 ob.kind[e], ob.circ[e], ob.verts[e], ob.start[e], ob.bound[e], sq, i, buf, self.alt[e],
+                 self.alt[e, i] + self.ring_cfg[0], 0.0, 0.0, self.ring_cfg[1])
+            self.lidar[e, i] = buf
+
+    def _nearest(self, e: int) -> np.ndarray:
+        """(N,) each UAV's distance to the nearest other UAV of environment e (parked ones far off)."""
+        p = self.pos[e]
+        d = np.hypot(p[:, None, 0] - p[None, :, 0], p[:, None, 1] - p[None, :, 1])
+        np.fill_diagonal(d, np.inf)
+        return d.min(axis=1)
+
+    def respawn(self) -> np.ndarray:
+        """Dense fields (`respawn`): every UAV that arrived or collided is parked out of sight, and flies
+        again from its episode's start with its goal, at rest, once that start is RESPAWN_CLEAR from
+        every flying UAV (in UAV order, each respawned one counting for the next). The flyers' last
+        neighbour distance is then taken anew, so eq. 9's approach term sees their own motion only.
+        Environments at the step cap are left to their reset. Returns (E, N) who flew again."""
+        out = np.zeros((self.E, self.N), dtype=bool)
+        if not self.config.respawn:
+            return out
+        waiting = (self.status == ARRIVED) | (self.status == COLLIDED)
+        waiting[self.truncated()] = False
+        for e in map(int, np.flatnonzero(waiting.any(axis=1))):
+            for i in np.flatnonzero(waiting[e]):
+                if self.pos[e, i, 0] < PARK:  # an arrival waits out of sight, as a collision does
+                    self.pos[e, i] = (PARK + 3.0 * i, PARK)
+                fly = self.status[e] == ACTIVE
+                s = self.env_starts[e, i]
+                if fly.any() and np.hypot(*(self.pos[e, fly] - s).T).min() < RESPAWN_CLEAR:
+                    continue
+                self.pos[e, i] = s
+                self.yaw[e, i] = self.env_start_yaw[e, i]
+                self.vel[e, i] = 0.0
+                self.vxy[e, i] = 0.0
+                self.slope[e, i] = 0.0
+                self.status[e, i] = ACTIVE
+                self.prev_dist[e, i] = float(np.hypot(*(s - self.env_goals[e, i])))
+                self.prev_do[e, i] = np.inf
+                out[e, i] = True
+            if out[e].any():
+                if self.config.lidar:
+                    self._first_scans(e, np.flatnonzero(out[e]))
+                fly = self.status[e] == ACTIVE
+                self.prev_dn[e, fly] = self._nearest(e)[fly]
+        return out
 
     def _moved_layout(self, e: int, starts: np.ndarray,
                       goals: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -790,9 +843,13 @@ class Sim2D:
         d = np.hypot(rel[..., 0], rel[..., 1])
         idx = np.arange(self.N)
         d[:, idx, idx] = np.inf
+        # a parked UAV (collided, or waiting to respawn, or absent) broadcasts nothing; with no other
+        # UAV in the field the neighbour reads (0, 0), as the bench's link with no message
+        d[np.broadcast_to((self.pos[:, None, :, 0] >= PARK), d.shape)] = np.inf
         if self.N > 1 and self.config.comm:
             j = np.argmin(d, axis=2)
             near = np.take_along_axis(rel, j[..., None, None], axis=2)[:, :, 0, :]
+            near[~np.isfinite(np.take_along_axis(d, j[..., None], axis=2)[..., 0])] = 0.0
             neighbor = saturate_neighbor(np.stack([c * near[..., 0] + s * near[..., 1],
                                                    -s * near[..., 0] + c * near[..., 1]], axis=-1),
                                          self.config.comm_range)
@@ -808,7 +865,8 @@ class Sim2D:
     def state_dict(self) -> dict[str, Any]:
         return {k: getattr(self, k).copy() for k in
                 ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "prev_do", "t", "lidar", "alt",
-                 "alt_prev", "slope", "env_goals")} | {"episodes": self.episodes,
+                 "alt_prev", "slope", "env_goals", "env_starts",
+                 "env_start_yaw")} | {"episodes": self.episodes,
                                                        "rng": self.rng.bit_generator.state,
                                                        "scale_rng": self.scale_rng.bit_generator.state,
                                                        "rotate_rng": self.rotate_rng.bit_generator.state,
@@ -841,6 +899,9 @@ class Sim2D:
         if "env_goals" in d:  # checkpoints before session 8 flew the scene's goals only
             self.env_goals[...] = d["env_goals"]
             self.scale_rng.bit_generator.state = d["scale_rng"]
+        if "env_starts" in d:  # learner version 2: respawn's starts
+            self.env_starts[...] = d["env_starts"]
+            self.env_start_yaw[...] = d["env_start_yaw"]
         if "rotate_rng" in d:  # checkpoints before session 10 had no rotation
             self.rotate_rng.bit_generator.state = d["rotate_rng"]
         if "shift_rng" in d:  # checkpoints before session 11 had no shift

@@ -38,7 +38,7 @@ from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compress
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
 from cacda_bench.task.observation import check_comm_range, check_goal_floor
 from cacda_bench.task.reward import RewardConfig, check_clearance, check_proximity
-from cacda_bench.train.ppo import Batch, PPOConfig, update
+from cacda_bench.train.ppo import Batch, Learner, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
 from cacda_bench.train.sim2d import (
     ABSENT,
@@ -59,6 +59,14 @@ from cacda_bench.train.sim2d import (
 
 log = logging.getLogger(__name__)
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
+# the learner's rules a run trains under (train/ppo.py): 1 scored the unclipped sample, checked KL per
+# epoch with β unbounded and parked finished UAVs; 2 has Learner's options (defaults: the fixed rules),
+# one critic pass per rollout step, π_old and V_old from the rollout, micro-batches, capped evaluations
+# and parked UAVs out of everyone's neighbour observation. A run resumes only under its own version.
+LEARNER_VERSION = 2
+# a model-selection episode ends at EVAL_S_PER_M s per metre of the scene's longest leg + EVAL_SLACK_S
+# (or the run's episode cap, if shorter): a UAV circling its goal no longer flies to the cap
+EVAL_S_PER_M, EVAL_SLACK_S = 2.0, 10.0
 CHECKPOINT = "checkpoint.pt"
 METRICS = "metrics.jsonl"
 SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
@@ -301,6 +309,7 @@ class TrainConfig:
     # moments (StagePlan.carry; ours): only a resume can start such a stage
     carry_optimizer: bool = False
     ppo: PPOConfig = field(default_factory=PPOConfig)
+    learner: Learner = field(default_factory=Learner)
 
     @property
     def layout(self) -> Layout:
@@ -317,6 +326,7 @@ class TrainConfig:
                                  self.goal_floor)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
+        d["learner_version"] = LEARNER_VERSION
         lag = Sim2DConfig()
         d["sim2d"] = {"tau_v": lag.tau_v, "tau_w": lag.tau_w, "dt": lag.dt,
                       "ring": dataclasses.asdict(lag.ring)}
@@ -414,7 +424,7 @@ class Trainer:
                               motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
                               scale=st.scale,
                               reward=RewardConfig(d_c=st.clearance, k_p=st.proximity[0], d_p=st.proximity[1]),
-                              **st.layout.fields())
+                              respawn=self.cfg.learner.fields == "dense", **st.layout.fields())
         self.sim = Sim2D(sim_cfg)
         self.collectors = [Collector(self.sim, self.gen)]
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
@@ -502,7 +512,7 @@ class Trainer:
                 batch, stats = self.rollout()
                 t1 = time.perf_counter()
                 ustats = update(self.model, self.opt_pi, self.opt_v, batch, self.beta, self.cfg.ppo,
-                                self.gen, self.cfg.device)
+                                self.gen, self.cfg.device, self.cfg.learner)
                 t2 = time.perf_counter()
                 self.beta = ustats["beta"]
                 self.iteration += 1
@@ -616,7 +626,7 @@ class Trainer:
             selected = ({"iteration": self.best["iteration"], "samples": self.best["samples"],
                          "score": self.best["score"]} if self.best is not None
                         else {"iteration": self.iteration, "samples": self.samples, "score": None})
-        self._atomic_save({"method": self.cfg.method, "stage": st.name,
+        self._atomic_save({"method": self.cfg.method, "stage": st.name, "learner_version": LEARNER_VERSION,
                            "network": self.model.describe(), "comm": st.comm, "comm_range": st.comm_range,
                            "goal_floor": st.goal_floor,
                            "motion": st.motion, "visibility": st.visibility,
@@ -642,7 +652,8 @@ class Trainer:
                 best = {k: v for k, v in best.items() if k not in ("actor", "critic")}
                 best["actor_in"] = "policy.pt"
         self._atomic_save({
-            "method": self.cfg.method, "config": self.cfg.to_json(self.stages),
+            "method": self.cfg.method, "learner_version": LEARNER_VERSION,
+            "learner": dataclasses.asdict(self.cfg.learner), "config": self.cfg.to_json(self.stages),
             "network": self.model.describe(),
             "stage_idx": self.stage_idx, "iteration": self.iteration, "samples": self.samples,
             "stage_samples": self.stage_samples, "beta": self.beta,
@@ -669,7 +680,10 @@ class Trainer:
             return None
         return {k: v for k, v in best.items() if k != "actor_in"} | {"actor": pol["actor"]}
 
-    def load(self, path: Path) -> None:
+    def load(self, path: Path, keep_learner: bool = False) -> None:
+        """Resume from the checkpoint at `path`: exactly, under the run's own learner rules, which the
+        config must repeat (`keep_learner`: this config's rules instead, for a probe that branches
+        one start under several)."""
         try:
             ck = read_checkpoint(path)
         except FileNotFoundError:
@@ -680,6 +694,17 @@ class Trainer:
             raise UserInputError(f"{path}: not a cacda_bench training checkpoint")
         if ck["method"] != self.cfg.method:
             raise UserInputError(f"{path}: checkpoint of method {ck['method']!r}, not {self.cfg.method!r}")
+        version = int(ck.get("learner_version", 1))
+        if version != LEARNER_VERSION:
+            raise UserInputError(f"{path.parent}: a run of learner version {version}; this code trains "
+                                 f"with learner version {LEARNER_VERSION} (train/trainer.py LEARNER_VERSION) "
+                                 "and resumes only its own runs: start a new run in another folder")
+        run_learner = Learner(**ck["learner"])
+        if run_learner != self.cfg.learner and not keep_learner:
+            asked = [f"--{k.replace('_', '-')} {v}" for k, v in dataclasses.asdict(self.cfg.learner).items()
+                     if v != getattr(run_learner, k)]
+            raise UserInputError(f"{path}: {', '.join(asked)} differs from the run's learner "
+                                 f"{dataclasses.asdict(run_learner)}; a run keeps its learner's rules")
         if ck["network"].get("arch_version") != ARCH_VERSION:
             raise UserInputError(f"{path}: network version {ck['network'].get('arch_version')} "
                                  f"differs from this code's {ARCH_VERSION}")
@@ -814,11 +839,16 @@ def evaluate_policy(model: ActorCritic, scene: str, *, lidar: bool, comm: bool,
                     scale: tuple[float, float] = (1.0, 1.0),
                     layout: Layout = FIXED_LAYOUT, uavs: tuple[int, int] | None = None) -> dict[str, float]:
     """One episode of every environment in the 2-D simulator: with the mean action
-    (`deterministic`) or sampling as in training. Rates are per UAV episode (of the UAVs flying)."""
-    sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=max_steps, lidar=lidar, comm=comm,
-                            comm_range=comm_range, goal_floor=goal_floor, motion=motion,
+    (`deterministic`) or sampling as in training, to the time cap (EVAL_S_PER_M, EVAL_SLACK_S) or
+    `max_steps`, whichever is shorter. Rates are per UAV episode (of the UAVs flying)."""
+    spec = load_scene(scene)
+    legs = [float(np.hypot(*(np.subtract(u.goal, u.start)))) for u in spec.uavs]
+    dt = Sim2DConfig.dt
+    cap = math.ceil((EVAL_S_PER_M * max(legs) * max(scale) + EVAL_SLACK_S) / dt)
+    sim = Sim2D(Sim2DConfig(scene=scene, n_envs=n_envs, max_steps=min(max_steps, cap), lidar=lidar,
+                            comm=comm, comm_range=comm_range, goal_floor=goal_floor, motion=motion,
                             visibility=visibility, seed=seed,
-                            scale=scale, uavs=uavs, **layout.fields()))
+                            scale=scale, uavs=uavs, **layout.fields()), scene=spec)
     gen = torch.Generator().manual_seed(seed)
     while not sim.finished().all():
         act = mean_actions(model, sim)
