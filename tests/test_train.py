@@ -402,3 +402,21 @@ def test_resume_with_another_motion_model_trains_the_rest_as_a_new_stage(tmp_pat
     assert read_checkpoint(out / "policy_stage2.pt")["motion"] == "unicycle"
     stages = json.loads((out / "config.json").read_text())["stages"]
     assert [s["motion"] for s in stages] == ["unicycle", "world_lag"]
+
+
+def test_a_new_run_refuses_a_folder_with_another_runs_files_and_says_how_its_budget_rounds(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from cacda_bench.train.__main__ import main
+
+    other = tmp_path / "drl"
+    other.mkdir()
+    (other / "config.json").write_text(json.dumps({"method": "cacda-drl"}))
+    (other / "policy.pt").write_bytes(b"a DRL actor")
+    args = ["--t-max", "400", "--envs", "2", "--quiet", "--precision", "fp32"]
+    assert main(["cacda-crl", "--budget", "800", "--out", str(other), *args]) == 2
+    err = capsys.readouterr().err
+    assert f"{other}: holds another run's files (method cacda-drl): config.json, policy.pt" in err
+    assert (other / "policy.pt").read_bytes() == b"a DRL actor"  # nothing changed
+    assert main(["ppo-nc", "--budget", "500", "--out", str(tmp_path / "new"), "--stop-at-iteration", "1",
+                 *args]) == 0
+    assert "--budget 500 ends after 2 iteration(s), at least 800 samples" in capsys.readouterr().err

@@ -9,6 +9,7 @@ Ctrl-C/SIGTERM), DIR/policy.pt (the final actor) and DIR/curve.png.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import sys
@@ -225,6 +226,20 @@ def _run(args: argparse.Namespace, out: Path) -> int:
     if not args.resume and (out / CHECKPOINT).exists():
         raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "
                              "another --out")
+    if not args.resume:
+        found = [f for f in ("config.json", METRICS, "policy.pt", "selected.pt") if (out / f).exists()]
+        if found:
+            owner = ""
+            with contextlib.suppress(OSError, ValueError, KeyError, TypeError):
+                owner = f" (method {json.loads((out / 'config.json').read_text())['method']})"
+            raise UserInputError(f"{out}: holds another run's files{owner}: {', '.join(found)}; a new run "
+                                 "needs an empty or new --out (nothing was changed)")
+    t_max = cfg.ppo.t_max
+    if cfg.budget % t_max:
+        iters = -(-cfg.budget // t_max)
+        print(f"note: training goes in whole iterations of at least {t_max} samples (--t-max): --budget "
+              f"{cfg.budget} ends after {iters} iteration(s), at least {iters * t_max} samples",
+              file=sys.stderr)
     if args.carry_optimizer and not args.resume:
         raise UserInputError("--carry-optimizer: only with --resume (it applies to the new stage that a "
                              "resume with another setting starts)")
