@@ -277,3 +277,30 @@ def test_the_main_job_flies_every_shipped_policy(tmp_path: Path) -> None:
         assert info["path"] == str(shown) and info["samples"] > 0
         assert len(res["methods"][m]["trials"]) == 1
         assert f"`{shown}`" in (out / "results.md").read_text()
+
+
+def test_a_scene_file_flies_as_written_and_is_recorded_by_path_and_hash(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    import hashlib
+
+    from cacda_bench.paths import scenes_dir
+
+    text = (scenes_dir() / "scene1_v1.yaml").read_text()
+    mine = tmp_path / "myswap_v3.yaml"
+    mine.write_text(text.replace("name: scene1", "name: myswap").replace("version: 1", "version: 3")
+                    .replace("time_limit: 60.0", "time_limit: 5.0"))
+    out = tmp_path / "o"
+    assert main([str(mine), "--trials", "1", "--methods", "nh-orca", "--out", str(out), "--workers", "1",
+                 "--quiet"]) == 0
+    res = json.loads((out / "results.json").read_text())
+    assert res["scene"] == "myswap_v3"
+    digest = hashlib.sha256(mine.read_bytes()).hexdigest()
+    assert res["scene_file"] == {"path": str(mine.resolve()), "sha256": digest}
+    assert json.loads((out / "config.json").read_text())["scene_file"] == res["scene_file"]
+    trial = res["methods"]["nh-orca"]["trials"][0]
+    assert trial["success_rate"] == 0.0  # 5 s is too short for the 12 m legs that scene1 flies in 60
+    bad = tmp_path / "jumbo_v1.yaml"
+    bad.write_text(text.replace("name: scene1", "name: jumbo").replace("vehicle: iris", "vehicle: boeing747"))
+    assert main([str(bad), "--methods", "nh-orca", "--out", str(tmp_path / "b"), "--quiet"]) == 2
+    assert f"{bad}:11: field 'vehicle': unknown vehicle 'boeing747'" in capsys.readouterr().err
+    assert not (tmp_path / "b" / "config.json").exists()

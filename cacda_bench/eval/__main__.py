@@ -118,10 +118,11 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = BenchConfig()
     log_dir = str(out / "logs") if args.log_kinds else None
-    specs = [TrialSpec(scene.id, m, args.seed + i, i, log_dir, args.log_kinds, args.rerun,
+    specs = [TrialSpec(scene, m, args.seed + i, i, log_dir, args.log_kinds, args.rerun,
                        args.log_full_scans, args.policy_files.get(m))
              for m in args.methods for i in range(args.trials)]
-    write_json(out / "config.json", {"scene": scene.id, "trials": args.trials, "seed": args.seed,
+    write_json(out / "config.json", {"scene": scene.id, "scene_file": scene_record(scene),
+                                     "trials": args.trials, "seed": args.seed,
                                      "methods": args.methods, "policies": args.policy_info,
                                      "bench": dataclasses.asdict(cfg),
                                      "command": " ".join(["python -m cacda_bench.eval", *sys.argv[1:]])})
@@ -148,6 +149,7 @@ def run(args: argparse.Namespace) -> int:
                       for i in range(args.trials) if (m, i) in outcomes] for m in args.methods}
     res = summarize(scene.id, args.trials, args.seed, per_method, partial)
     res["policies"] = args.policy_info
+    res["scene_file"] = scene_record(scene)
     write_json(out / "results.json", res)
     (out / "results.md").write_text(table_md(res))
     write_json(out / "timing.json", {"wall_s": time.perf_counter() - t0, "workers": args.workers,
@@ -169,6 +171,14 @@ def run(args: argparse.Namespace) -> int:
             return 1
         print(f"check passed: {args.check}")
     return 130 if partial else 0
+
+
+def scene_record(scene: SceneSpec) -> dict[str, str]:
+    """The scene file flown: its path (absolute) and the sha256 of its bytes."""
+    import hashlib
+
+    path = scene.path.resolve()
+    return {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
 
 
 def _trial_row(o: TrialOutcome) -> dict:

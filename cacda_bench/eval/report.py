@@ -61,6 +61,9 @@ def table_md(res: dict[str, Any]) -> str:
         xy = r.get("jerk_xy", {"mean": float("nan"), "std": float("nan")})
         lines.append(f"| {m} | {' | '.join(cell)} | {r['success_rate']:.2f} "
                      f"| {xy['mean']:.2f} ({xy['std']:.2f}) |")
+    sf = res.get("scene_file")
+    if sf:
+        lines += ["", f"Scene file: `{sf['path']}` (sha256 {sf['sha256'][:16]}…)"]
     pol = res.get("policies") or {}
     if pol:
         lines.append("")

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from cacda_bench.eval.metrics import trial_metrics
+from cacda_bench.model.scene import SceneSpec
 from cacda_bench.policies.learned import LearnedPolicy
 from cacda_bench.policies.orca import NhOrcaPolicy
 from cacda_bench.sim.bench import Bench, BenchConfig
@@ -18,7 +19,9 @@ ALL_METHODS = ("cacda-crl", "cacda-drl", "ppo-nc", "nh-orca")
 
 @dataclass(frozen=True)
 class TrialSpec:
-    scene: str
+    # the parsed file, as data: eval's workers (local or Ray) never look a scene up by name; a name
+    # (scripts) is looked up where the trial runs
+    scene: SceneSpec | str
     method: str
     seed: int
     index: int
@@ -59,7 +62,7 @@ def _sinks(spec: TrialSpec, bench: Bench) -> list:
         from cacda_bench.record.rerun_sink import RerunSink
 
         sinks.append(RerunSink(base.with_suffix(".rrd"), spec.rerun_mode,
-                               recording_id=f"{spec.scene}/{spec.method}/{spec.index}",
+                               recording_id=f"{bench.scene.id}/{spec.method}/{spec.index}",
                                full_scans=spec.log_full_scans))
     bench.listeners.extend(sinks)
     return sinks

@@ -285,12 +285,18 @@ class _Validator:
                     if ob.shape.distance(p) < MIN_OBSTACLE_CLEARANCE:
                         raise self.fail(umap[what], f"uavs[{i}].{what}",
                                         f"lies within {MIN_OBSTACLE_CLEARANCE} m of obstacles[{k}]")
+        from cacda_bench.model.vehicle import available_vehicles
+
+        vehicle = self.scalar(top["vehicle"], "vehicle", str)
+        if vehicle not in available_vehicles():
+            raise self.fail(top["vehicle"], "vehicle",
+                            f"unknown vehicle {vehicle!r}; available: {', '.join(available_vehicles())}")
         return SceneSpec(
             name=name,
             version=version,
             description=self.scalar(top["description"], "description", str) if "description" in top else "",
             provenance=self.scalar(top["provenance"], "provenance", str) if "provenance" in top else "",
-            vehicle=self.scalar(top["vehicle"], "vehicle", str),
+            vehicle=vehicle,
             altitude=altitude,
             time_limit=time_limit,
             uavs=tuple(uavs),
