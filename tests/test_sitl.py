@@ -215,3 +215,57 @@ def test_parameters_list_read_and_set(sitl: tuple[int, subprocess.Popen]) -> Non
             assert msg.param_value == pytest.approx(5.0)
             return
     raise AssertionError("no PARAM_VALUE echo for PARAM_SET")
+
+
+@pytest.mark.parametrize("order", ["command_long", "set_mode"])
+def test_offboard_before_arming_flies_in_offboard(sitl: tuple[int, subprocess.Popen], order: str) -> None:
+    """MAVROS's offboard example: stream setpoints, switch to OFFBOARD, then arm."""
+    off, _ = sitl
+    c = Client(14540 + off)
+    c.pump(0.3, (0.0, 1.0, 0.0))
+    if order == "command_long":
+        assert c.command(176, 1.0, 6.0) == 0
+    else:
+        c.last.pop("COMMAND_ACK", None)
+        c.m.mav.set_mode_send(c.tgt, 1, OFFBOARD)
+        c.pump(0.3, (0.0, 1.0, 0.0))
+        assert c.last["COMMAND_ACK"].result == 0  # type: ignore[attr-defined]
+    assert c.command(400, 1.0) == 0
+    c.pump(8.0 / SPEED * 1.5, (0.0, 1.0, 0.0))  # spool-up, ramp, climb: still streaming
+    assert c.last["HEARTBEAT"].custom_mode == OFFBOARD and c.last["HEARTBEAT"].base_mode & 128
+    assert c.last["LOCAL_POSITION_NED"].z < -1.0  # type: ignore[attr-defined]
+
+
+def test_non_finite_command_parameters_are_denied_and_counted(sitl: tuple[int, subprocess.Popen]) -> None:
+    off, proc = sitl
+    c = Client(14540 + off)
+    nan, inf = float("nan"), float("inf")
+    for cmd, params in ((176, (nan, 6.0)), (176, (1.0, inf)), (511, (nan, 1e5)), (512, (nan,)),
+                        (512, (-inf,)), (400, (nan,))):
+        assert c.command(cmd, *params) == 2, (cmd, params)
+    assert c.command(400, 1.0) == 0  # still answering
+    proc.terminate()
+    out, _ = proc.communicate(timeout=10)
+    assert "non_finite" in out
+
+
+def test_a_parameter_set_in_flight_reaches_the_commander(sitl: tuple[int, subprocess.Popen]) -> None:
+    off, _ = sitl
+    c = Client(14540 + off)
+    c.m.mav.param_set_send(c.tgt, 1, b"COM_DISARM_PRFLT", 3.0, 9)
+    c.pump(0.2)
+    assert c.command(400, 1.0) == 0
+    c.pump(2.0 / SPEED)  # 2 s of sim time: still armed
+    assert c.last["HEARTBEAT"].base_mode & 128
+    c.pump(2.5 / SPEED)  # past 3 s with no takeoff (the default would wait 10 s)
+    assert not c.last["HEARTBEAT"].base_mode & 128
+
+
+def test_a_setpoint_that_uses_nothing_keeps_no_offboard_link(sitl: tuple[int, subprocess.Popen]) -> None:
+    off, _ = sitl
+    c = Client(14540 + off)
+    end = time.monotonic() + 0.5
+    while time.monotonic() < end:  # type_mask 4095: every field ignored
+        c.m.mav.set_position_target_local_ned_send(0, c.tgt, 1, 1, 4095, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+        c.pump(0.02)
+    assert c.command(176, 1.0, 6.0) == 1  # no offboard signal: OFFBOARD refused

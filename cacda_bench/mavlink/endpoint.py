@@ -96,6 +96,13 @@ def bind_udp(port: int) -> socket.socket:
     return s
 
 
+# messages the endpoint acts on (each counted as rx_<name>; any other is counted as "unhandled")
+HANDLED = frozenset({"HEARTBEAT", "SET_POSITION_TARGET_LOCAL_NED", "COMMAND_LONG", "PARAM_REQUEST_LIST",
+                     "PARAM_REQUEST_READ", "PARAM_SET", "SET_MODE"})
+# COMMAND_LONG parameters (0-based) read as integers, per command
+INTEGER_PARAMS = {176: (0, 1, 2), 511: (0, 1), 512: (0,)}
+
+
 @dataclass
 class Link:
     name: str
@@ -171,6 +178,9 @@ class VehicleEndpoint:
 
     def handle(self, msg: Any, link: Link) -> None:
         kind = msg.get_type()
+        if kind not in HANDLED:  # one counter for all: random bytes decode to many message ids
+            self.stats["unhandled"] += 1
+            return
         self.stats[f"rx_{kind}"] += 1
         if kind == "HEARTBEAT":
             return
@@ -194,12 +204,14 @@ class VehicleEndpoint:
             nav = nav_from_custom(main, sub)
             ok = nav is not None and self.commander.set_mode(self.index, nav)
             self._ack(link, 176, 0 if ok else 1)
-            return
-        self.stats["unhandled"] += 1
 
     def _command(self, msg: Any, link: Link) -> None:
         c, i = int(msg.command), self.index
         params = [msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7]
+        # the parameters read as integers must be finite (NaN or inf is "no value" for the others)
+        if not all(math.isfinite(params[k]) for k in INTEGER_PARAMS.get(c, ())):
+            self.stats["non_finite"] += 1
+            return self._ack(link, c, 2)  # MAV_RESULT_DENIED
         if c == 400:  # MAV_CMD_COMPONENT_ARM_DISARM
             force = abs(params[1] - 21196) < 0.5
             if params[0] not in (0.0, 1.0):

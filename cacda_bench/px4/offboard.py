@@ -4,7 +4,8 @@
 - frames MAV_FRAME_LOCAL_NED (1) and MAV_FRAME_BODY_NED (8) only; others rejected and counted;
 - type_mask: a position, velocity or acceleration vector is used only if none of its three
   ignore bits is set; yaw unless bit 1024, yaw rate unless bit 2048; FORCE_SET with an
-  acceleration is rejected;
+  acceleration is rejected, and so is a message that uses none of the three vectors (PX4 publishes
+  no trajectory setpoint for it, so it keeps no offboard link alive);
 - frame 8: velocity rotated by the current yaw only (vz stays NED down), acceleration by the
   full attitude, position forced to NaN;
 - a used field that is NaN or infinite rejects the message (counted);
@@ -62,6 +63,9 @@ class OffboardReceiver:
         use_acc = not mask & IGNORE_ACC
         use_yaw = not mask & IGNORE_YAW
         use_rate = not mask & IGNORE_YAW_RATE
+        if not (use_pos or use_vel or use_acc):  # PX4 publishes no trajectory setpoint for it
+            self.rejected["nothing_used"] += 1
+            return False
         if mask & FORCE_SET and use_acc:
             self.rejected["force_set_with_acceleration"] += 1
             return False

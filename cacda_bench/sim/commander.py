@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -57,7 +58,6 @@ class Commander:
 
     def __init__(self, sim: Sim):
         self.sim = sim
-        self.p = sim.params
         self.v = [VehicleState() for _ in range(sim.n)]
         for i in range(sim.n):
             self.v[i].home = tuple(sim.X[i, layout.X_NED_POS:layout.X_NED_POS + 3])
@@ -65,6 +65,11 @@ class Commander:
             if not sim.on_ground:  # airborne reset: armed, flying, in OFFBOARD
                 self.v[i] = VehicleState(armed=True, nav="OFFBOARD", takeoff=TKO_FLIGHT, landed=False,
                                          has_flown=True, home=self.v[i].home)
+
+    @property
+    def p(self) -> Any:
+        """The parameters in force (Sim.set_params replaces them in flight)."""
+        return self.sim.params
 
     # ------------------------------------------------------------------ commands (MAVLink)
     def arm(self, i: int, force: bool = False) -> bool:
@@ -75,7 +80,8 @@ class Commander:
             return False
         s.armed, s.armed_t, s.takeoff, s.spool_t, s.has_flown = True, self.sim.time, TKO_SPOOLUP, 0.0, False
         s.home = tuple(self.sim.X[i, layout.X_NED_POS:layout.X_NED_POS + 3])
-        self._set_hold(i)
+        # the mode chosen before arming takes effect (MAVROS's order: stream, OFFBOARD, then arm)
+        self._apply_mode(i)
         self.sim.events.append(Event(self.sim.time, i, "arm"))
         return True
 
