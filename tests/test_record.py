@@ -301,3 +301,22 @@ def test_rerun_lidar_hits_lie_at_the_readings_along_the_beams(tmp_path: Path) ->
             np.testing.assert_allclose(p, want, atol=1e-9)
     assert sum(sum(lengths) for _, lengths in hits) > 0  # scene 2's UAVs see things
     rs.finish(b)
+
+
+def test_header_stamps_equal_the_log_time_over_a_long_trial(tmp_path: Path) -> None:
+    """Every stamped topic over 22 s (whole seconds from 5 s on once ran a second early)."""
+    mc = McapSink(tmp_path / "long.mcap")
+    b = _fly("scene1", [mc], 220, (0.5, 0.1))
+    mc.finish(b.time, {"anc": 0})
+    last: dict[str, int] = {}
+    n = 0
+    with open(tmp_path / "long.mcap", "rb") as f:
+        for _s, ch, msg, dec in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
+                topics=[topics.TF, *(topics.scan(i) for i in range(b.n))]):
+            stamps = [x.timestamp for x in dec.transforms] if ch.topic == topics.TF else [dec.timestamp]
+            for st in stamps:
+                assert st.seconds * 1_000_000_000 + st.nanos == msg.log_time, (ch.topic, msg.log_time)
+            assert msg.log_time >= last.get(ch.topic, -1)
+            last[ch.topic] = msg.log_time
+            n += 1
+    assert max(last.values()) >= 21_900_000_000 and n > 200

@@ -49,8 +49,10 @@ log = logging.getLogger(__name__)
 
 
 def _ts(t: float) -> Timestamp:
-    sec = math.floor(t)
-    return Timestamp(sec=int(sec), nsec=round((t - sec) * 1e9) % 1_000_000_000)
+    """The header stamp of time t: the log time's integer nanoseconds split (no float rounding of the
+    fraction, which put 4.9999999 s at 4 s + 1e9 ns -> 4 s)."""
+    sec, nsec = divmod(_ns(t), 1_000_000_000)
+    return Timestamp(sec=sec, nsec=nsec)
 
 
 def _ns(t: float) -> int:
@@ -433,6 +435,7 @@ def scene_update(bench: Bench) -> SceneUpdate:
             SceneEntity(
                 id=f"dynamic{k}",
                 frame_id=f"dynamic{k}",
+                frame_locked=True,  # it moves with its frame's transforms
                 timestamp=_ts(0.0),
                 **_footprint_primitives(d.shape, d.height, white, ident),
             )
