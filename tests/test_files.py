@@ -6,6 +6,8 @@ import io
 import zlib
 from pathlib import Path
 
+import numpy as np
+import pytest
 import torch
 
 from cacda_bench.policies.files import MAGIC, MAGIC_ZLIB, read_checkpoint, write_compressed
@@ -43,3 +45,32 @@ def test_written_files_read_back_bit_exact_and_the_older_format_still_reads(tmp_
     assert _equal(read_checkpoint(tmp_path / "old.pt"), obj)
     assert _equal(read_checkpoint(tmp_path / "plain.pt"), obj)
     assert not list(tmp_path.glob("*.tmp"))  # the atomic write leaves no partial file
+
+
+class _Crafted:
+    def __init__(self, marker: Path):
+        self.marker = marker
+
+    def __reduce__(self) -> tuple:
+        return (Path.touch, (self.marker,))
+
+
+def test_a_crafted_file_is_refused_without_running_its_code(tmp_path: Path) -> None:
+    from cacda_bench.errors import UserInputError
+
+    marker = tmp_path / "ran"
+    buf = io.BytesIO()
+    torch.save({"method": "cacda-crl", "actor": _Crafted(marker)}, buf)
+    for f, data in ((tmp_path / "plain.pt", buf.getvalue()), (tmp_path / "packed.pt", None)):
+        if data is None:
+            write_compressed({"method": "cacda-crl", "actor": _Crafted(marker)}, f)
+        else:
+            f.write_bytes(data)
+        with pytest.raises(UserInputError, match=f"{f}: refused: loading it would run code"):
+            read_checkpoint(f)
+    assert not marker.exists()
+    # what the trainer writes (numpy state, generator states, bytes) still loads
+    state = {"pos": np.zeros((2, 3)), "rng": np.random.default_rng(0).bit_generator.state, "b": b"x"}
+    write_compressed(state, tmp_path / "ok.pt")
+    back = read_checkpoint(tmp_path / "ok.pt")
+    assert np.array_equal(back["pos"], state["pos"]) and back["rng"] == state["rng"] and back["b"] == b"x"
