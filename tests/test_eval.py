@@ -8,9 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cacda_bench.errors import UserInputError
 from cacda_bench.eval.__main__ import main
-from cacda_bench.policies.files import SELECTED
 from cacda_bench.policies.orca import holonomic_step, max_tracking_speed, track
 
 pyrvo = pytest.importorskip("pyrvo")
@@ -118,35 +116,28 @@ def test_malformed_check_file(tmp_path: Path, capsys: pytest.CaptureFixture) -> 
     assert "unknown metric" in capsys.readouterr().err
 
 
-def test_missing_policy_names_the_file_and_the_training_command(tmp_path: Path, monkeypatch,
+def test_a_missing_or_changed_shipped_actor_is_refused_naming_it(tmp_path: Path, monkeypatch,
                                                                   capsys: pytest.CaptureFixture) -> None:
+    import hashlib
+    import shutil
+
     import cacda_bench.policies.learned as learned
 
-    monkeypatch.setattr(learned, "POLICY_DIR", tmp_path)
-    assert main(["scene2", "--methods", "cacda-crl", "--quiet", "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err
-    assert "policy.pt" in err and "python -m cacda_bench.train cacda-crl" in err
-
-
-def test_the_shipped_runs_file_names_each_methods_run_and_a_bad_one_is_refused_by_name(
-        tmp_path: Path, monkeypatch, capsys: pytest.CaptureFixture) -> None:
-    import cacda_bench.policies.learned as learned
-
-    monkeypatch.setattr(learned, "POLICY_DIR", tmp_path)
-    shipped = tmp_path / learned.SHIPPED
-    shipped.write_text(json.dumps({"cacda-crl": "cacda-crl-later"}))
-    (tmp_path / "cacda-crl-later").mkdir()
-    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl-later" / "policy.pt"
-    (tmp_path / "cacda-crl-later" / SELECTED).write_bytes(b"")
-    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl-later" / SELECTED
-    assert learned.default_checkpoint("ppo-nc") == tmp_path / "ppo-nc" / "policy.pt"  # not named: its own
-    for bad, message in (("{", "not valid JSON"), (json.dumps({"cacda-crl": "../elsewhere"}), "run folder")):
-        shipped.write_text(bad)
-        with pytest.raises(UserInputError, match=message):
-            learned.default_checkpoint("cacda-crl")
-        assert main(["scene2", "--methods", "cacda-crl", "--quiet", "--out", str(tmp_path / "o")]) == 2
-        err = capsys.readouterr().err
-        assert str(shipped) in err and message in err
+    src = learned.SHIPPED_DIR
+    monkeypatch.setattr(learned, "SHIPPED_DIR", tmp_path)
+    args = ["scene2", "--methods", "cacda-crl", "--quiet", "--out", str(tmp_path / "o")]
+    assert main(args) == 2
+    assert f"{tmp_path / learned.SUMS}: cannot read" in capsys.readouterr().err
+    shutil.copy(src / learned.SUMS, tmp_path / learned.SUMS)
+    assert main(args) == 2
+    assert f"{tmp_path / 'cacda-crl.pt'}: the shipped cacda-crl actor is missing" in capsys.readouterr().err
+    data = (src / "cacda-crl.pt").read_bytes()
+    (tmp_path / "cacda-crl.pt").write_bytes(data[:-1] + bytes([data[-1] ^ 1]))
+    assert main(args) == 2
+    assert "differs from SHA256SUMS's" in capsys.readouterr().err
+    (tmp_path / "cacda-crl.pt").write_bytes(data)
+    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl.pt"
+    assert hashlib.sha256(data).hexdigest() == learned.shipped_sums()["cacda-crl.pt"]
 
 
 def test_ray_backend_gives_the_same_bytes(tmp_path: Path) -> None:
@@ -265,15 +256,15 @@ def test_a_learned_policy_trial_records_which_network_flew(tmp_path: Path) -> No
 def test_the_main_job_flies_every_shipped_policy(tmp_path: Path) -> None:
     """README's main job (`eval scene2`, all four methods) runs on the policies in the repo."""
     from cacda_bench.eval.runner import ALL_METHODS
-    from cacda_bench.policies.learned import POLICY_DIR, default_checkpoint
+    from cacda_bench.policies.learned import default_checkpoint
 
     out = tmp_path / "main"
     assert main(["scene2", "--trials", "1", "--quiet", "--out", str(out)]) == 0
     res = json.loads((out / "results.json").read_text())
     assert set(res["methods"]) == set(ALL_METHODS)
     for m, info in res["policies"].items():
-        # results.json and .md name the file as the repository holds it, not this machine's absolute path
-        shown = default_checkpoint(m).relative_to(POLICY_DIR.parents[1])  # experiments/train/RUN/FILE
+        # results.json and .md name the file by its place in the package, not this machine's path
+        shown = Path("cacda_bench/policies/shipped") / default_checkpoint(m).name
         assert info["path"] == str(shown) and info["samples"] > 0
         assert len(res["methods"][m]["trials"]) == 1
         assert f"`{shown}`" in (out / "results.md").read_text()

@@ -174,17 +174,16 @@ def test_the_eval_flies_the_selection_and_a_resumed_run_drops_it(run: Path, tmp_
                                                                  monkeypatch) -> None:
     import cacda_bench.policies.learned as learned
 
-    monkeypatch.setattr(learned, "POLICY_DIR", tmp_path)
     shutil.copytree(run, tmp_path / "cacda-crl")
     (tmp_path / "cacda-crl" / SELECTED).unlink(missing_ok=True)
-    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl" / "policy.pt"
+    assert learned.run_policy(tmp_path / "cacda-crl") == tmp_path / "cacda-crl" / "policy.pt"
     select(tmp_path / "cacda-crl", ("stage1",), sampled=0, top=1, max_steps=30, log=lambda s: None)
-    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl" / SELECTED
+    assert learned.run_policy(tmp_path / "cacda-crl") == tmp_path / "cacda-crl" / SELECTED
     t = Trainer(_cfg(budget=4400), tmp_path / "cacda-crl")  # the run goes on: its selection is stale
     t.load(tmp_path / "cacda-crl" / "checkpoint.pt")
     t.run(max_iterations=1)
     assert not (tmp_path / "cacda-crl" / SELECTED).exists()
-    assert learned.default_checkpoint("cacda-crl") == tmp_path / "cacda-crl" / "policy.pt"
+    assert learned.run_policy(tmp_path / "cacda-crl") == tmp_path / "cacda-crl" / "policy.pt"
 
 
 def test_every_candidate_flies_in_the_last_stages_models_and_each_stage_gets_its_top(

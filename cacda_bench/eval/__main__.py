@@ -174,11 +174,16 @@ def run(args: argparse.Namespace) -> int:
 
 
 def scene_record(scene: SceneSpec) -> dict[str, str]:
-    """The scene file flown: its path (absolute) and the sha256 of its bytes."""
+    """The scene file flown: a shipped one as `scenes/FILE` (the same in a checkout and a wheel
+    install), any other by its absolute path; and the sha256 of its bytes."""
     import hashlib
 
+    from cacda_bench.paths import scenes_dir
+
     path = scene.path.resolve()
-    return {"path": str(path), "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+    shipped = scenes_dir().resolve()
+    shown = f"scenes/{path.relative_to(shipped)}" if path.is_relative_to(shipped) else str(path)
+    return {"path": shown, "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
 
 
 def _trial_row(o: TrialOutcome) -> dict:

@@ -21,10 +21,15 @@ from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
 from cacda_bench.task.observation import floor_goal, saturate_neighbor
 from cacda_bench.train.sim2d import Layout
 
+# the actors the bench flies by default: package data (a wheel carries them), one file per method,
+# fp32 actor weights with their training record, each checked against SHA256SUMS before it flies
+SHIPPED_DIR = Path(__file__).resolve().parent / "shipped"
+SUMS = "SHA256SUMS"
+# the training runs of a source checkout (records, train.select, experiments' scripts)
 POLICY_DIR = Path(__file__).resolve().parents[2] / "experiments" / "train"
 METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
-# in POLICY_DIR: {method: run folder} of the runs whose policies the bench flies by default (a method
-# it does not name ships experiments/train/METHOD)
+# in POLICY_DIR: {method: run folder} of the runs the shipped actors come from (a method it does not
+# name: experiments/train/METHOD)
 SHIPPED = "shipped.json"
 
 
@@ -81,11 +86,43 @@ def shipped_run(method: str) -> Path:
     return POLICY_DIR / name
 
 
-def default_checkpoint(method: str) -> Path:
-    """The shipped run's post-hoc selection (`python -m cacda_bench.train.select`) where there is
-    one, else the trainer's in-loop selection."""
-    run = shipped_run(method)
+def run_policy(run: Path) -> Path:
+    """A run folder's post-hoc selection (`python -m cacda_bench.train.select`) where there is one,
+    else the trainer's in-loop selection."""
     return run / SELECTED if (run / SELECTED).is_file() else run / "policy.pt"
+
+
+def shipped_sums() -> dict[str, str]:
+    """{file name: sha256} of the shipped actors (SHIPPED_DIR/SHA256SUMS, `sha256sum` format)."""
+    f = SHIPPED_DIR / SUMS
+    try:
+        lines = f.read_text().splitlines()
+    except OSError as exc:
+        raise UserInputError(f"{f}: cannot read the shipped actors' checksums ({exc.strerror}); "
+                             "reinstall cacda_bench") from None
+    out = {}
+    for ln in lines:
+        digest, _, name = ln.strip().partition("  ")
+        if ln.strip():
+            out[name.lstrip("*")] = digest
+    return out
+
+
+def default_checkpoint(method: str) -> Path:
+    """The shipped actor of `method` (package data), refused (UserInputError naming the file) when it
+    is missing or its bytes differ from SHA256SUMS."""
+    f = SHIPPED_DIR / f"{method}.pt"
+    listed = shipped_sums().get(f.name)
+    how = f"reinstall cacda_bench, or fly another file with --policy {method}=FILE"
+    if listed is None:
+        raise UserInputError(f"{f}: not listed in {SHIPPED_DIR / SUMS}; {how}")
+    if not f.is_file():
+        raise UserInputError(f"{f}: the shipped {method} actor is missing; {how}")
+    digest = hashlib.sha256(f.read_bytes()).hexdigest()
+    if digest != listed:
+        raise UserInputError(f"{f}: sha256 {digest[:16]}… differs from {SUMS}'s {listed[:16]}…: the "
+                             f"shipped file was changed; {how}")
+    return f
 
 
 def load_policy(path: Path, method: str | None = None) -> tuple[dict[str, Any], ActorCritic]:
@@ -119,9 +156,13 @@ def load_policy(path: Path, method: str | None = None) -> tuple[dict[str, Any], 
 
 
 def shown_path(path: Path) -> str:
-    """A policy file as a reader of the results can find it: relative to the repository (or else to
-    the working folder) where it lies inside one, absolute otherwise."""
+    """A policy file as a reader of the results can find it: a shipped actor by its place in the
+    package (the same in a checkout and an installed wheel), another file relative to the repository
+    (or else to the working folder) where it lies inside one, absolute otherwise."""
     p = path.resolve()
+    pkg = Path(__file__).resolve().parents[1]
+    if p.is_relative_to(SHIPPED_DIR):
+        return str(p.relative_to(pkg.parent))
     for root in (POLICY_DIR.parents[1], Path.cwd().resolve()):
         if p.is_relative_to(root):
             return str(p.relative_to(root))

@@ -9,7 +9,7 @@ Shared with the bench (so that what is learned here is what is flown there):
 - the communication observation (nearest UAV's relative position, body frame) and eq. 5's
   layout; the collision definition of eq. 9 (R_s = 0.5 m); the reward terms (task.reward).
 Kinematics: the unicycle of eq. 4 at the policy period, with the bench's measured response as
-first-order lags on the speed and the yaw rate (experiments/transfer_lag/lag.json:
+first-order lags on the speed and the yaw rate (train/measured/lag.json:
 τ_v ≈ 0.69 s, τ_w ≈ 0.14 s) so the policy learns the vehicle it will fly. `motion="world_lag"`
 instead lags the world-frame velocity behind the body-frame setpoint [vx, 0] rotated by the yaw, as
 PX4's velocity loop does: in turns the course lags the heading and the vehicle slides outward
@@ -22,7 +22,7 @@ infinitely tall square, seen whenever a beam crosses it. On the bench the ring i
 the LiDAR mount, tilted with the body, and it hits another UAV only where the plane cuts that UAV's
 hull (±0.055 m about its centre): in flight it misses 36-38 % of the trainer's UAV returns
 (experiments/transfer_gap/lidar_in_flight.md). `visibility="ring"` models that from the bench's
-own statistics (experiments/transfer_lag/visibility.json, `visibility.py`): each UAV's altitude
+own statistics (train/measured/visibility.json, `visibility.py`): each UAV's altitude
 error follows the AR(2) process fitted to the height PID's response to §4.1's noise (2.4 cm std,
 correlated over ~1 s), each ring is tilted by n = (alpha a + beta v) / g from the UAV's 2-D
 acceleration and velocity (fit R² 0.98; plus the residual as white noise), and a beam's hit on
@@ -131,22 +131,29 @@ SCATTER_REACH = 1.0  # of the goals' mean distance from their centre: the disc s
 SCATTER_DRAWS = 50  # per scattered obstacle and layout, before the layout itself is drawn again
 PARK = 1.0e4  # m: where a collided UAV waits, out of everyone's sight, until its environment resets
 RESPAWN_CLEAR = 2.0  # m: a finished UAV flies again (respawn) once its start is this far from every flyer
-_LAG_FILE = Path(__file__).resolve().parents[2] / "experiments" / "transfer_lag" / "lag.json"
+# package data (a wheel carries them), written by experiments/transfer_lag/measure.py and visibility.py
+_LAG_FILE = Path(__file__).resolve().parent / "measured" / "lag.json"
 _RING_FILE = _LAG_FILE.with_name("visibility.json")
 
 
-def _measured_lags() -> tuple[float, float]:
-    """τ_v, τ_w from the bench measurement shipped in the repo (fallback: the values it gave)."""
+def _measured(path: Path) -> dict[str, Any]:
     try:
-        d = json.loads(_LAG_FILE.read_text())
-        return float(d["forward_speed"]["tau_63_s"]), float(d["yaw_rate"]["tau_63_s"])
-    except (OSError, KeyError, ValueError):
-        return 0.688, 0.144
+        return dict(json.loads(path.read_text()))
+    except (OSError, ValueError) as exc:
+        raise UserInputError(f"{path}: the bench measurement the trainer's models read is unreadable "
+                             f"({exc}); reinstall cacda_bench or regenerate it (experiments/transfer_lag/)"
+                             ) from None
+
+
+def _measured_lags() -> tuple[float, float]:
+    """τ_v, τ_w from the bench measurement shipped with the package (train/measured/lag.json)."""
+    d = _measured(_LAG_FILE)
+    return float(d["forward_speed"]["tau_63_s"]), float(d["yaw_rate"]["tau_63_s"])
 
 
 @dataclass(frozen=True)
 class RingModel:
-    """What decides whether a planar ring sees another UAV (experiments/transfer_lag/visibility.json;
+    """What decides whether a planar ring sees another UAV (train/measured/visibility.json;
     the defaults are the values it gave for the iris)."""
 
     ring_height: float = 0.03  # m, LiDAR mount above the UAV's centre
@@ -160,14 +167,12 @@ class RingModel:
 
     @staticmethod
     def measured() -> RingModel:
-        try:
-            d = json.loads(_RING_FILE.read_text())
-            return RingModel(d["ring_height_above_centre_m"], d["hull_half_height_m"],
-                             d["altitude"]["ar2"]["phi1"], d["altitude"]["ar2"]["phi2"],
-                             d["altitude"]["ar2"]["innovation_std_m"], d["tilt"]["alpha_accel"],
-                             d["tilt"]["beta_velocity"], d["tilt"]["residual_std"])
-        except (OSError, KeyError, ValueError):
-            return RingModel()
+        """The model of the bench measurement shipped with the package (train/measured/visibility.json)."""
+        d = _measured(_RING_FILE)
+        return RingModel(d["ring_height_above_centre_m"], d["hull_half_height_m"],
+                         d["altitude"]["ar2"]["phi1"], d["altitude"]["ar2"]["phi2"],
+                         d["altitude"]["ar2"]["innovation_std_m"], d["tilt"]["alpha_accel"],
+                         d["tilt"]["beta_velocity"], d["tilt"]["residual_std"])
 
     def stationary(self) -> tuple[float, float]:
         """The AR(2)'s stationary std and lag-1 autocorrelation."""

@@ -19,7 +19,7 @@ the centre), i.e. that a level ring could not see at all, and the spread of the 
 (the height PID holds §4.1's noisy altitude).
 
 Beside the bench, the trainer's own ring model (Sim2DConfig(visibility="ring"), fitted in
-experiments/transfer_lag/visibility.json): the same policy flies one mean-action episode in the
+cacda_bench/train/measured/visibility.json): the same policy flies one mean-action episode in the
 2-D trainer (`world_lag` motion, `ring` visibility), and at every step the share of the UAV beams
 of a full-visibility scan at the same poses that the ring scan misses (the same 0.3 m rule) is
 what the model predicts the bench to miss.

@@ -9,7 +9,7 @@ from Table 3's starts, the others from starts moved by N(0, --jitter) m; collisi
 the policies trained) in three models of train/sim2d.py: the unicycle with every other UAV always
 seen (`unicycle`/`full`, how every run before session 7 trained), the world-frame velocity lag
 (`world_lag`/`full`, experiments/transfer_lag/turn.md), and that with the planar ring's
-visibility of other UAVs (`world_lag`/`ring`, experiments/transfer_lag/visibility.json). Beside
+visibility of other UAVs (`world_lag`/`ring`, cacda_bench/train/measured/visibility.json). Beside
 them the bench's share of collided UAVs with a primary first event (the like-for-like number)
 from cascade.json, when cascade.py flew the same policy file (sha256); otherwise "–".
 """

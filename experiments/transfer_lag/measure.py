@@ -1,6 +1,6 @@
 """Measure the bench's response to the policy's setpoints, for the 2-D trainer's lag model.
 
-    python experiments/transfer_lag/measure.py          # writes experiments/transfer_lag/lag.json
+    python experiments/transfer_lag/measure.py          # writes cacda_bench/train/measured/lag.json
 
 Steps of the two action components through the full offboard path (MAVROS setpoint, height PID,
 PX4 cascade, iris plant), from hover: vx 0 -> 1 m/s and wz 0 -> 0.5 rad/s, each from rest and
@@ -21,7 +21,7 @@ from cacda_bench.offboard.height_pid import HeightPid
 from cacda_bench.offboard.mavros import body_velocity_setpoint
 from cacda_bench.sim.world import Sim
 
-OUT = Path(__file__).resolve().parent / "lag.json"
+OUT = Path(__file__).resolve().parents[2] / "cacda_bench" / "train" / "measured" / "lag.json"
 STEP_AT = 1.0
 DURATION = 8.0
 

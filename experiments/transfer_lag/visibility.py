@@ -1,7 +1,7 @@
 """What a planar LiDAR ring sees of the other UAVs in flight: the bench's altitude and tilt statistics.
 
     python experiments/transfer_lag/visibility.py [--runs 4] [--seconds 30]
-        -> experiments/transfer_lag/visibility.json (read by train/sim2d.py, visibility="ring")
+        -> cacda_bench/train/measured/visibility.json (read by train/sim2d.py, visibility="ring")
 
 On the bench each UAV's ring is a plane through its LiDAR mount (0.03 m above the iris's centre),
 tilted with the body, and another UAV is hit only where that plane cuts its hull (±0.055 m around
@@ -160,7 +160,8 @@ def main(argv: list[str] | None = None) -> int:
             "tilt_p90_deg": float(np.degrees(np.percentile(np.arctan(np.hypot(N[:, 0], N[:, 1])), 90))),
         },
     }
-    (HERE / "visibility.json").write_text(json.dumps(out, indent=2) + "\n")
+    dest = HERE.parents[1] / "cacda_bench" / "train" / "measured" / "visibility.json"
+    dest.write_text(json.dumps(out, indent=2) + "\n")
     print(json.dumps(out, indent=2))
     return 0
 
