@@ -64,6 +64,9 @@ METHODS = ("cacda-crl", "cacda-drl", "ppo-nc")
 # one critic pass per rollout step, π_old and V_old from the rollout, micro-batches, capped evaluations
 # and parked UAVs out of everyone's neighbour observation. A run resumes only under its own version.
 LEARNER_VERSION = 2
+# the layout of checkpoint.pt and of policy files (their keys; the stages as flat StagePlan records): a
+# change of layout increments it and adds one migration from the version before to `load`
+CHECKPOINT_SCHEMA = 1
 # a model-selection episode ends at EVAL_S_PER_M s per metre of the scene's longest leg + EVAL_SLACK_S
 # (or the run's episode cap, if shorter): a UAV circling its goal no longer flies to the cap
 EVAL_S_PER_M, EVAL_SLACK_S = 2.0, 10.0
@@ -626,7 +629,8 @@ class Trainer:
             selected = ({"iteration": self.best["iteration"], "samples": self.best["samples"],
                          "score": self.best["score"]} if self.best is not None
                         else {"iteration": self.iteration, "samples": self.samples, "score": None})
-        self._atomic_save({"method": self.cfg.method, "stage": st.name, "learner_version": LEARNER_VERSION,
+        self._atomic_save({"method": self.cfg.method, "stage": st.name, "schema": CHECKPOINT_SCHEMA,
+                           "learner_version": LEARNER_VERSION,
                            "network": self.model.describe(), "comm": st.comm, "comm_range": st.comm_range,
                            "goal_floor": st.goal_floor,
                            "motion": st.motion, "visibility": st.visibility,
@@ -652,7 +656,7 @@ class Trainer:
                 best = {k: v for k, v in best.items() if k not in ("actor", "critic")}
                 best["actor_in"] = "policy.pt"
         self._atomic_save({
-            "method": self.cfg.method, "learner_version": LEARNER_VERSION,
+            "method": self.cfg.method, "schema": CHECKPOINT_SCHEMA, "learner_version": LEARNER_VERSION,
             "learner": dataclasses.asdict(self.cfg.learner), "config": self.cfg.to_json(self.stages),
             "network": self.model.describe(),
             "stage_idx": self.stage_idx, "iteration": self.iteration, "samples": self.samples,
@@ -699,6 +703,10 @@ class Trainer:
             raise UserInputError(f"{path.parent}: a run of learner version {version}; this code trains "
                                  f"with learner version {LEARNER_VERSION} (train/trainer.py LEARNER_VERSION) "
                                  "and resumes only its own runs: start a new run in another folder")
+        schema = int(ck.get("schema", 1))
+        if schema != CHECKPOINT_SCHEMA:
+            raise UserInputError(f"{path}: checkpoint schema {schema}, which this code cannot read "
+                                 f"(it reads schema {CHECKPOINT_SCHEMA})")
         run_learner = Learner(**ck["learner"])
         if run_learner != self.cfg.learner and not keep_learner:
             asked = [f"--{k.replace('_', '-')} {v}" for k, v in dataclasses.asdict(self.cfg.learner).items()
