@@ -128,7 +128,8 @@ def test_rrd_loads_with_the_expected_entities(logged) -> None:
         assert e[f"/world/uav{i}"] == ticks
         assert e[f"/world/lidar/uav{i}"] == round(SECONDS / 0.025) + 1
         assert e[f"/plots/uav{i}/altitude"] == ticks
-        assert f"/world/trajectories/uav{i}" in e
+        # the path in one-second stretches that appear as the time cursor passes them
+        assert sum(1 for k in e if k.startswith(f"/world/trajectories/uav{i}/")) == round(SECONDS)
     assert "/world/goals" in e and "/world/dynamic0" in e
     assert b.scene.obstacles and b.scene.dynamic_obstacles  # the scene has both kinds to draw
     for k in range(len(b.scene.obstacles)):
@@ -281,7 +282,7 @@ def test_rerun_lidar_hits_lie_at_the_readings_along_the_beams(tmp_path: Path) ->
     """Each logged hit is the UAV's position plus the reading along its beam, rotated by the yaw."""
     from cacda_bench.sensors.lidar import DECIMATION, beam_angles
 
-    rs = RerunSink(tmp_path / "h.rrd")
+    rs = RerunSink(tmp_path / "h.rrd", chunk_s=math.inf)  # everything kept until finish
     b = _fly("scene2", [rs], 12, (0.8, 0.4))
     ang = beam_angles()[DECIMATION]
     hits = rs._scan_hits(b.config.lidar.max_range)
@@ -320,3 +321,24 @@ def test_header_stamps_equal_the_log_time_over_a_long_trial(tmp_path: Path) -> N
             last[ch.topic] = msg.log_time
             n += 1
     assert max(last.values()) >= 21_900_000_000 and n > 200
+
+
+def test_every_view_shows_data_on_one_timeline_and_the_trial_streams_as_it_flies(tmp_path: Path) -> None:
+    from cacda_bench.record.rerun_sink import plot_views
+
+    rs = RerunSink(tmp_path / "v.rrd")
+    b = _fly("scene2", [rs], 25, (0.8, 0.3))  # 2.5 s
+    assert len(rs._t) <= b.config.monitor_hz * rs.chunk_s + 1  # what is older went out in chunks
+    # two collisions, as the bench reports them: both markers stay
+    rs.on_events(b, [SimpleNamespace(uav=0, kind="uav_uav", time=1.0)])
+    rs.on_events(b, [SimpleNamespace(uav=3, kind="uav_obstacle", time=2.0)])
+    assert len(rs._collisions) == 2
+    rs.finish(b)
+    e = _entities(tmp_path / "v.rrd")
+    for name, origin, contents in plot_views(b.n):
+        for path in contents or [origin]:
+            assert path in e and e[path] > 0, (name, path)
+    timelines = set()
+    for ch in rr.chunk.RrdReader(str(tmp_path / "v.rrd")).stream():
+        timelines |= set(ch.timeline_names) if hasattr(ch, "timeline_names") else set()
+    assert "log_time" not in timelines

@@ -18,7 +18,7 @@ from mcap_ros1.decoder import DecoderFactory as Ros1DecoderFactory
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.record import topics
-from cacda_bench.record.rerun_sink import HULL, blueprint
+from cacda_bench.record.rerun_sink import HULL, blueprint, log_stretch, on_10hz
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 
@@ -44,6 +44,8 @@ def replay(mcap_path: Path, rrd_path: Path) -> dict[str, int]:
     if head != MCAP_MAGIC:
         raise UserInputError(f"{mcap_path}: not an MCAP file (no MCAP magic bytes)")
     rec = rr.RecordingStream("cacda_bench", recording_id=f"replay:{mcap_path.name}")
+    rec.set_log_time_enabled(False)  # sim_time is the one timeline, as in the sink's recordings
+    hits: list[Any] = []
     rec.save(str(rrd_path))
     counts: dict[str, int] = {}
     poses: dict[str, tuple[np.ndarray, float]] = {}
@@ -89,22 +91,27 @@ def replay(mcap_path: Path, rrd_path: Path) -> dict[str, int]:
             elif topic == topics.EVENTS:
                 d = decoded
                 p = poses.get(f"uav{int(d['uav'])}", (np.zeros(3), 0.0))[0]
-                if d["kind"] in ("uav_uav", "uav_obstacle"):
-                    rec.log("world/collisions", rr.Points3D([p], radii=0.6, colors=[255, 140, 0]))
+                if d["kind"] in ("uav_uav", "uav_obstacle"):  # every collision so far, as the sink
+                    hits.append(p)
+                    rec.log("world/collisions", rr.Points3D(hits, radii=0.6, colors=[255, 140, 0],
+                                                            labels=[f"{k + 1}" for k in range(len(hits))]))
             elif topic == topics.SCENE:
                 _log_scene(rec, decoded)
     except McapError as exc:
         raise UserInputError(f"{mcap_path}: unreadable MCAP ({exc})") from None
     if topics.TF not in counts:
         raise UserInputError(f"{mcap_path}: an MCAP file, but not a cacda_bench recording (no {topics.TF})")
-    for child, rows in track.items():
+    for child, rows in track.items():  # the paths in the sink's one-second stretches
         if not child.startswith("uav") or len(rows) < 2:
             continue
         a = np.asarray(rows)
-        f = (a[:, 0] / max(a[-1, 0], 1e-9))[:-1]
-        segs = np.stack([a[:-1, 1:], a[1:, 1:]], axis=1)
-        colors = np.c_[255 * f, 80 + 0 * f, 255 * (1 - f)].astype(np.uint8)
-        rec.log(f"world/trajectories/{child}", rr.LineStrips3D(segs, colors=colors, radii=0.03), static=True)
+        a = a[on_10hz(a[:, 0])]
+        chunk = np.maximum(np.ceil(a[:, 0] - 1e-6) - 1, 0).astype(int)
+        before: Any = []
+        for k, c in enumerate(np.unique(chunk)):
+            part = a[chunk == c]
+            log_stretch(rec, int(child[3:]), k, part[:, 0], part[:, 1:], before, max(float(a[-1, 0]), 1e-9))
+            before = part[-1:, 1:]
     rec.send_blueprint(blueprint(max(len(uavs), 1)))
     rec.flush()
     rec.disconnect()

@@ -1,11 +1,13 @@
 """A trial as a Rerun recording with a blueprint that opens on a useful layout.
 
-Entities (timeline `sim_time`): `world/obstacles/*` and `world/dynamic{k}` (extruded footprints),
-`world/goals`, `world/uav{i}` (its transform and hull), `world/lidar/uav{i}` (LiDAR hits, world
-frame), `world/collisions` (eq. 9 events), `world/trajectories/uav{i}` (the flown path coloured
-by time, at the end); `plots/uav{i}/speed` and `.../speed_setpoint`, `plots/uav{i}/altitude`,
-`plots/uav{i}/motors` (four series, m0..m3). Modes: `save` (write `.rrd`, headless), `spawn` (a
-live viewer), `serve` (gRPC + web viewer in a browser).
+Entities (one timeline, `sim_time`, which the blueprint selects; no wall-clock `log_time`):
+`world/obstacles/*` and `world/dynamic{k}` (extruded footprints), `world/goals`, `world/uav{i}` (its
+transform and its labelled hull), `world/lidar/uav{i}` (LiDAR hits, world frame),
+`world/collisions` (every eq. 9 event so far), `world/trajectories/uav{i}` (the path flown so far,
+coloured by time: it grows with the time cursor); `plots/uav{i}/speed` and `.../speed_setpoint`,
+`plots/uav{i}/altitude`, `plots/uav{i}/motors` (four series, m0..m3). The state is sent in chunks
+of at most one simulated second (CHUNK_S), so a live viewer follows the trial as it flies. Modes:
+`save` (write `.rrd`, headless), `spawn` (a live viewer), `serve` (gRPC + web viewer in a browser).
 """
 
 from __future__ import annotations
@@ -25,27 +27,50 @@ from cacda_bench.sensors.lidar import DECIMATION, beam_angles
 from cacda_bench.sim.bench import Bench, BenchListener
 
 HULL = (0.47, 0.47, 0.11)  # m, iris collision box
+CHUNK_S = 1.0  # s of simulated time per chunk sent
+
+
+def plot_views(n: int) -> list[tuple[str, str, list[str]]]:
+    """The blueprint's time-series views: (name, origin, the entities it shows; none: the origin's)."""
+    return [
+        ("speed vs setpoint", "/plots",
+         [f"/plots/uav{i}/{k}" for i in range(n) for k in ("speed", "speed_setpoint")]),
+        ("altitude", "/plots", [f"/plots/uav{i}/altitude" for i in range(n)]),
+        ("uav0 motor commands", "/plots/uav0/motors", []),
+    ]
 
 
 def blueprint(n: int) -> rrb.Blueprint:
-    plots = [
-        rrb.TimeSeriesView(
-            origin="/plots",
-            contents=[f"/plots/uav{i}/speed*/**" for i in range(n)]
-            + [f"/plots/uav{i}/speed*" for i in range(n)],
-            name="speed vs setpoint",
-        ),
-        rrb.TimeSeriesView(
-            origin="/plots", contents=[f"/plots/uav{i}/altitude" for i in range(n)], name="altitude"
-        ),
-        rrb.TimeSeriesView(origin="/plots/uav0/motors", name="uav0 motor commands"),
-    ]
+    plots = [rrb.TimeSeriesView(origin=origin, contents=contents or None, name=name)
+             for name, origin, contents in plot_views(n)]
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="/world", name="scene"), rrb.Vertical(*plots), column_shares=[3, 2]
         ),
+        rrb.TimePanel(timeline="sim_time"),
         collapse_panels=True,
     )
+
+
+def on_10hz(t: np.ndarray) -> np.ndarray:
+    """Which of the times `t` (s) fall on the 10 Hz grid of the paths."""
+    return np.abs(t * 10.0 - np.round(t * 10.0)) < 1e-6
+
+
+def log_stretch(rec: rr.RecordingStream, uav: int, k: int, t: np.ndarray, xyz: np.ndarray, before: Any,
+                t_scale: float) -> None:
+    """Stretch k of a UAV's path: the points `xyz` at times `t`, joined to the last point before
+    (`before`, empty for the first), as its own entity `world/trajectories/uav{uav}/{k}` logged at its
+    last time, so a viewer's cursor shows the path flown up to where it stands; coloured from blue
+    (t = 0) to red (t_scale)."""
+    strip = np.vstack([np.asarray(before, dtype=float).reshape(-1, 3), xyz])
+    if len(strip) < 2:
+        return
+    f = np.clip(t / t_scale, 0.0, 1.0)
+    colors = np.c_[255 * f, 80 + 0 * f, 255 * (1 - f)].astype(np.uint8)
+    segs = np.stack([strip[:-1], strip[1:]], axis=1)
+    rec.set_time("sim_time", duration=float(t[-1]))
+    rec.log(f"world/trajectories/uav{uav}/{k}", rr.LineStrips3D(segs, colors=colors[-len(segs):], radii=0.03))
 
 
 def prism_mesh(shape: Any, height: float, segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
@@ -89,10 +114,17 @@ def _hit_points(read: np.ndarray, pose: np.ndarray, dirs: np.ndarray, max_range:
 
 class RerunSink(BenchListener):
     def __init__(
-        self, path: Path | None, mode: str = "save", recording_id: str = "trial", full_scans: bool = False
+        self, path: Path | None, mode: str = "save", recording_id: str = "trial", full_scans: bool = False,
+        chunk_s: float = CHUNK_S,
     ):
         self.rec = rr.RecordingStream("cacda_bench", recording_id=recording_id)
+        self.rec.set_log_time_enabled(False)  # sim_time is the one timeline
         self.full_scans = full_scans
+        self.chunk_s = chunk_s
+        self._sent_to = 0.0  # sim time up to which the buffers were sent
+        self._path: list[list[np.ndarray]] = []  # per UAV, the last point of its path sent
+        self._path_t: list[float] = []  # the end time of each stretch sent
+        self._collisions: list[tuple[float, ...]] = []
         self._t: list[float] = []
         self._qpos: list[np.ndarray] = []  # the state at each monitor tick; read out at `finish`
         self._qvel: list[np.ndarray] = []
@@ -140,20 +172,25 @@ class RerunSink(BenchListener):
         for i in range(bench.n):
             self.rec.log(
                 f"world/uav{i}/hull",
-                rr.Boxes3D(half_sizes=[[h / 2 for h in HULL]], colors=[[60, 120, 230]]),
+                rr.Boxes3D(half_sizes=[[h / 2 for h in HULL]], colors=[[60, 120, 230]], labels=[f"uav{i}"],
+                           show_labels=True),
                 static=True,
             )
+        self._path = [[] for _ in range(bench.n)]
         ang = beam_angles()
         self._dirs = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], 1)
 
     def on_monitor(self, bench: Bench, t: float) -> None:
-        """Buffered: poses and time series go out as columns at `finish` (one call per entity)."""
+        """Buffered: poses and time series go out as columns (one call per entity) every CHUNK_S."""
         sim = bench.sim
         self._sim = sim
         self._t.append(t)
         self._qpos.append(sim.data.qpos.copy())
         self._qvel.append(sim.data.qvel.copy())
         self._motors.append(sim.X[:, layout.X_U : layout.X_U + 4].copy())
+        if t - self._sent_to >= self.chunk_s - 1e-9:
+            self._flush_columns(bench)
+            self._sent_to = t
 
     def on_setpoint(self, bench: Bench, t: float, uav: int, msg: Any) -> None:
         self._sp.setdefault(uav, []).append((t, math.hypot(msg.vx, msg.vy)))
@@ -196,8 +233,25 @@ class RerunSink(BenchListener):
         return [(pts[e - int(counts[i].sum()):e], counts[i].tolist()) for i, e in enumerate(ends)]
 
     def _flush_columns(self, bench: Bench) -> None:
-        if not self._t:
-            return
+        """Send what is buffered (the state since the last chunk, and the scans), then empty the buffers."""
+        self._send_scans(bench)
+        if self._t:
+            self._send_state(bench)
+        for buf in (self._t, self._qpos, self._qvel, self._motors, self._scan_t, self._scan_read,
+                    self._scan_qpos):
+            buf.clear()
+        self._sp.clear()
+
+    def _send_scans(self, bench: Bench) -> None:
+        hits = self._scan_hits(bench.config.lidar.max_range) if self._scan_t else []
+        for i, (pts, lengths) in enumerate(hits):
+            self.rec.send_columns(
+                f"world/lidar/uav{i}",
+                indexes=[rr.TimeColumn("sim_time", duration=np.asarray(self._scan_t))],
+                columns=rr.Points3D.columns(positions=pts).partition(lengths=lengths),
+            )
+
+    def _send_state(self, bench: Bench) -> None:
         t = np.asarray(self._t)
         idx = [rr.TimeColumn("sim_time", duration=t)]
         sim = self._sim
@@ -229,13 +283,6 @@ class RerunSink(BenchListener):
                     indexes=[rr.TimeColumn("sim_time", duration=sp[:, 0])],
                     columns=rr.Scalars.columns(scalars=sp[:, 1]),
                 )
-        hits = self._scan_hits(bench.config.lidar.max_range) if self._scan_t else []
-        for i, (pts, lengths) in enumerate(hits):
-            self.rec.send_columns(
-                f"world/lidar/uav{i}",
-                indexes=[rr.TimeColumn("sim_time", duration=np.asarray(self._scan_t))],
-                columns=rr.Points3D.columns(positions=pts).partition(lengths=lengths),
-            )
         starts = np.array([d.start for d in bench.scene.dynamic_obstacles], dtype=float).reshape(-1, 2)
         dyn = starts[None] + Q[:, sim.dyn_qadr[:, None] + np.arange(2)]
         for k in range(dyn.shape[1] if dyn.ndim == 3 else 0):
@@ -243,6 +290,18 @@ class RerunSink(BenchListener):
             self.rec.send_columns(
                 f"world/dynamic{k}", indexes=idx, columns=rr.Transform3D.columns(translation=tr)
             )
+        self._grow_paths(bench, t, pos)
+
+    def _grow_paths(self, bench: Bench, t: np.ndarray, pos: np.ndarray) -> None:
+        """Each UAV's path grows by this chunk's stretch (10 Hz, joined to the stretch before)."""
+        keep = np.flatnonzero(on_10hz(t))
+        if not len(keep):
+            return
+        k = len(self._path_t)
+        self._path_t.append(float(t[-1]))
+        for i in range(bench.n):
+            log_stretch(self.rec, i, k, t[keep], pos[keep, i], self._path[i][-1:], bench.scene.time_limit)
+            self._path[i] = [pos[keep[-1], i]]
 
     def on_events(self, bench: Bench, events: list) -> None:
         pts = [
@@ -250,25 +309,14 @@ class RerunSink(BenchListener):
             for e in events
             if e.kind in ("uav_uav", "uav_obstacle")
         ]
-        if pts:
+        if pts:  # every collision so far, so none replaces another
+            self._collisions.extend(pts)
             self._time(events[0].time)
-            self.rec.log("world/collisions", rr.Points3D(pts, radii=0.6, colors=[255, 140, 0]))
+            labels = [f"{k + 1}" for k in range(len(self._collisions))]
+            self.rec.log("world/collisions",
+                         rr.Points3D(self._collisions, radii=0.6, colors=[255, 140, 0], labels=labels))
 
     def finish(self, bench: Bench) -> None:
         self._flush_columns(bench)
-        times, tracks = bench.tracks()
-        step = max(1, round(bench.config.monitor_hz / 10.0))  # the paths at 10 Hz
-        times, tracks = times[::step], tracks[::step]
-        tmax = max(float(times[-1]), 1e-9) if len(times) else 1.0
-        for i in range(bench.n):
-            strip = tracks[:, i]  # as flown, altitude included
-            f = times / tmax
-            colors = np.c_[255 * f, 80 + 0 * f, 255 * (1 - f)].astype(np.uint8)
-            segs = np.stack([strip[:-1], strip[1:]], axis=1)
-            self.rec.log(
-                f"world/trajectories/uav{i}",
-                rr.LineStrips3D(segs, colors=colors[:-1], radii=0.03),
-                static=True,
-            )
         self.rec.flush()
         self.rec.disconnect()
