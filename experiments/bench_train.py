@@ -6,7 +6,9 @@ throughput, and one Algorithm-1 iteration, measured in the same run.
 
 With --baseline REV: whole stage-2 iterations (experiments/train_speed/iterations.py) of this tree
 and of REV (checked out in a temporary git worktree), alternating, each in its own one-thread
-process, --repeats times; the ratio of the medians is written to train_speed/baseline.{json,md}.
+process, --repeats times; the ratio of the medians of samples per CPU second (steadier than wall
+time where other work shares the machine; both are recorded) is written to
+train_speed/baseline.{json,md}.
 
 - env: agent-steps/s of `Sim2D` (stage2, 12 UAVs x --envs environments, 512-beam LiDAR),
   numba-parallel over environments on all cores;
@@ -87,14 +89,18 @@ def against_baseline(rev: str, repeats: int, iterations: int, out: Path) -> None
                        capture_output=True)
         try:
             runs: dict[str, list[float]] = {"this": [], "baseline": []}
+            wall: dict[str, list[float]] = {"this": [], "baseline": []}
             for r in range(repeats):
                 sides = [("this", root), ("baseline", base)]
                 for name, tree in sides if r % 2 == 0 else sides[::-1]:
                     env = {**os.environ, "PYTHONPATH": str(tree)}
                     res = subprocess.run(["python", str(script), "--iterations", str(iterations)], cwd=tree,
                                          env=env, capture_output=True, text=True, check=True)
-                    runs[name].append(json.loads(res.stdout.strip().splitlines()[-1])["samples_per_s"])
-                    print(name, f"{runs[name][-1]:.1f} samples/s", flush=True)
+                    out_row = json.loads(res.stdout.strip().splitlines()[-1])
+                    runs[name].append(out_row["samples_per_cpu_s"])
+                    wall[name].append(out_row["samples_per_s"])
+                    print(name, f"{runs[name][-1]:.1f} samples/CPU s, {wall[name][-1]:.1f} samples/s",
+                          flush=True)
         finally:
             subprocess.run(["git", "worktree", "remove", "--force", str(base)], cwd=root, check=False)
     med = {k: statistics.median(v) for k, v in runs.items()}
@@ -102,17 +108,20 @@ def against_baseline(rev: str, repeats: int, iterations: int, out: Path) -> None
     cmd = f"python experiments/bench_train.py --baseline {rev} --repeats {repeats} --iterations {iterations}"
     meta = {"command": cmd, "this": head + (" + uncommitted changes" if dirty else ""), "baseline": sha,
             "statistic": f"median of {repeats}, sides alternating", "load_avg_at_end": os.getloadavg(),
-            "samples_per_s": runs, "median": med, "ratio": ratio}
+            "samples_per_cpu_s": runs, "samples_per_wall_s": wall, "median": med, "ratio": ratio,
+            "wall_ratio": statistics.median(wall["this"]) / statistics.median(wall["baseline"])}
     out.mkdir(parents=True, exist_ok=True)
     (out / "baseline.json").write_text(json.dumps(meta, indent=2) + "\n")
     lines = ["# Stage-2 training speed against a baseline commit", "",
              f"Command: `{cmd}`; {meta['statistic']}; one thread per process; load average at end "
              f"{tuple(round(x, 2) for x in meta['load_avg_at_end'])}.", "",
              f"This tree: {meta['this']}; baseline: {sha}.", "",
-             "| side | samples/s (each repeat) | median |", "|---|---|---|"]
+             "| side | samples per CPU s (each repeat) | median | samples per wall s (each repeat) |",
+             "|---|---|---|---|"]
     for k in ("this", "baseline"):
-        lines.append(f"| {k} | {', '.join(f'{v:.1f}' for v in runs[k])} | {med[k]:.1f} |")
-    lines += ["", f"**Ratio: {ratio:.2f}x**"]
+        lines.append(f"| {k} | {', '.join(f'{v:.1f}' for v in runs[k])} | {med[k]:.1f} | "
+                     f"{', '.join(f'{v:.1f}' for v in wall[k])} |")
+    lines += ["", f"**Ratio (CPU time): {ratio:.2f}x**; by wall time {meta['wall_ratio']:.2f}x"]
     (out / "baseline.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

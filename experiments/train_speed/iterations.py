@@ -6,7 +6,9 @@
 A cacda-drl run of the shipped runs' stage-2 models (world_lag motion, ring visibility), one thread,
 seed 0, Table 2's T_max; the KL target is set out of reach so that every iteration runs all of
 E_pi + E_v epochs (equal work on both sides whatever their KL rules). One warm-up iteration
-(compilation), then `--iterations` timed ones with one model-selection evaluation among them.
+(compilation), then `--iterations` timed ones with one model-selection evaluation among them;
+reported per wall second and per CPU second of this process (one thread: the same on an idle core,
+and the steadier where other work shares the machine).
 """
 
 from __future__ import annotations
@@ -33,10 +35,12 @@ def main() -> None:
                           eval_every=args.iterations, checkpoint_every_s=1e9, ppo=PPOConfig(kl_target=1e9))
         tr = Trainer(cfg, Path(tmp))
         tr.run(max_iterations=1)
-        s0, t0 = tr.samples, time.perf_counter()
+        s0, t0, c0 = tr.samples, time.perf_counter(), time.process_time()
         tr.run(max_iterations=args.iterations)
-        dt = time.perf_counter() - t0
-    print(json.dumps({"samples": tr.samples - s0, "seconds": dt, "samples_per_s": (tr.samples - s0) / dt}))
+        dt, cpu = time.perf_counter() - t0, time.process_time() - c0
+    n = tr.samples - s0
+    print(json.dumps({"samples": n, "seconds": dt, "cpu_seconds": cpu, "samples_per_s": n / dt,
+                      "samples_per_cpu_s": n / cpu}))
 
 
 if __name__ == "__main__":
