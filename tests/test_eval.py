@@ -295,3 +295,87 @@ def test_a_scene_file_flies_as_written_and_is_recorded_by_path_and_hash(
     assert main([str(bad), "--methods", "nh-orca", "--out", str(tmp_path / "b"), "--quiet"]) == 2
     assert f"{bad}:11: field 'vehicle': unknown vehicle 'boeing747'" in capsys.readouterr().err
     assert not (tmp_path / "b" / "config.json").exists()
+
+
+def _start_eval(out: Path, *extra: str) -> tuple[object, bytearray]:
+    """eval of 12 scene-3 NH-ORCA trials on two workers with MCAP logs; returns once a trial finished."""
+    import re
+    import signal
+    import subprocess
+    import sys
+    import threading
+    import time
+
+    p = subprocess.Popen([sys.executable, "-m", "cacda_bench.eval", "scene3", "--trials", "12", "--methods",
+                          "nh-orca", "--workers", "2", "--log", "mcap", "--out", str(out), *extra],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    err = bytearray()
+
+    def read() -> None:
+        assert p.stderr is not None
+        while chunk := p.stderr.read1(256):
+            err.extend(chunk)
+
+    threading.Thread(target=read, daemon=True).start()
+    deadline = time.monotonic() + 600.0
+    while not re.search(rb"\b[1-9][0-9]*/12\b", bytes(err)) and time.monotonic() < deadline:
+        assert p.poll() is None, bytes(err).decode(errors="replace")
+        time.sleep(0.1)
+    return p, err
+
+
+@pytest.mark.parametrize(("sig", "code"), [("SIGINT", 130), ("SIGTERM", 143)])
+def test_a_stop_signal_keeps_the_finished_trials_and_closes_every_log(tmp_path: Path, sig: str,
+                                                                       code: int) -> None:
+    import signal
+
+    from mcap.reader import make_reader
+
+    out = tmp_path / "o"
+    p, err = _start_eval(out)
+    p.send_signal(getattr(signal, sig))  # type: ignore[attr-defined]
+    assert p.wait(timeout=120) == code, bytes(err).decode(errors="replace")  # type: ignore[attr-defined]
+    res = json.loads((out / "results.json").read_text())
+    assert res["partial"] is True and 0 < len(res["methods"]["nh-orca"]["trials"]) < 12
+    logs = sorted((out / "logs").glob("*.mcap"))
+    assert len(logs) > len(res["methods"]["nh-orca"]["trials"])  # the ones in flight wrote logs too
+    for f in logs:  # each closed with its summary, read in full by the standard reader
+        with open(f, "rb") as fh:
+            reader = make_reader(fh)
+            assert reader.get_summary() is not None, f
+            assert sum(1 for _ in reader.iter_messages()) > 0
+    assert b"Traceback" not in bytes(err)
+
+
+def test_the_workers_end_by_themselves_when_eval_is_killed(tmp_path: Path) -> None:
+    import os
+    import signal
+    import time
+
+    p, _ = _start_eval(tmp_path / "o")
+    pid = p.pid  # type: ignore[attr-defined]
+    kids = [int(d) for d in os.listdir("/proc") if d.isdigit()
+            and Path(f"/proc/{d}/stat").exists() and _ppid(int(d)) == pid]
+    assert kids
+    os.kill(pid, signal.SIGKILL)
+    p.wait()  # type: ignore[attr-defined]
+    deadline = time.monotonic() + 1.5
+    while time.monotonic() < deadline and any(_alive(k) for k in kids):
+        time.sleep(0.05)
+    assert not any(_alive(k) for k in kids)
+
+
+def _ppid(pid: int) -> int:
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+    except (OSError, IndexError, ValueError):
+        return -1
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"

@@ -134,17 +134,28 @@ def run(args: argparse.Namespace) -> int:
         from tqdm import tqdm
 
         bar = tqdm(total=len(specs), unit="trial", desc=scene.id, dynamic_ncols=True)
+    import signal
+
+    from cacda_bench.eval.runner import STOP, request_stop
+
+    old = {g: signal.signal(g, request_stop) for g in (signal.SIGINT, signal.SIGTERM)}
     try:
         for o in _execute(specs, cfg, args):
+            if o.interrupted:
+                continue
             outcomes[(o.spec.method, o.spec.index)] = o
             if bar is not None:
                 bar.update(1)
-    except KeyboardInterrupt:
-        partial = True
-        print("interrupted: writing the completed trials, marked partial", file=sys.stderr)
+    except KeyboardInterrupt:  # a second Ctrl-C, or one the backend raised
+        request_stop(signal.SIGINT)
     finally:
+        for g, h in old.items():
+            signal.signal(g, h)
         if bar is not None:
             bar.close()
+    if STOP["flag"]:
+        partial = True
+        print("interrupted: writing the completed trials, marked partial", file=sys.stderr)
     per_method = {m: [dict(seed=args.seed + i, **_trial_row(outcomes[(m, i)]))
                       for i in range(args.trials) if (m, i) in outcomes] for m in args.methods}
     res = summarize(scene.id, args.trials, args.seed, per_method, partial)
@@ -170,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
             print("check failed:\n  " + "\n  ".join(failures), file=sys.stderr)
             return 1
         print(f"check passed: {args.check}")
-    return 130 if partial else 0
+    return (128 + int(STOP["signum"] or signal.SIGINT)) if partial else 0  # 130 SIGINT, 143 SIGTERM
 
 
 def scene_record(scene: SceneSpec) -> dict[str, str]:
@@ -196,7 +207,10 @@ def _trial_row(o: TrialOutcome) -> dict:
 
 def _execute(specs: list[TrialSpec], cfg: BenchConfig,
              args: argparse.Namespace) -> Iterator[TrialOutcome]:
-    from cacda_bench.eval.runner import _run_for_pool
+    """The trials' outcomes in order; once a stop is requested (runner.request_stop) no trial starts,
+    the ones flying end at their next policy step with their logs closed (their outcomes marked
+    interrupted), and the rest are not run."""
+    from cacda_bench.eval.runner import STOP, _run_for_pool, worker_init
 
     jobs = [(s, cfg) for s in specs]
     if args.backend == "ray":
@@ -208,16 +222,49 @@ def _execute(specs: list[TrialSpec], cfg: BenchConfig,
         remote = ray.remote(_run_for_pool)
         refs = [remote.remote(j) for j in jobs]
         for r in refs:
+            if STOP["flag"]:
+                ray.cancel(r)
+                continue
             yield ray.get(r)
         return
     if args.workers == 1:
         for j in jobs:
+            if STOP["flag"]:
+                return
             yield _run_for_pool(j)
         return
     import multiprocessing as mp
+    import os
+    import signal
 
-    with mp.get_context("fork").Pool(args.workers) as pool:
-        yield from pool.imap(_run_for_pool, jobs)
+    pool = mp.get_context("fork").Pool(args.workers, initializer=worker_init, initargs=(os.getpid(),))
+    try:
+        pending = [pool.apply_async(_run_for_pool, (j,)) for j in jobs]
+        done = 0
+        for r in pending:
+            while not r.ready() and not STOP["flag"]:
+                r.wait(0.2)
+            if STOP["flag"]:
+                break
+            yield r.get()
+            done += 1
+        if STOP["flag"]:  # the workers end their trials cleanly; what had finished is kept
+            for proc in list(getattr(pool, "_pool", [])):
+                if proc.pid is not None and proc.is_alive():
+                    os.kill(proc.pid, signal.SIGTERM)
+            for r in pending[done:]:
+                try:
+                    o = r.get(timeout=60)
+                except Exception:  # a worker that died, or a trial that did not end in time
+                    continue
+                yield o
+        pool.close()
+        pool.join()
+    finally:  # after an error: workers that took SIGTERM as a stop request are killed outright
+        for proc in list(getattr(pool, "_pool", [])):
+            if proc.pid is not None and proc.is_alive():
+                os.kill(proc.pid, signal.SIGKILL)
+        pool.terminate()
 
 
 if __name__ == "__main__":

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import signal
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -15,6 +18,25 @@ from cacda_bench.policies.orca import NhOrcaPolicy
 from cacda_bench.sim.bench import Bench, BenchConfig
 
 ALL_METHODS = ("cacda-crl", "cacda-drl", "ppo-nc", "nh-orca")
+# set by request_stop (SIGINT/SIGTERM in eval's process, SIGTERM from eval in a worker): the trial
+# flying ends at its next policy step with its logs closed, and no further trial starts
+STOP: dict[str, Any] = {"flag": False, "signum": None, "parent": None}
+
+
+def request_stop(signum: int = signal.SIGINT, frame: object = None) -> None:
+    STOP["flag"], STOP["signum"] = True, STOP["signum"] or signum
+
+
+def worker_init(parent_pid: int) -> None:
+    """A pool worker: Ctrl-C is eval's to handle (a terminal sends it to the whole group), SIGTERM from
+    eval stops the trial cleanly, and a worker whose eval died (SIGKILL) ends by itself."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, request_stop)  # the pool's own worker stays: none is respawned
+    STOP["parent"] = parent_pid
+
+
+def _orphaned() -> bool:
+    return STOP["parent"] is not None and os.getppid() != STOP["parent"]
 
 
 @dataclass(frozen=True)
@@ -39,6 +61,7 @@ class TrialOutcome:
     tracks: np.ndarray  # (T, n, 2) at 10 Hz
     dyn_tracks: np.ndarray  # (T, k, 2)
     events: list[dict]
+    interrupted: bool = False  # stopped before its end (request_stop): not a result, its logs closed
 
 
 def make_policy(method: str, bench: Bench, path: str | None = None) -> NhOrcaPolicy | LearnedPolicy:
@@ -72,6 +95,8 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
               policy: NhOrcaPolicy | LearnedPolicy | None = None) -> TrialOutcome:
     """Fly one trial; `policy` (else the method's, from make_policy) decides for every UAV."""
     cfg = config or BenchConfig()
+    if STOP["flag"]:  # stopping: start nothing
+        return TrialOutcome(spec, {}, np.zeros((0, 0, 2)), np.zeros((0, 0, 2)), [], interrupted=True)
     if spec.log and spec.log_full_scans:  # per-scan noise keeps the flight unchanged
         cfg = dataclasses.replace(cfg, full_scan_rate=True)
     bench = Bench(spec.scene, cfg)
@@ -79,7 +104,13 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
     sinks = _sinks(spec, bench)
     bench.reset(spec.seed)
     sim = bench.sim
+    interrupted = False
     while not bench.done():
+        if STOP["flag"]:
+            interrupted = True
+            break
+        if _orphaned():  # eval is gone (SIGKILL): end quietly, nobody reads the result
+            os._exit(0)
         active = ~bench.arrived
         if spec.method == "nh-orca":
             yaw = sim.yaws()
@@ -105,7 +136,7 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
             sink.finish(bench.time, dataclasses.asdict(m))
         else:
             sink.finish(bench)
-    return TrialOutcome(spec, dataclasses.asdict(m), tracks[::step, :, :2], dyn, events)
+    return TrialOutcome(spec, dataclasses.asdict(m), tracks[::step, :, :2], dyn, events, interrupted)
 
 
 def _dyn_velocities(bench: Bench) -> np.ndarray:

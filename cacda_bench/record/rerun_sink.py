@@ -41,8 +41,8 @@ def plot_views(n: int) -> list[tuple[str, str, list[str]]]:
 
 
 def blueprint(n: int) -> rrb.Blueprint:
-    plots = [rrb.TimeSeriesView(origin=origin, contents=contents or None, name=name)
-             for name, origin, contents in plot_views(n)]
+    plots = [rrb.TimeSeriesView(origin=origin, contents=contents, name=name) if contents
+             else rrb.TimeSeriesView(origin=origin, name=name) for name, origin, contents in plot_views(n)]
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="/world", name="scene"), rrb.Vertical(*plots), column_shares=[3, 2]
