@@ -18,7 +18,7 @@ import torch
 
 from cacda_bench.errors import UserInputError
 
-MAGIC_ZLIB = b"CACDA-ZLIB1\n"  # zlib-compressed torch.save bytes follow (files before session 5)
+MAGIC_ZLIB = b"CACDA-ZLIB1\n"  # zlib-compressed torch.save bytes follow (older files)
 MAGIC = b"CACDA-ZLIB2\n"  # the plain length (8 bytes, little-endian), then zlib of the 4 byte planes
 SELECTED = "selected.pt"  # train/select.py's choice among a run's snapshots; eval flies it first
 

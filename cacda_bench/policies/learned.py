@@ -177,10 +177,10 @@ class LearnedPolicy:
         path = path or default_checkpoint(method)
         ck, self.model = load_policy(path, method)
         self.comm = bool(ck.get("comm", True))
-        # the range the actor trained to see its neighbour within (None: any distance, as files before
-        # session 28)
+        # the range the actor trained to see its neighbour within (None: any distance, as older
+        # files)
         self.comm_range = None if ck.get("comm_range") is None else float(ck["comm_range"])
-        # the distance the actor trained to see its goal at least (0: as it is, as files before session 30)
+        # the distance the actor trained to see its goal at least (0: as it is, as older files)
         self.goal_floor = float(ck.get("goal_floor") or 0.0)
         self.path = path
         self.samples = int(ck.get("samples", 0))

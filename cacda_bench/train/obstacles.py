@@ -15,7 +15,7 @@ slots after the field's; Sim2DConfig.scatter_obstacles draws the field's own sha
 over the whole disc the UAVs cross instead of about the scene's). Leaving obstacles out varies the
 field's density and, when the centre's disc is out, makes the UAVs cross in the open, as in scene 1 (a
 stage-2 actor that met the centre's disc in every episode circles the centre of an open crossing in a
-ring too tight for six UAVs: experiments/curriculum/README.md, session 12). No obstacle of an evaluation
+ring too tight for six UAVs: experiments/curriculum/README.md). No obstacle of an evaluation
 scene is copied.
 
 Moving obstacles (`Movers`): discs in the last slots of every environment's footprints that move

@@ -103,7 +103,7 @@ class PPOConfig:
     micro_batch: int = 256
     # autocast the update's passes to bfloat16; off by default (exact float32 everywhere): a CPU without
     # bfloat16 instructions emulates them, 14x slower than float32 for a 400-sample update on an AVX2
-    # EPYC (session 32). The CLI's --precision auto turns it on where fast_bf16
+    # EPYC. The CLI's --precision auto turns it on where fast_bf16
     bf16: bool = False
 
 

@@ -20,16 +20,16 @@ stage 1's crossing at several sizes (its starts and goals scaled about the centr
 encounters of a small crossing, where stage-2 actors lose what stage 1 taught them; `--crossing-uavs`
 flies each of those sizes sparse too (random subsets of the 12 UAVs, as `--rehearsal-uavs` trains).
 The sampled episodes draw every candidate's actions with the same `--sigma` (default 0.3, the noise
-every run trained with before session 18), whatever noise it trained with (`train --sigma`), so that a
+every older run trained with), whatever noise it trained with (`train --sigma`), so that a
 candidate's score does not rise merely because it trained, and so is sampled, with less noise.
 `--repeats R` flies every candidate R times, repeat k with seeds 2k (the mean action's random layouts
 and subsets) and 2k+1 (the sampled episodes'), the same for every candidate, and scores the mean, with
 the standard error of the repeats' spread (repeat 0 is the one-shot selection's flight; the mean action
 in a fixed layout flies the same every time); with `--finalists K` every candidate flies once and only
 the K best distinct actors of that flight (a stage's in-loop file and its snapshot count once) fly the
-other repeats, the choice being the best of those K by their means (session 24 measured a candidate's
-one-shot score to vary by 0.03-0.21 between repeats, experiments/train/selection_noise_*.md). The bench's
-evaluation scenes 1-3 are never flown here.
+other repeats, the choice being the best of those K by their means (experiments/train/README.md
+measured a candidate's one-shot score to vary by 0.03-0.21 between repeats,
+experiments/train/selection_noise_*.md). The bench's evaluation scenes 1-3 are never flown here.
 
     python -m cacda_bench.train.select experiments/train/cacda-crl [--sampled 2] [--top 8]
         [--scenes stage1 stage2] [--crossing-scales 0.33 0.67 1] [--crossing-uavs 4 12] [--sigma 0.3]
@@ -197,7 +197,7 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     paths = candidates(run, top)
     if not paths:
         raise UserInputError(f"{run}: no snapshots and no policy.pt to select from")
-    # the models of the run's last stage (files before session 6: unicycle, before 7: full), or of
+    # the models of the run's last stage (older files: unicycle, before 7: full), or of
     # `like`'s, so that runs whose last stages differ compare on the same terms
     snaps = [p for p in paths if p.parent.name == "snapshots"]
     if like is not None and not like.is_file():
@@ -205,9 +205,9 @@ def select(run: Path, scenes: tuple[str, ...] = TRAINING_SCENES, sampled: int = 
     last = read_checkpoint(like if like is not None else
                            run / "policy.pt" if (run / "policy.pt").is_file() else max(snaps or paths))
     motion, visibility = str(last.get("motion", "unicycle")), str(last.get("visibility", "full"))
-    layout = Layout.of(last)  # files before sessions 10-13 hold the fixed layout's parts
-    comm_range = last.get("comm_range")  # files before session 28: None, the neighbour at any distance
-    goal_floor = float(last.get("goal_floor") or 0.0)  # files before session 30: 0, the goal as it is
+    layout = Layout.of(last)  # older files hold the fixed layout's parts
+    comm_range = last.get("comm_range")  # older files: None, the neighbour at any distance
+    goal_floor = float(last.get("goal_floor") or 0.0)  # older files: 0, the goal as it is
     log(f"every candidate flies in the 2-D models {motion}/{visibility}"
         + (", the obstacle field turned" if layout.rotate else "")
         + (f", the layout shifted within {layout.shift:g} m" if layout.shift else "")

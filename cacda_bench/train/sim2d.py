@@ -14,10 +14,10 @@ first-order lags on the speed and the yaw rate (train/measured/lag.json:
 instead lags the world-frame velocity behind the body-frame setpoint [vx, 0] rotated by the yaw, as
 PX4's velocity loop does: in turns the course lags the heading and the vehicle slides outward
 (median 15° on the bench); over a 2 s open-loop horizon it predicts the bench's position to 0.04 m
-against the unicycle's 0.21 m (experiments/transfer_lag/turn.md). Runs before session 6 trained
+against the unicycle's 0.21 m (experiments/transfer_lag/turn.md). Older runs trained
 with the unicycle.
 
-Perception of other UAVs: `visibility="full"` (runs before session 7) draws every other UAV as an
+Perception of other UAVs: `visibility="full"` (older runs) draws every other UAV as an
 infinitely tall square, seen whenever a beam crosses it. On the bench the ring is a plane through
 the LiDAR mount, tilted with the body, and it hits another UAV only where the plane cuts that UAV's
 hull (±0.055 m about its centre): in flight it misses 36-38 % of the trainer's UAV returns
@@ -58,7 +58,7 @@ lines at up to 1 m/s (train/obstacles.py's Movers), as scenes 2-3's cylinders do
 `goal_obstacles` = K (ours, with random fields): every reset also puts K more random shapes 2-6 m
 before random UAVs' goals (GOAL_OBSTACLE_DIST, within GOAL_OBSTACLE_SPREAD of the way back to the
 start), as scenes 2-3 have obstacles 1.7-5 m from their goals where the random fields, drawn about
-stage 2's places, have almost none (experiments/transfer_gap/README.md, session 16), and
+stage 2's places, have almost none (experiments/transfer_gap/README.md), and
 `scatter_obstacles` (ours, with random fields): the field's obstacles are drawn one by one about places
 uniform over the disc the UAVs cross (SCATTER_REACH of the goals' mean distance from their centre),
 each redrawn while within LAYOUT_CLEARANCE of a start or goal, instead of about stage 2's rings, as
@@ -887,39 +887,13 @@ class Sim2D:
                                                        **self.movers.state_dict()}
 
     def load_state_dict(self, d: dict) -> None:
-        for k in ("pos", "yaw", "vel", "status", "prev_dist", "prev_dn", "t", "lidar"):
+        """The state `state_dict` wrote (learner version 2 checkpoints hold every key)."""
+        for k in ("pos", "yaw", "vel", "vxy", "status", "prev_dist", "prev_dn", "prev_do", "t", "lidar",
+                  "alt", "alt_prev", "slope", "env_goals", "env_starts", "env_start_yaw"):
             getattr(self, k)[...] = d[k]
-        # checkpoints before session 19 had no clearance shaping: its first step starts it afresh
-        self.prev_do[...] = d.get("prev_do", np.inf)
-        if "vxy" in d:
-            self.vxy[...] = d["vxy"]
-        else:  # checkpoints of unicycle runs written before world_lag existed
-            self.vxy[..., 0] = self.vel[..., 0] * np.cos(self.yaw)
-            self.vxy[..., 1] = self.vel[..., 0] * np.sin(self.yaw)
         self.episodes = int(d["episodes"])
-        if "alt" in d:  # checkpoints before session 7 had no visibility model
-            for k in ("alt", "alt_prev", "slope"):
-                getattr(self, k)[...] = d[k]
-            self.rng.bit_generator.state = d["rng"]
-        if "env_goals" in d:  # checkpoints before session 8 flew the scene's goals only
-            self.env_goals[...] = d["env_goals"]
-            self.scale_rng.bit_generator.state = d["scale_rng"]
-        if "env_starts" in d:  # learner version 2: respawn's starts
-            self.env_starts[...] = d["env_starts"]
-            self.env_start_yaw[...] = d["env_start_yaw"]
-        if "rotate_rng" in d:  # checkpoints before session 10 had no rotation
-            self.rotate_rng.bit_generator.state = d["rotate_rng"]
-        if "shift_rng" in d:  # checkpoints before session 11 had no shift
-            self.shift_rng.bit_generator.state = d["shift_rng"]
-        if "obstacle_rng" in d:  # checkpoints before session 12 flew the scene's field only
-            self.obstacle_rng.bit_generator.state = d["obstacle_rng"]
-            self.obstacles.load_state_dict(d)
-        if "mover_rng" in d:  # checkpoints before session 13 had no moving obstacles
-            self.mover_rng.bit_generator.state = d["mover_rng"]
-            self.movers.load_state_dict(d)
-        if "uav_rng" in d:  # checkpoints before session 14 flew every UAV
-            self.uav_rng.bit_generator.state = d["uav_rng"]
-        if "goal_obstacle_rng" in d:  # checkpoints before session 16 had no goal obstacles
-            self.goal_obstacle_rng.bit_generator.state = d["goal_obstacle_rng"]
-        if "goal_start_rng" in d:  # checkpoints before session 29 had no goal starts
-            self.goal_start_rng.bit_generator.state = d["goal_start_rng"]
+        for k in ("rng", "scale_rng", "rotate_rng", "shift_rng", "obstacle_rng", "mover_rng", "uav_rng",
+                  "goal_obstacle_rng", "goal_start_rng"):
+            getattr(self, k).bit_generator.state = d[k]
+        self.obstacles.load_state_dict(d)
+        self.movers.load_state_dict(d)

@@ -11,8 +11,8 @@ Ours, off by default (the paper's curriculum without them): CRL's stage 1 may fl
 random scales (`stage1_scale`), and its stage 2 may keep some of its environments in that crossing
 (`stage2_rehearsal` of `n_envs`, with LiDAR), each scene's share of every batch in proportion to its
 environments, and model selection scoring both scenes equally (stage 2 on the obstacle field alone
-lost stage 1's UAV-UAV avoidance in every run before session 9: experiments/transfer_gap/
-stage1_on_bench.md; session 9's two runs: experiments/curriculum/).
+lost stage 1's UAV-UAV avoidance in every run without it: experiments/transfer_gap/
+stage1_on_bench.md; experiments/curriculum/).
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ METRICS = "metrics.jsonl"
 SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
 ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a moved layout
 # the exploration noise's standard deviation (the paper's fixed "set sigma"; training_notes.md measured
-# 0.3 as workable for actions in [0, 1] m/s and [-1, 1] rad/s); every stage before session 18 flew it
+# 0.3 as workable for actions in [0, 1] m/s and [-1, 1] rad/s); every older stage flew it
 SIGMA = 0.3
 
 
@@ -114,51 +114,51 @@ class StagePlan:
     comm: bool
     budget: int  # samples
     motion: str = "unicycle"  # Sim2DConfig.motion (stages recorded before it existed: the unicycle)
-    visibility: str = "full"  # Sim2DConfig.visibility (stages recorded before session 7: full)
-    scale: tuple[float, float] = (1.0, 1.0)  # Sim2DConfig.scale (stages recorded before session 8: 1)
+    visibility: str = "full"  # Sim2DConfig.visibility (older stage records: full)
+    scale: tuple[float, float] = (1.0, 1.0)  # Sim2DConfig.scale (older stage records: 1)
     # ours: this many of the run's environments fly stage 1's crossing (scaled by `rehearsal_scale`)
     # instead of `scene`, so that a later stage keeps what stage 1 taught (0: none, as the paper)
     rehearsal: int = 0
     rehearsal_scale: tuple[float, float] = (1.0, 1.0)
-    # Sim2DConfig.uavs of the rehearsed crossing (ours; None: all 12, as stages before session 14)
+    # Sim2DConfig.uavs of the rehearsed crossing (ours; None: all 12, as older stages)
     rehearsal_uavs: tuple[int, int] | None = None
-    rotate: bool = False  # Sim2DConfig.rotate of `scene` (ours; stages recorded before session 10: no)
-    shift: float = 0.0  # Sim2DConfig.shift of `scene`, m (ours; stages recorded before session 11: 0)
-    # Sim2DConfig.random_obstacles of `scene` (ours; stages recorded before session 12: the fixed field)
+    rotate: bool = False  # Sim2DConfig.rotate of `scene` (ours; older stage records: no)
+    shift: float = 0.0  # Sim2DConfig.shift of `scene`, m (ours; older stage records: 0)
+    # Sim2DConfig.random_obstacles of `scene` (ours; older stage records: the fixed field)
     random_obstacles: bool = False
-    # Sim2DConfig.moving_obstacles of `scene` (ours; stages recorded before session 13: none)
+    # Sim2DConfig.moving_obstacles of `scene` (ours; older stage records: none)
     moving_obstacles: int = 0
-    # Sim2DConfig.goal_obstacles of `scene` (ours; stages recorded before session 16: none)
+    # Sim2DConfig.goal_obstacles of `scene` (ours; older stage records: none)
     goal_obstacles: int = 0
-    # Sim2DConfig.scatter_obstacles of `scene` (ours; stages recorded before session 27: no)
+    # Sim2DConfig.scatter_obstacles of `scene` (ours; older stage records: no)
     scatter_obstacles: bool = False
-    # Sim2DConfig.goal_starts of `scene` (ours; stages recorded before session 29: none)
+    # Sim2DConfig.goal_starts of `scene` (ours; older stage records: none)
     goal_starts: float = 0.0
-    sigma: float = SIGMA  # the stage's exploration noise (stages recorded before session 18: SIGMA)
+    sigma: float = SIGMA  # the stage's exploration noise (older stage records: SIGMA)
     # RewardConfig.d_c of the stage, m: the obstacle clearance shaping's range (ours; 0: off, the paper's
-    # reward, as every stage recorded before session 19)
+    # reward, as every older stage record)
     clearance: float = 0.0
     # RewardConfig.(k_p, d_p) of the stage: the obstacle proximity penalty per step at contact and its
-    # range, m (ours; k_p 0: off, the paper's reward, as every stage recorded before session 20)
+    # range, m (ours; k_p 0: off, the paper's reward, as every older stage record)
     proximity: tuple[float, float] = (0.0, 0.0)
-    # samples per iteration, T_max of Algorithm 1 (Table 2: 8000; stages recorded before session 21 read
+    # samples per iteration, T_max of Algorithm 1 (Table 2: 8000; older stage records read
     # as the run's recorded --t-max)
     t_max: int = 8000
-    # GAE's lambda of the stage's advantages (Table 2: 0.95; ours to change, stages recorded before
-    # session 22 read as the run's recorded ppo.lam)
+    # GAE's lambda of the stage's advantages (Table 2: 0.95; ours to change, older stage
+    # records read as the run's recorded ppo.lam)
     lam: float = 0.95
-    # Adam's step size of the stage's critic fit, lr_φ (Table 2: 1e-3; ours to change, stages recorded
-    # before session 23 read as the run's recorded ppo.lr_v)
+    # Adam's step size of the stage's critic fit, lr_φ (Table 2: 1e-3; ours to change, older stage
+    # records read as the run's recorded ppo.lr_v)
     lr_v: float = 1e-3
     # the stage begins with the stage before's KL coefficient β and Adam moments (ours, a stage that a
-    # resume with --carry-optimizer starts); else with Table 2's β0 and fresh moments, as every stage
-    # recorded before session 23
+    # resume with --carry-optimizer starts); else with Table 2's β0 and fresh moments, as every older
+    # stage record
     carry: bool = False
     # Sim2DConfig.comm_range of every scene of the stage, m (ours; None: unlimited, the paper's, as every
-    # stage recorded before session 28)
+    # older stage record)
     comm_range: float | None = None
     # Sim2DConfig.goal_floor of every scene of the stage, m (ours; 0: the goal as it is, the paper's, as
-    # every stage recorded before session 30)
+    # every older stage record)
     goal_floor: float = 0.0
 
     @property
