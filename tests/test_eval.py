@@ -290,6 +290,17 @@ def test_a_scene_file_flies_as_written_and_is_recorded_by_path_and_hash(
     assert json.loads((out / "config.json").read_text())["scene_file"] == res["scene_file"]
     trial = res["methods"]["nh-orca"]["trials"][0]
     assert trial["success_rate"] == 0.0  # 5 s is too short for the 12 m legs that scene1 flies in 60
+    # no arrival: the time is undefined, written as JSON's null (strict JSON), read back as NaN
+    import math
+
+    import orjson
+
+    from cacda_bench.eval.report import read_results
+
+    for f in ("results.json", "config.json", "timing.json"):
+        orjson.loads((out / f).read_bytes())  # a strict parser reads every file
+    assert trial["time"] is None and math.isnan(read_results(out / "results.json")["methods"]["nh-orca"]
+                                                ["trials"][0]["time"])
     bad = tmp_path / "jumbo_v1.yaml"
     bad.write_text(text.replace("name: scene1", "name: jumbo").replace("vehicle: iris", "vehicle: boeing747"))
     assert main([str(bad), "--methods", "nh-orca", "--out", str(tmp_path / "b"), "--quiet"]) == 2

@@ -124,8 +124,41 @@ def apply_check(res: dict[str, Any], bands: dict[str, dict[str, dict[str, float]
     return failures
 
 
+def _strict(obj: Any) -> Any:
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return _strict(obj.item())
+    return obj
+
+
 def write_json(path: Path, obj: Any) -> None:
-    path.write_text(json.dumps(obj, indent=2, allow_nan=True) + "\n")
+    """Strict JSON (RFC 8259, what orjson and JavaScript's JSON.parse read): a number that is not
+    finite (NaN: a metric undefined for the trial, e.g. the time of a trial where no UAV arrived) is
+    written as null; `read_results` reads it back as NaN."""
+    path.write_text(json.dumps(_strict(obj), indent=2, allow_nan=False) + "\n")
+
+
+def _nan(obj: Any) -> Any:
+    if obj is None:
+        return float("nan")
+    if isinstance(obj, dict):
+        return {k: _nan(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_nan(v) for v in obj]
+    return obj
+
+
+def read_results(path: Path) -> dict[str, Any]:
+    """A results.json with its metrics' nulls (write_json's non-finite numbers) read as NaN; files
+    written before strict JSON (bare NaN) read the same."""
+    res = json.loads(Path(path).read_text())
+    res["methods"] = {m: _nan(r) for m, r in res.get("methods", {}).items()}
+    return dict(res)
 
 
 def trajectory_figure(path: Path, scene: Any, method: str, tracks: np.ndarray, dyn: np.ndarray,

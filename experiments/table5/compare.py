@@ -11,6 +11,8 @@ import math
 from pathlib import Path
 from typing import Any
 
+from cacda_bench.eval.report import read_results
+
 HERE = Path(__file__).resolve().parent
 METHODS = ("nh-orca", "ppo-nc", "cacda-drl", "cacda-crl")
 NAMES = {"nh-orca": "NH-ORCA", "ppo-nc": "PPO-NC", "cacda-drl": "CACDA-DRL", "cacda-crl": "CACDA-CRL"}
@@ -78,7 +80,7 @@ def main() -> int:
         if not path.exists():
             lines += [f"## {scene}", "", f"not run: {path} is missing", ""]
             continue
-        res = json.loads(path.read_text())
+        res = read_results(path)
         policies.update(res.get("policies") or {})
         lines += [f"## {scene} ({res['trials']} trials per method, seed {res['seed']})", "",
                   "| Method | ANC bench | ANC paper | Time bench (s) | Time paper | Jerk bench | Jerk paper "

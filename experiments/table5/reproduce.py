@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cacda_bench.eval.report import read_results
+
 HERE = Path(__file__).resolve().parent
 SCENES = ("scene1", "scene2", "scene3")
 
@@ -27,7 +29,7 @@ def _load(folder: Path, scene: str) -> dict:
     f = folder / scene / "results.json"
     if not f.is_file():
         raise SystemExit(f"error: {f}: no such file (run eval into {folder / scene} first)")
-    return json.loads(f.read_text())
+    return read_results(f)
 
 
 def _machine() -> dict:

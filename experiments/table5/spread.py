@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from cacda_bench.errors import UserInputError
+from cacda_bench.eval.report import read_results
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.select import mean_se
 
@@ -194,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
             if subprocess.run(cmd, check=False).returncode != 0:
                 print(f"error: {' '.join(cmd)} failed", file=sys.stderr)
                 return 1
-            row["scenes"][scene] = summary(json.loads((out / "results.json").read_text()), method)
+            row["scenes"][scene] = summary(read_results(out / "results.json"), method)
         rows.append(row)
         print(f"{name}: " + ", ".join(f"{s} {row['scenes'][s]['anc']:.2f} ANC "
                                       f"{100 * row['scenes'][s]['success_rate']:.0f} %" for s in SCENES))
