@@ -101,6 +101,11 @@ def test_failed_check_names_what_fell_outside(tmp_path: Path, capsys: pytest.Cap
     (["scene2", "--trials", "0"], "--trials must be >= 1"),
     (["scene2", "--methods", "magic"], "unknown method 'magic'"),
     (["scene2", "--methods", "nh-orca", "--out", "/proc/forbidden"], "not writable"),
+    (["scene2", "--methods", "nh-orca,nh-orca"], "--methods: nh-orca given more than once"),
+    (["scene2", "--methods", "nh-orca", "nh-orca,cacda-crl"], "--methods: nh-orca given more than once"),
+    (["scene2", "--methods", "nh-orca,magic"], "unknown method 'magic'"),
+    (["scene2", "--methods", "cacda-crl", "--check", "experiments/ci/nh_orca_scene2.yaml"],
+     "bands for nh-orca, which this run does not fly"),
 ])
 def test_bad_input_exits_2_before_simulating(args: list[str], message: str,
                                              capsys: pytest.CaptureFixture) -> None:
@@ -390,3 +395,33 @@ def _alive(pid: int) -> bool:
     except OSError:
         return False
     return state != "Z"
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    (b"time_limit: 60.0", b"time_limit: 60.0\ntime_limit: 5.0", "field 'time_limit': given twice"),
+    (b"time_limit: 60.0", b"time_limit: 1.0e+12", "beyond the bench's limit of 3600 s"),
+    (b"{start: [6.0, 0.0]", b"{start: [6.0e3, 0.0]", "beyond the bench's world of 500 m"),
+    (b"altitude: 2.0", b"altitude: \xff", "not UTF-8 text"),
+])
+def test_bad_scene_files_are_refused_naming_file_and_problem(
+        tmp_path: Path, old: bytes, new: bytes, message: str, capsys: pytest.CaptureFixture) -> None:
+    from cacda_bench.paths import scenes_dir
+
+    f = tmp_path / "scene1_v1.yaml"
+    f.write_bytes((scenes_dir() / "scene1_v1.yaml").read_bytes().replace(old, new))
+    assert main([str(f), "--methods", "nh-orca", "--quiet", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert str(f) in err and message in err
+
+
+def test_yaml_1_2_floats_are_read() -> None:
+    import tempfile
+
+    from cacda_bench.model.scene import load_scene
+    from cacda_bench.paths import scenes_dir
+
+    with tempfile.TemporaryDirectory() as d:
+        f = Path(d) / "scene1_v1.yaml"
+        text = (scenes_dir() / "scene1_v1.yaml").read_text()
+        f.write_text(text.replace("time_limit: 60.0", "time_limit: 1.2e3"))
+        assert load_scene(f).time_limit == 1200.0

@@ -29,7 +29,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scene")
     ap.add_argument("--trials", type=int, default=20)
-    ap.add_argument("--methods", nargs="+", default=list(ALL_METHODS))
+    ap.add_argument("--methods", nargs="+", default=list(ALL_METHODS),
+                    help="methods to fly, separated by spaces or commas (default: all four)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
@@ -66,9 +67,14 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         raise UserInputError(f"--trials must be >= 1, got {args.trials}")
     if args.workers <= 0:
         raise UserInputError(f"--workers must be >= 1, got {args.workers}")
-    for m in args.methods:
+    methods = [m for item in args.methods for m in item.split(",") if m]
+    for m in methods:
         if m not in ALL_METHODS:
             raise UserInputError(f"unknown method {m!r}; choose from {', '.join(ALL_METHODS)}")
+    twice = sorted({m for m in methods if methods.count(m) > 1})
+    if twice:
+        raise UserInputError(f"--methods: {', '.join(twice)} given more than once")
+    args.methods = methods
     scene = load_scene(args.scene)
     args.policy_paths = {m: str(f) for m, f in policy_files(args.policy).items()}
     # forked workers must not inherit an OpenMP pool (they hang in it): torch on one thread
@@ -83,6 +89,11 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
             pol = LearnedPolicy(m, Path(f) if f else None)
             args.policy_info[m], args.policy_files[m] = pol.info, str(pol.path.resolve())
     bands = load_check(args.check) if args.check else None
+    if bands is not None:  # before any trial: a band of a method this run does not fly can never pass
+        absent = sorted(set(bands) - set(methods))
+        if absent:
+            raise UserInputError(f"{args.check}: bands for {', '.join(absent)}, which this run does not fly "
+                                 f"(--methods {' '.join(methods)})")
     kinds = tuple(k for k in args.log.split(",") if k)
     for k in kinds:
         if k not in ("mcap", "rerun"):

@@ -83,9 +83,11 @@ def table_md(res: dict[str, Any]) -> str:
 
 def load_check(path: Path) -> dict[str, dict[str, dict[str, float]]]:
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise UserInputError(f"{path}: cannot read check file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise UserInputError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
     except yaml.YAMLError as exc:
         raise UserInputError(f"{path}: not valid YAML/JSON ({exc})") from None
     if not isinstance(data, dict) or not isinstance(data.get("methods"), dict):

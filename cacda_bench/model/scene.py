@@ -112,6 +112,10 @@ class SceneSpec:
 
 
 _FILE = re.compile(r"^(?P<name>[a-z0-9]+)_v(?P<version>\d+)$")
+_FLOAT_12 = re.compile(r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$")
+MAX_TIME_LIMIT = 3600.0  # s: a trial's longest time limit (an hour of flight; Table 4's scenes need < 60 s)
+MAX_UAVS = 64  # per scene
+MAX_EXTENT = 500.0  # m: every start, goal and obstacle within this of the origin
 
 
 def _versions() -> dict[str, dict[int, Path]]:
@@ -145,9 +149,11 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
             known = ", ".join(sorted(versions)) + " (versions: " + ", ".join(available_scenes()) + ")"
             raise UserInputError(f"unknown scene {key!r}; available: {known}")
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise UserInputError(f"{path}: cannot read scene file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise UserInputError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
     try:
         node = yaml.compose(text)
     except yaml.YAMLError as exc:
@@ -178,6 +184,8 @@ class _Validator:
             name = f"{field}.{k.value}" if field != "<top>" else k.value
             if k.value not in allowed:
                 raise self.fail(k, name, f"unknown field; allowed: {', '.join(sorted(allowed))}")
+            if k.value in out:  # YAML's mappings have unique keys; a second one must not win silently
+                raise self.fail(k, name, "given twice")
             out[k.value] = v
         for key in sorted(required - set(out)):
             name = f"{field}.{key}" if field != "<top>" else key
@@ -188,6 +196,8 @@ class _Validator:
         if not isinstance(node, yaml.ScalarNode):
             raise self.fail(node, field, f"expected a {kind.__name__}")
         value = yaml.safe_load(node.value) if node.style is None else node.value
+        if kind is float and isinstance(value, str) and node.style is None and _FLOAT_12.match(value):
+            value = float(value)  # YAML 1.2's float (1.0e12: PyYAML's 1.1 wants a sign on the exponent)
         if kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
         if not isinstance(value, kind) or isinstance(value, bool):
@@ -206,6 +216,9 @@ class _Validator:
         if not isinstance(node, yaml.SequenceNode) or len(node.value) != 2:
             raise self.fail(node, field, "expected [x, y] in metres")
         x, y = (self.scalar(n, f"{field}[{i}]", float) for i, n in enumerate(node.value))
+        if math.hypot(x, y) > MAX_EXTENT:
+            raise self.fail(node, field, f"[{x:g}, {y:g}] lies beyond the bench's world of {MAX_EXTENT:g} m "
+                                         "about the origin")
         return (x, y)
 
     def sequence(self, node: Any, field: str) -> list[Any]:
@@ -240,9 +253,14 @@ class _Validator:
                             f"not {self.path.name}")
         altitude = self.positive(top["altitude"], "altitude")
         time_limit = self.positive(top["time_limit"], "time_limit")
+        if time_limit > MAX_TIME_LIMIT:
+            raise self.fail(top["time_limit"], "time_limit",
+                            f"{time_limit:g} s is beyond the bench's limit of {MAX_TIME_LIMIT:g} s")
         uav_nodes = self.sequence(top["uavs"], "uavs")
         if not uav_nodes:
             raise self.fail(top["uavs"], "uavs", "expected at least one UAV")
+        if len(uav_nodes) > MAX_UAVS:
+            raise self.fail(top["uavs"], "uavs", f"{len(uav_nodes)} UAVs; the bench flies at most {MAX_UAVS}")
         uavs: list[UavSpec] = []
         for i, un in enumerate(uav_nodes):
             f = f"uavs[{i}]"
