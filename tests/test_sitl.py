@@ -269,3 +269,23 @@ def test_a_setpoint_that_uses_nothing_keeps_no_offboard_link(sitl: tuple[int, su
         c.m.mav.set_position_target_local_ned_send(0, c.tgt, 1, 1, 4095, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
         c.pump(0.02)
     assert c.command(176, 1.0, 6.0) == 1  # no offboard signal: OFFBOARD refused
+
+
+def test_message_intervals_are_per_link(sitl: tuple[int, subprocess.Popen]) -> None:
+    """SET_MESSAGE_INTERVAL changes the rate of the link it came on only (PX4 keeps rates per link)."""
+    off, _ = sitl
+    gcs = mavutil.mavlink_connection("udpin:127.0.0.1:14550", source_system=254)
+    c = Client(14540 + off)
+    assert c.command(511, 30.0, -1.0) == 0  # ATTITUDE off on the offboard link
+    c.pump(0.3)
+    c.last.pop("ATTITUDE", None)
+    c.pump(1.0)
+    assert "ATTITUDE" not in c.last
+    seen = 0
+    end = time.monotonic() + 1.0
+    while time.monotonic() < end:
+        msg = gcs.recv_match(type="ATTITUDE", blocking=True, timeout=0.1)
+        if msg is not None and msg.get_srcSystem() == c.tgt:
+            seen += 1
+    gcs.close()
+    assert seen > 5  # the GCS link keeps its stream

@@ -110,6 +110,10 @@ class Link:
     remote: tuple[str, int]
     parser: Any = None
     peer: tuple[str, int] | None = None
+    # the link's stream rates, Hz, and when each is next due (PX4 keeps them per MAVLink instance:
+    # SET_MESSAGE_INTERVAL changes the link it came on)
+    rates: dict[str, float] = field(default_factory=lambda: dict(STREAMS))
+    next_due: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.parser = mav.MAVLink(None)
@@ -124,7 +128,6 @@ class VehicleEndpoint:
     port_offset: int = 0
     links: list[Link] = field(default_factory=list)
     stats: Counter[str] = field(default_factory=Counter)
-    _next: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         i = self.index + self.port_offset
@@ -248,7 +251,7 @@ class VehicleEndpoint:
             names = {v: k for k, v in MSG_IDS.items()}
             name = names.get(int(params[0]))
             if name in STREAMS and math.isfinite(params[1]):
-                rates = self._rates()
+                rates = link.rates
                 rates[name] = 0.0 if params[1] < 0 else (1e6 / params[1] if params[1] > 0 else STREAMS[name])
                 return self._ack(link, c, 0)
             return self._ack(link, c, 2)
@@ -297,11 +300,6 @@ class VehicleEndpoint:
             self.stats["out_of_range"] += 1
         self._send(link, self._param_value(names.index(pid)))  # the value in force
 
-    def _rates(self) -> dict[str, float]:
-        if not hasattr(self, "_rate_table"):
-            self._rate_table = dict(STREAMS)
-        return self._rate_table
-
     def _ack(self, link: Link, command: int, result: int) -> None:
         self._send(link, mav.MAVLink_command_ack_message(command, result, 0, 0, 0, 0))
 
@@ -318,15 +316,17 @@ class VehicleEndpoint:
     # ------------------------------------------------------------------------- telemetry
     def stream(self) -> None:
         t = self.sim.time
-        for name, rate in self._rates().items():
-            if rate <= 0.0:
-                continue
-            due = self._next.get(name, 0.0)
-            if t + 1e-9 >= due:
-                self._next[name] = max(due + 1.0 / rate, t)
-                msg = self._make(name)
-                for link in self.links:
-                    self._send(link, msg)
+        made: dict[str, Any] = {}  # one message per stream and tick, whatever links send it
+        for link in self.links:
+            for name, rate in link.rates.items():
+                if rate <= 0.0:
+                    continue
+                due = link.next_due.get(name, 0.0)
+                if t + 1e-9 >= due:
+                    link.next_due[name] = max(due + 1.0 / rate, t)
+                    if name not in made:
+                        made[name] = self._make(name)
+                    self._send(link, made[name])
 
     def _ms(self) -> int:
         return int(self.sim.time * 1000) & 0xFFFFFFFF
