@@ -58,8 +58,13 @@ def test_local_ned_frame_passes_through() -> None:
 @pytest.mark.parametrize("bit", [8, 16, 32])
 def test_any_velocity_ignore_bit_drops_the_whole_velocity(bit: int) -> None:
     r = OffboardReceiver(system_id=1)
-    assert r.handle(_msg(mask=VELOCITY_YAWRATE_MASK | bit, vx=1.0), 0.0, _yaw_quat_ned(0.0))
-    assert np.all(np.isnan(r.setpoint[3:6]))
+    with_position = (VELOCITY_YAWRATE_MASK & ~7) | bit
+    assert r.handle(_msg(frame=1, mask=with_position, x=1.0, vx=1.0), 0.0, _yaw_quat_ned(0.0))
+    assert np.all(np.isnan(r.setpoint[3:6])) and r.setpoint[0] == 1.0
+    # with nothing else used, nothing is left: PX4 publishes no setpoint ("SET_POSITION_TARGET_LOCAL_NED
+    # invalid") and the message keeps no offboard link alive
+    assert not r.handle(_msg(mask=VELOCITY_YAWRATE_MASK | bit, vx=1.0), 1.0, _yaw_quat_ned(0.0))
+    assert r.rejected["nothing_used"] == 1 and r.last_time == 0.0
 
 
 @pytest.mark.parametrize(("kwargs", "reason"), [

@@ -235,7 +235,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
             raise UserInputError(f"{out}: holds another run's files{owner}: {', '.join(found)}; a new run "
                                  "needs an empty or new --out (nothing was changed)")
     t_max = cfg.ppo.t_max
-    if cfg.budget % t_max:
+    if t_max >= 1 and cfg.budget % t_max:  # (a t_max below 1 is refused by the trainer, by name)
         iters = -(-cfg.budget // t_max)
         print(f"note: training goes in whole iterations of at least {t_max} samples (--t-max): --budget "
               f"{cfg.budget} ends after {iters} iteration(s), at least {iters * t_max} samples",
