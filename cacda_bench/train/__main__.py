@@ -156,10 +156,10 @@ def parser() -> argparse.ArgumentParser:
                     help="the learner's KL control: minibatch, stop before the first step beyond "
                          "4 KL_target with beta in [0.01, 100] (default); epoch, the epoch's mean KL after "
                          "the epoch, beta unbounded (learner version 1's rule). Fixed for a run")
-    ap.add_argument("--fields", choices=("dense", "parked"), default="dense",
-                    help="dense: a UAV that arrives or collides flies again from its start once that is "
-                         "2 m clear (default); parked: it waits until its whole environment resets "
-                         "(learner version 1's rule). Fixed for a run")
+    ap.add_argument("--fields", choices=("dense", "parked"), default="parked",
+                    help="parked: a UAV that arrives or collides waits until its whole environment resets "
+                         "(default, the learner probe's choice); dense: it flies again from its start once "
+                         "that is 2 m clear. Fixed for a run")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",

@@ -50,14 +50,17 @@ FIELDS = ("dense", "parked")
 
 @dataclass(frozen=True)
 class Learner:
-    """The learner's rules where version 1 had defects (the module docstring; version 2's defaults):
-    `likelihood` of the executed or the unclipped action, `kl_check` per minibatch or per epoch, and
-    `fields`: "dense", every UAV that arrives or collides flies again from its start once that is clear
-    (Sim2DConfig.respawn), or "parked" (version 1), it waits until its whole environment resets."""
+    """The learner's rules where version 1 had defects (the module docstring): `likelihood` of the
+    executed or the unclipped action, `kl_check` per minibatch or per epoch, and `fields`: "dense", every
+    UAV that arrives or collides flies again from its start once that is clear (Sim2DConfig.respawn),
+    or "parked" (version 1's), it waits until its whole environment resets. The defaults are what the
+    learner probe chose by its rule (experiments/learner_probe/): the censored likelihood, the
+    minibatch check, and parked fields (dense fields scored 4.4 standard errors below parked ones
+    after 120,000 stage-2 samples)."""
 
     likelihood: str = "censored"
     kl_check: str = "minibatch"
-    fields: str = "dense"
+    fields: str = "parked"
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("likelihood", self.likelihood, LIKELIHOODS),
