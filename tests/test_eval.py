@@ -425,3 +425,18 @@ def test_yaml_1_2_floats_are_read() -> None:
         text = (scenes_dir() / "scene1_v1.yaml").read_text()
         f.write_text(text.replace("time_limit: 60.0", "time_limit: 1.2e3"))
         assert load_scene(f).time_limit == 1200.0
+
+
+def test_out_refuses_an_earlier_runs_folder_unless_forced_and_force_touches_only_outputs(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "o"
+    args = ["scene1", "--trials", "1", "--methods", "nh-orca", "--workers", "1", "--quiet", "--out", str(out)]
+    assert main(args) == 0
+    first = (out / "results.json").read_bytes()
+    assert main(args) == 2
+    assert "not empty" in capsys.readouterr().err
+    assert (out / "results.json").read_bytes() == first  # nothing lost
+    assert main([*args, "--force"]) == 0 and (out / "results.json").read_bytes() == first
+    (out / "notes.txt").write_text("mine")
+    assert main([*args, "--force"]) == 2
+    assert "notes.txt" in capsys.readouterr().err and (out / "notes.txt").read_text() == "mine"

@@ -45,6 +45,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
                     help="log every 25 ms LiDAR scan (1025 beams), not just the policy's 10 Hz ones")
     ap.add_argument("--rerun", choices=("save", "spawn", "serve"), default=None,
                     help="save .rrd files (default without a display), spawn a viewer, or serve to a browser")
+    ap.add_argument("--force", action="store_true",
+                    help="--out may hold an earlier evaluation: its outputs (results, config, timing, "
+                         "figures, logs) are replaced; nothing else there is touched")
     ap.add_argument("--quiet", action="store_true")
     return ap.parse_args(argv)
 
@@ -102,6 +105,19 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
     if args.rerun is None:
         args.rerun = "spawn" if os.environ.get("DISPLAY") else "save"
     out = args.out or Path("runs") / f"{scene.id}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    earlier = _outputs(out)
+    if out.is_dir() and any(out.iterdir()):
+        if not args.force:
+            raise UserInputError(f"--out {out}: not empty (an earlier run's files are there); choose another "
+                                 "folder, or pass --force to replace an earlier evaluation's outputs")
+        others = sorted(p.name for p in out.iterdir() if p not in earlier)
+        if others:
+            raise UserInputError(f"--out {out}: holds files that are no evaluation's outputs "
+                                 f"({', '.join(others[:5])}); --force replaces only those of an evaluation")
+        import shutil
+
+        for p in earlier:
+            shutil.rmtree(p) if p.is_dir() else p.unlink()
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / ".write_test"
@@ -193,6 +209,15 @@ def run(args: argparse.Namespace) -> int:
             return 1
         print(f"check passed: {args.check}")
     return (128 + int(STOP["signum"] or signal.SIGINT)) if partial else 0  # 130 SIGINT, 143 SIGTERM
+
+
+def _outputs(out: Path) -> list[Path]:
+    """What an evaluation writes in its folder (what --force may replace)."""
+    if not out.is_dir():
+        return []
+    names = {"results.json", "results.md", "config.json", "timing.json", "logs"}
+    return [p for p in out.iterdir() if p.name in names or (p.name.startswith("trajectories_")
+                                                             and p.suffix == ".png")]
 
 
 def scene_record(scene: SceneSpec) -> dict[str, str]:

@@ -20,7 +20,7 @@ RUNS=${*:-cacda-crl-scale cacda-crl-rehearse cacda-crl-scale-rotate cacda-crl-re
 for run in $RUNS; do
   for s in scene1 scene2 scene3; do
     python -m cacda_bench.eval "$s" --trials "$TRIALS" --quiet --methods cacda-crl \
-      --policy "cacda-crl=experiments/train/$run/policy.pt" --out "experiments/curriculum/$run/$s"
+      --policy "cacda-crl=experiments/train/$run/policy.pt" --force --out "experiments/curriculum/$run/$s"
   done
 done
 python experiments/curriculum/compare.py

@@ -7,6 +7,6 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 TRIALS=${1:-20}
 for s in scene1 scene2 scene3; do
-  python -m cacda_bench.eval "$s" --trials "$TRIALS" --quiet --out "experiments/table5/$s"
+  python -m cacda_bench.eval "$s" --trials "$TRIALS" --quiet --force --out "experiments/table5/$s"
 done
 python experiments/table5/compare.py

@@ -191,7 +191,8 @@ def main(argv: list[str] | None = None) -> int:
         for scene in SCENES:
             out = args.out / name / scene
             cmd = [sys.executable, "-m", "cacda_bench.eval", scene, "--trials", str(args.trials), "--methods",
-                   method, "--policy", f"{method}={row['file']}", "--quiet", "--out", os.path.relpath(out)]
+                   method, "--policy", f"{method}={row['file']}", "--quiet", "--force", "--out",
+                   os.path.relpath(out)]
             if subprocess.run(cmd, check=False).returncode != 0:
                 print(f"error: {' '.join(cmd)} failed", file=sys.stderr)
                 return 1
