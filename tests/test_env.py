@@ -42,12 +42,26 @@ def test_flies_forward_under_actions() -> None:
     assert obs["uav0"]["velocity"][0] > 0.8
 
 
-@pytest.mark.parametrize("bad", [np.array([np.nan, 0.0]), np.array([1.0]), np.array([0.5, np.inf])])
-def test_bad_actions_are_refused_with_the_agent_named(bad: np.ndarray) -> None:
+@pytest.mark.parametrize("bad", [np.array([np.nan, 0.0]), np.array([1.0]), np.array([0.5, np.inf]), "fast",
+                                 {"vx": 1}, [1.0, "x"]])
+def test_bad_actions_are_refused_with_the_agent_named(bad: object) -> None:
     env = parallel_env("hover")
     env.reset(seed=0)
     with pytest.raises(UserInputError, match="uav0"):
         env.step({"uav0": bad})
+
+
+def test_step_before_reset_after_the_end_and_for_others_is_refused_clearly() -> None:
+    env = parallel_env("hover", max_steps=1)
+    with pytest.raises(UserInputError, match=r"step\(\) before reset\(\)"):
+        env.step({"uav0": np.array([0.5, 0.0])})
+    env.reset(seed=0)
+    with pytest.raises(UserInputError, match="'uav7', which is not an active agent"):
+        env.step({"uav7": np.array([0.5, 0.0])})
+    env.step({"uav0": np.array([0.5, 0.0])})  # the one step: out of time
+    assert env.agents == []
+    with pytest.raises(UserInputError, match="after every agent is done"):
+        env.step({})
 
 
 def test_unknown_scene_lists_known_ones() -> None:

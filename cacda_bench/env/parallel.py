@@ -65,6 +65,7 @@ class CacdaParallelEnv(ParallelEnv):
         })
         self._act_space = gymnasium.spaces.Box(ACTION_LOW, ACTION_HIGH, dtype=np.float32)
         self._t = 0
+        self._reset_once = False
 
     @property
     def sim(self) -> Sim:
@@ -80,6 +81,7 @@ class CacdaParallelEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None
               ) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, dict[str, Any]]]:
         self.bench.reset(0 if seed is None else seed)
+        self._reset_once = True
         self._t = 0
         self.agents = list(self.possible_agents)
         self._dist = self._goal_dist()
@@ -91,11 +93,21 @@ class CacdaParallelEnv(ParallelEnv):
 
     def step(self, actions: dict[str, np.ndarray]) -> tuple[dict, dict, dict, dict, dict]:
         b = self.bench
+        if not self._reset_once:
+            raise UserInputError("step() before reset(): call env.reset(seed=...) first")
+        if not self.agents:
+            raise UserInputError("step() after every agent is done (arrived or out of time): "
+                                 "call env.reset()")
         act = b.actions.copy()
         for agent, a_in in actions.items():
             if agent not in self.agents:
-                raise UserInputError(f"action for {agent!r}, which is not an active agent")
-            a = np.asarray(a_in, dtype=np.float64).reshape(-1)
+                raise UserInputError(f"action for {agent!r}, which is not an active agent "
+                                     f"(active: {', '.join(self.agents)})")
+            try:
+                a = np.asarray(a_in, dtype=np.float64).reshape(-1)
+            except (TypeError, ValueError):
+                raise UserInputError(f"action for {agent}: expected 2 finite numbers [vx, wz], "
+                                     f"got {a_in!r}") from None
             if a.shape != (2,) or not np.all(np.isfinite(a)):
                 raise UserInputError(f"action for {agent}: expected 2 finite numbers [vx, wz], got {a_in!r}")
             act[self.possible_agents.index(agent)] = np.clip(a, ACTION_LOW, ACTION_HIGH)
