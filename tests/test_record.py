@@ -249,10 +249,14 @@ def test_scans_in_the_mcap_equal_the_readings(tmp_path: Path) -> None:
                 topics=[topics.scan(1)]):
             assert dec.frame_id == "uav1" and dec.pose.position.z == pytest.approx(b.lidar._origin_body[2])
             assert dec.start_angle == pytest.approx(-math.radians(135))
+            assert dec.end_angle == pytest.approx(math.radians(135 - 2 * 270 / 1024))  # the last kept beam
             assert dec.timestamp.seconds + dec.timestamp.nanos / 1e9 == pytest.approx(msg.log_time / 1e9)
             got.append(np.array(dec.ranges))
     assert len(got) == len(seen) == 16
-    assert all(np.array_equal(a, c) for a, c in zip(got, seen, strict=True))
+    # every return as read; a beam that hit nothing (the range limit) is logged as +inf (REP 117)
+    limit = b.config.lidar.max_range
+    assert all(np.array_equal(a, np.where(c >= limit, np.inf, c)) for a, c in zip(got, seen, strict=True))
+    assert any(np.isinf(a).any() for a in got) and any(np.isfinite(a).any() for a in got)
 
 
 def test_px4_topics_carry_the_cascade_state(tmp_path: Path) -> None:
@@ -342,3 +346,18 @@ def test_every_view_shows_data_on_one_timeline_and_the_trial_streams_as_it_flies
     for ch in rr.chunk.RrdReader(str(tmp_path / "v.rrd")).stream():
         timelines |= set(ch.timeline_names) if hasattr(ch, "timeline_names") else set()
     assert "log_time" not in timelines
+
+
+def test_a_trial_log_records_what_flew(tmp_path: Path) -> None:
+    import hashlib
+
+    from cacda_bench.eval.runner import TrialSpec, run_trial
+    from cacda_bench.model.scene import load_scene
+
+    scene = load_scene("scene1")
+    run_trial(TrialSpec(scene, "nh-orca", 7, 3, str(tmp_path), ("mcap",)))
+    with open(tmp_path / "nh-orca_003.mcap", "rb") as f:
+        meta = {m.name: dict(m.metadata) for m in make_reader(f).iter_metadata()}
+    assert meta["trial"]["method"] == "nh-orca" and meta["trial"]["seed"] == "7"
+    assert meta["trial"]["scene"] == "scene1_v1"
+    assert meta["trial"]["scene_sha256"] == hashlib.sha256(scene.path.read_bytes()).hexdigest()

@@ -80,7 +80,7 @@ def _sinks(spec: TrialSpec, bench: Bench) -> list:
 
         p = base.with_suffix(".mcap")
         p.unlink(missing_ok=True)
-        sinks.append(McapSink(p, full_scans=spec.log_full_scans))
+        sinks.append(McapSink(p, full_scans=spec.log_full_scans, metadata=trial_metadata(spec, bench)))
     if "rerun" in spec.log:
         from cacda_bench.record.rerun_sink import RerunSink
 
@@ -89,6 +89,22 @@ def _sinks(spec: TrialSpec, bench: Bench) -> list:
                                full_scans=spec.log_full_scans))
     bench.listeners.extend(sinks)
     return sinks
+
+
+def trial_metadata(spec: TrialSpec, bench: Bench) -> dict[str, str]:
+    """What a trial's log records about it: method, trial, seed, the scene and the policy file flown."""
+    import hashlib
+
+    meta = {"method": spec.method, "trial": str(spec.index), "seed": str(spec.seed), "scene": bench.scene.id,
+            "scene_file": str(bench.scene.path)}
+    if bench.scene.path.is_file():
+        meta["scene_sha256"] = hashlib.sha256(bench.scene.path.read_bytes()).hexdigest()
+    if spec.method != "nh-orca":
+        from cacda_bench.policies.learned import default_checkpoint
+
+        f = Path(spec.policy_path) if spec.policy_path else default_checkpoint(spec.method)
+        meta["policy_file"], meta["policy_sha256"] = str(f), hashlib.sha256(f.read_bytes()).hexdigest()
+    return meta
 
 
 def run_trial(spec: TrialSpec, config: BenchConfig | None = None,

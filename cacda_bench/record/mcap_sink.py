@@ -137,7 +137,8 @@ PX4_FIELDS = {
 class McapSink(BenchListener):
     """Writes one trial to `path` (which must not exist)."""
 
-    def __init__(self, path: Path, full_scans: bool = False, flush_s: float = 1.0):
+    def __init__(self, path: Path, full_scans: bool = False, flush_s: float = 1.0,
+                 metadata: dict[str, str] | None = None):
         self.path = path
         self.full_scans = full_scans
         # Hooks only keep the state; messages are written every `flush_s` of sim time (and at the
@@ -155,6 +156,8 @@ class McapSink(BenchListener):
                                               compression_level=1, compression_threads=0)
         self.writer: Any = foxglove.open_mcap(str(path), context=self.ctx, writer_options=opts)
         self.failed: str | None = None
+        if metadata:  # a Metadata record "trial": what flew (method, seed, scene and policy with hashes)
+            self.writer.write_metadata("trial", {k: str(v) for k, v in metadata.items()})
         # frames and scans: Foxglove's protobuf schemas, the bytes built by `_frame_transforms` and
         # `_laser_scan` (the SDK's message objects cost most of the logging time; tests decode
         # the bytes with the protobuf decoder and compare with the sim)
@@ -313,12 +316,16 @@ class McapSink(BenchListener):
             self._scan(bench, t, readings, math.radians(FOV_DEG / 2.0))
 
     def on_policy_scan(self, bench: Bench, t: float, readings: np.ndarray) -> None:
-        if not self.full_scans:  # beams 0, 2, ..., 1022: from -135° to +135° − 270°/1024
-            self._scan(bench, t, readings, math.radians(FOV_DEG / 2.0), math.radians(FOV_DEG / 1024))
+        if not self.full_scans:  # beams 0, 2, ..., 1022: from -135° to the last kept one, +135° − 2·270°/1024
+            self._scan(bench, t, readings, math.radians(FOV_DEG / 2.0), 2.0 * math.radians(FOV_DEG / 1024))
 
     def _scan(self, bench: Bench, t: float, readings: np.ndarray, half: float, gap: float = 0.0) -> None:
         if self.failed is None and self.writer is not None:
-            self._scans_buf.append((t, readings.copy(), half, gap))
+            # a beam that hit nothing reads the range limit on the bench; in the log it is +inf, the
+            # no-return of ROS's REP 117, which Foxglove draws as no point
+            r = readings.astype(float)
+            r[r >= bench.config.lidar.max_range] = math.inf
+            self._scans_buf.append((t, r, half, gap))
 
     def on_setpoint(self, bench: Bench, t: float, uav: int, msg: Any) -> None:
         if self.failed is None and self.writer is not None:
