@@ -38,3 +38,27 @@ def fly(sim: Sim, profile, seconds: float, noise_std: float = 0.0, seed: int = 0
 @pytest.fixture
 def hover_sim() -> Sim:
     return Sim("hover")
+
+
+# The fast tier (`python -m pytest -m "not slow"`) leaves out what trains, builds wheels or starts
+# processes: whole modules of tiny training runs, and, elsewhere, the tests whose names say they
+# resume, interrupt or start servers. The full suite runs everything.
+SLOW_MODULES = {
+    "test_average", "test_carry_optimizer", "test_clearance", "test_comm_range", "test_critic_fit",
+    "test_critic_lr", "test_gae_lambda", "test_goal_floor", "test_goal_obstacles", "test_goal_starts",
+    "test_grad_noise", "test_moving_obstacles", "test_proximity", "test_random_obstacles", "test_rehearsal",
+    "test_rotate_layout", "test_scale", "test_scatter_obstacles", "test_select", "test_selection_noise",
+    "test_shift_layout", "test_sigma", "test_spread", "test_t_max", "test_uav_subsets", "test_packaging",
+}
+SLOW_WORDS = ("resume", "stop_signal", "ctrl_c", "killed", "main_job", "interrupted", "smoke_run",
+              "another_learner", "sigterm", "ray_", "same_bytes", "stop_at_iteration", "refuses_a_folder",
+              "records_which_network", "precision", "new_stage", "long_trial", "closed_loop", "step_response",
+              "offboard_flight", "before_arming", "in_flight", "per_link", "several_vehicles",
+              "non_finite_command")
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        module = item.module.__name__.rsplit(".", 1)[-1] if item.module is not None else ""
+        if module in SLOW_MODULES or any(w in item.name for w in SLOW_WORDS):
+            item.add_marker(pytest.mark.slow)
