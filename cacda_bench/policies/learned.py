@@ -18,8 +18,8 @@ import torch
 from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import SELECTED, read_checkpoint
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic
+from cacda_bench.task.layout import Layout
 from cacda_bench.task.observation import floor_goal, saturate_neighbor
-from cacda_bench.train.sim2d import Layout
 
 # the actors the bench flies by default: package data (a wheel carries them), one file per method,
 # fp32 actor weights with their training record, each checked against SHA256SUMS before it flies

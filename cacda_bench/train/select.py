@@ -54,7 +54,8 @@ from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.learned import load_policy
 from cacda_bench.policies.network import ActorCritic
-from cacda_bench.train.sim2d import FIXED_LAYOUT, Layout, check_uavs
+from cacda_bench.task.layout import FIXED_LAYOUT, Layout
+from cacda_bench.train.sim2d import check_uavs
 from cacda_bench.train.trainer import ROTATED_EVALS, SIGMA, check_sigma, evaluate_policy, mean_action_envs
 
 SELECTION = "selection.json"

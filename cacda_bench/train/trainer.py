@@ -36,6 +36,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
+from cacda_bench.task.layout import FIXED_LAYOUT, Layout
 from cacda_bench.task.observation import check_comm_range, check_goal_floor
 from cacda_bench.task.reward import RewardConfig, check_clearance, check_proximity
 from cacda_bench.train.ppo import Batch, Learner, PPOConfig, update
@@ -45,8 +46,6 @@ from cacda_bench.train.sim2d import (
     ACTIVE,
     ARRIVED,
     COLLIDED,
-    FIXED_LAYOUT,
-    Layout,
     Sim2D,
     Sim2DConfig,
     check_goal_obstacles,

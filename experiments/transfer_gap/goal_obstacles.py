@@ -34,7 +34,8 @@ import torch
 from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.learned import LearnedPolicy
-from cacda_bench.train.sim2d import Layout, Sim2D, Sim2DConfig
+from cacda_bench.task.layout import Layout
+from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
 from cacda_bench.train.trainer import evaluate_policy
 
 HERE = Path(__file__).resolve().parent
