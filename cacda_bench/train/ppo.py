@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from cacda_bench.errors import UserInputError
 from cacda_bench.policies.network import ActorCritic
 from cacda_bench.train import distribution
 
@@ -67,8 +68,6 @@ class Learner:
                                      ("kl-check", self.kl_check, KL_CHECKS),
                                      ("fields", self.fields, FIELDS)):
             if value not in allowed:
-                from cacda_bench.errors import UserInputError
-
                 raise UserInputError(f"--{name} {value!r}: choose one of {', '.join(allowed)}")
 
     def log_prob(self, model: ActorCritic, mean: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
