@@ -225,14 +225,21 @@ def test_jerk_of_a_known_polynomial() -> None:
     assert jerk_series(p[:, :2], 10.0) == pytest.approx(np.full(len(t) - 3, math.hypot(1.8, 0.6)), rel=1e-8)
 
 
-def test_trial_jerk_is_3d_with_the_horizontal_beside() -> None:
+def test_trial_jerk_is_horizontal_at_50_hz_with_the_3d_and_10_hz_beside() -> None:
     rate = 50.0
     t = np.arange(0.0, 6.0, 1 / rate)
     one = np.stack([0.3 * t**3, 0 * t, 2.0 + 0.05 * t**3], axis=1)  # jerk (1.8, 0, 0.3)
     m = trial_metrics(one[:, None], rate, np.array([np.nan]), np.array([[0.0, 0]]), np.array([[9.0, 0]]),
                       0, 0, 0, np.inf)
-    assert m.jerk == pytest.approx(math.hypot(1.8, 0.3), rel=1e-6)
+    assert m.jerk == pytest.approx(1.8, rel=1e-6)
+    assert m.jerk_3d == pytest.approx(math.hypot(1.8, 0.3), rel=1e-6)
     assert m.jerk_xy == pytest.approx(1.8, rel=1e-6)
+    # a 5 Hz wobble of 1 mm, which a 10 Hz sampling aliases away and 50 Hz sees: (2 pi 5)^3 * 1e-3 * 2/pi
+    wobble = one + np.stack([1e-3 * np.sin(2 * np.pi * 5 * t), 0 * t, 0 * t], axis=1)
+    w = trial_metrics(wobble[:, None], rate, np.array([np.nan]), np.array([[0.0, 0]]), np.array([[9.0, 0]]),
+                      0, 0, 0, np.inf)
+    assert w.jerk_xy == pytest.approx(m.jerk_xy, abs=1e-6)
+    assert w.jerk > m.jerk + 1.0
 
 
 def test_trial_metrics_report_non_arrivals() -> None:
