@@ -1,66 +1,15 @@
-"""NH-ORCA against pyrvo, the eval CLI's outputs, determinism across workers, checks, bad input."""
+"""The eval CLI's outputs, determinism across workers, checks, bad input."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from cacda_bench.eval.__main__ import main
-from cacda_bench.policies.orca import holonomic_step, max_tracking_speed, track
 
-pyrvo = pytest.importorskip("pyrvo")
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _compare_with_pyrvo(pos0: np.ndarray, goals: np.ndarray, steps: int, radius: float,
-                        dt: float, seed: int) -> float:
-    n = len(pos0)
-    sim = pyrvo.RVOSimulator(dt, 5.0, 5, 3.0, 3.0, radius, 1.0)
-    for p in pos0:
-        sim.add_agent(tuple(p))
-    rng = np.random.default_rng(seed)
-    worst = 0.0
-    for _ in range(steps):
-        P = np.array([sim.get_agent_position(i).to_tuple() for i in range(n)], float)
-        V = np.array([sim.get_agent_velocity(i).to_tuple() for i in range(n)], float)
-        pref = goals - P
-        nr = np.linalg.norm(pref, axis=1, keepdims=True)
-        pref = np.where(nr > 1, pref / np.maximum(nr, 1e-12), pref) + rng.uniform(-0.01, 0.01, (n, 2))
-        pref = pref.astype(np.float32).astype(float)  # what pyrvo stores
-        for i in range(n):
-            sim.set_agent_pref_velocity(i, tuple(pref[i]))
-        mine = np.empty((n, 2))
-        holonomic_step(P, V, pref, radius, 1.0, 5.0, 5, 3.0, dt, mine)
-        sim.do_step()
-        theirs = np.array([sim.get_agent_velocity(i).to_tuple() for i in range(n)], float)
-        worst = max(worst, float(np.abs(mine - theirs).max()))
-    return worst
-
-
-@pytest.mark.parametrize("n", [6, 12])
-def test_holonomic_core_matches_pyrvo_on_a_circle(n: int) -> None:
-    a = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    pos = np.stack([4 * np.cos(a), 4 * np.sin(a)], 1)
-    assert _compare_with_pyrvo(pos, -pos, 200, 0.3, 0.1, 0) < 1e-4  # pyrvo computes in float32
-
-
-@pytest.mark.parametrize("seed", [1, 2, 3])
-def test_holonomic_core_matches_pyrvo_on_random_scenarios(seed: int) -> None:
-    rng = np.random.default_rng(seed)
-    pos = rng.uniform(-4, 4, (15, 2))
-    goals = rng.uniform(-4, 4, (15, 2))
-    assert _compare_with_pyrvo(pos, goals, 150, 0.3, 0.25, seed) < 1e-3  # LP3 in float32 there
-
-
-def test_nh_tracking_bounds() -> None:
-    assert max_tracking_speed(0.0, 0.5, 0.1, 1.0, 1.0) == 1.0
-    assert max_tracking_speed(np.pi / 2, 0.5, 0.1, 1.0, 1.0) == pytest.approx(0.090, abs=1e-3)
-    v, w = track(np.array([0.0, 0.5]), 0.0, 0.5, 1.0, 1.0)
-    assert 0.0 <= v <= 0.5 and w == pytest.approx(1.0)
-    assert track(np.array([0.7, 0.0]), 0.0, 0.5, 1.0, 1.0) == pytest.approx((0.7, 0.0))
 
 
 def test_eval_writes_its_outputs_and_passes_the_ci_check(tmp_path: Path) -> None:

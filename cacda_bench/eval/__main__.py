@@ -19,8 +19,9 @@ from datetime import datetime
 from pathlib import Path
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.eval.runner import ALL_METHODS, TrialOutcome, TrialSpec
+from cacda_bench.eval.runner import ALL_METHODS, METHODS, TrialOutcome, TrialSpec
 from cacda_bench.model.scene import SceneSpec
+from cacda_bench.policies.orca import ORCA_METHODS
 from cacda_bench.sim.bench import BenchConfig
 
 
@@ -30,7 +31,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("scene")
     ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--methods", nargs="+", default=list(ALL_METHODS),
-                    help="methods to fly, separated by spaces or commas (default: all four)")
+                    help="methods to fly, separated by spaces or commas (default: Table 5's four; "
+                         "nh-orca-tracking, NH-ORCA's tracking-polygon variant, on request)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
@@ -72,8 +74,8 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         raise UserInputError(f"--workers must be >= 1, got {args.workers}")
     methods = [m for item in args.methods for m in item.split(",") if m]
     for m in methods:
-        if m not in ALL_METHODS:
-            raise UserInputError(f"unknown method {m!r}; choose from {', '.join(ALL_METHODS)}")
+        if m not in METHODS:
+            raise UserInputError(f"unknown method {m!r}; choose from {', '.join(METHODS)}")
     twice = sorted({m for m in methods if methods.count(m) > 1})
     if twice:
         raise UserInputError(f"--methods: {', '.join(twice)} given more than once")
@@ -87,7 +89,7 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
     args.policy_info = {}
     args.policy_files = {}  # absolute, for the trial workers; the info records the file as shown
     for m in args.methods:
-        if m != "nh-orca":  # a missing, untrained or mismatched policy fails here, before any trial
+        if m not in ORCA_METHODS:  # a missing, untrained or mismatched policy fails here, before any trial
             f = args.policy_paths.get(m)
             pol = LearnedPolicy(m, Path(f) if f else None)
             args.policy_info[m], args.policy_files[m] = pol.info, str(pol.path.resolve())
@@ -236,9 +238,12 @@ def scene_record(scene: SceneSpec) -> dict[str, str]:
 def _trial_row(o: TrialOutcome) -> dict:
     m = o.metrics
     return {"collisions": m["anc"], "uav_uav": m["uav_uav"], "uav_obstacle": m["uav_obstacle"],
+            "uav_static_obstacle": m["uav_static_obstacle"],
             "contacts": m["contacts"], "arrival_times": list(m["arrival_times"]), "time": m["time"],
-            "jerk": m["jerk"], "jerk_xy": m["jerk_xy"], "success_rate": m["success_rate"], "anc": m["anc"],
-            "min_separation": m["min_separation"], "path_length_ratio": m["path_length_ratio"]}
+            "jerk": m["jerk"], "jerk_3d": m["jerk_3d"], "jerk_xy": m["jerk_xy"],
+            "success_rate": m["success_rate"], "anc": m["anc"], "min_separation": m["min_separation"],
+            "path_length_ratio": m["path_length_ratio"],
+            **{k: m[k] for k in ("lp3_fallbacks", "clipped_commands") if k in m}}
 
 
 def _execute(specs: list[TrialSpec], cfg: BenchConfig,

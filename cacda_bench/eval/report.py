@@ -44,23 +44,29 @@ def summarize(scene: str, trials: int, seed: int, per_method: dict[str, list[dic
             "anc": _stat([r["anc"] for r in rows]),
             "time": _stat([r["time"] for r in rows]),
             "jerk": _stat([r["jerk"] for r in rows]),
+            "jerk_3d": _stat([r.get("jerk_3d", float("nan")) for r in rows]),
             "jerk_xy": _stat([r.get("jerk_xy", float("nan")) for r in rows]),
             "success_rate": float(np.mean([r["success_rate"] for r in rows])) if rows else float("nan"),
             "trials": rows,
         }
+        for k in ("lp3_fallbacks", "clipped_commands"):  # an ORCA planner's record, summed over trials
+            if rows and all(k in r for r in rows):
+                out["methods"][method][k] = int(sum(r[k] for r in rows))
     return out
 
 
 def table_md(res: dict[str, Any]) -> str:
     lines = [f"# {res['scene']}: {res['trials']} trials per method, seed {res['seed']}"
              + (" (PARTIAL: interrupted)" if res.get("partial") else ""), "",
-             "| Method | ANC | Time (s) | Jerk (m/s³) | success rate | horizontal jerk (m/s³) |",
-             "|---|---|---|---|---|---|"]
+             "| Method | ANC | Time (s) | Jerk (m/s³) | success rate | 3-D jerk, 10 Hz "
+             "| horizontal jerk, 10 Hz |",
+             "|---|---|---|---|---|---|---|"]
     for m, r in res["methods"].items():
         cell = [f"{r[k]['mean']:.2f} ({r[k]['std']:.2f})" for k in ("anc", "time", "jerk")]
-        xy = r.get("jerk_xy", {"mean": float("nan"), "std": float("nan")})
+        nan = {"mean": float("nan"), "std": float("nan")}
+        d3, xy = r.get("jerk_3d", nan), r.get("jerk_xy", nan)
         lines.append(f"| {m} | {' | '.join(cell)} | {r['success_rate']:.2f} "
-                     f"| {xy['mean']:.2f} ({xy['std']:.2f}) |")
+                     f"| {d3['mean']:.2f} ({d3['std']:.2f}) | {xy['mean']:.2f} ({xy['std']:.2f}) |")
     sf = res.get("scene_file")
     if sf:
         lines += ["", f"Scene file: `{sf['path']}` (sha256 {sf['sha256'][:16]}…)"]
@@ -165,38 +171,67 @@ def read_results(path: Path) -> dict[str, Any]:
 
 def trajectory_figure(path: Path, scene: Any, method: str, tracks: np.ndarray, dyn: np.ndarray,
                       events: list[dict], hz: float = 10.0) -> None:
-    """Fig. 7-style: trajectories coloured by time, collisions circled, dynamic obstacle path."""
+    """Fig. 7 as a reader needs it: each UAV's track coloured by time from its numbered start marker
+    to its goal (x), static obstacles grey, the moving obstacle drawn as its body every 5 s (labelled
+    with the time) over its dashed path, and every collision circled (UAV-UAV orange, UAV-obstacle
+    red), with a legend."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle as CirclePatch
     from matplotlib.patches import Polygon as PolyPatch
 
     from cacda_bench.model.geometry import Circle
 
-    fig, ax = plt.subplots(figsize=(6, 6))
+    fig, ax = plt.subplots(figsize=(6.6, 6))
     for o in scene.obstacles:
         patch = CirclePatch(o.shape.center, o.shape.radius) if isinstance(o.shape, Circle) \
             else PolyPatch(np.asarray(o.shape.vertices), closed=True)
-        patch.set_color("0.2")
+        patch.set_color("0.35")
         ax.add_patch(patch)
     t = np.arange(len(tracks)) / hz
     sc = None
     for i in range(tracks.shape[1]):
-        sc = ax.scatter(tracks[:, i, 0], tracks[:, i, 1], c=t, s=2, cmap="viridis")
-        ax.plot(*scene.uavs[i].goal, "kx")
-    if dyn.size:
-        for k in range(dyn.shape[1]):
-            ax.scatter(dyn[:, k, 0], dyn[:, k, 1], c=t, s=2, cmap="Greys")
+        sc = ax.scatter(tracks[:, i, 0], tracks[:, i, 1], c=t, s=2, cmap="viridis", vmin=0,
+                        vmax=float(t[-1]) if len(t) else 1.0)
+        sx, sy = scene.uavs[i].start
+        ax.plot(sx, sy, "o", ms=9, mfc="white", mec="k")
+        ax.text(sx, sy, str(i), ha="center", va="center", fontsize=7)
+        ax.plot(*scene.uavs[i].goal, "kx", ms=7)
+    for k, d in enumerate(scene.dynamic_obstacles):
+        if not dyn.size:
+            break
+        ax.plot(dyn[:, k, 0], dyn[:, k, 1], "--", color="tab:purple", lw=1)
+        r = d.shape.radius if isinstance(d.shape, Circle) else \
+            float(np.max(np.hypot(*np.asarray(d.shape.vertices).T)))
+        for j in range(0, len(dyn), round(5 * hz)):
+            ax.add_patch(CirclePatch(dyn[j, k], r, color="tab:purple", alpha=0.25))
+            ax.text(dyn[j, k, 0], dyn[j, k, 1], f"{j / hz:.0f}s", ha="center", va="center", fontsize=6)
+    colours = {"uav_uav": "tab:orange", "uav_obstacle": "tab:red"}
     for e in events:
-        if e["kind"] in ("uav_uav", "uav_obstacle"):
+        if e["kind"] in colours:
             k = min(len(tracks) - 1, round(e["time"] * hz))
-            ax.add_patch(CirclePatch(tracks[k, e["uav"]], 0.6, fill=False, color="tab:orange", lw=2))
+            ax.add_patch(CirclePatch(tracks[k, e["uav"]], 0.6, fill=False, color=colours[e["kind"]], lw=2))
     if sc is not None:
         fig.colorbar(sc, ax=ax, label="time (s)")
+    handles = [Line2D([], [], marker="o", ls="", mfc="white", mec="k", label="start (UAV number)"),
+               Line2D([], [], marker="x", ls="", color="k", label="goal"),
+               Line2D([], [], marker="o", ls="", mfc="none", mec="tab:orange", mew=2, ms=10,
+                      label="UAV-UAV collision"),
+               Line2D([], [], marker="o", ls="", mfc="none", mec="tab:red", mew=2, ms=10,
+                      label="UAV-obstacle collision")]
+    if scene.dynamic_obstacles:
+        handles.append(Line2D([], [], marker="o", ls="--", color="tab:purple", alpha=0.6,
+                              label="moving obstacle (every 5 s)"))
+    if scene.obstacles:
+        handles.append(Line2D([], [], marker="s", ls="", color="0.35", label="static obstacle"))
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=7,
+              frameon=False)
+    n_col = sum(e["kind"] in colours for e in events)
     ax.set_aspect("equal")
-    ax.set_title(f"{scene.id}: {method}")
+    ax.set_title(f"{scene.id}: {method} ({n_col} collision{'s' if n_col != 1 else ''})")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     fig.tight_layout()

@@ -14,10 +14,12 @@ import numpy as np
 from cacda_bench.eval.metrics import trial_metrics
 from cacda_bench.model.scene import SceneSpec
 from cacda_bench.policies.learned import LearnedPolicy
-from cacda_bench.policies.orca import NhOrcaPolicy
+from cacda_bench.policies.orca import ORCA_METHODS, NhOrcaPolicy, orca_policy
 from cacda_bench.sim.bench import Bench, BenchConfig
 
-ALL_METHODS = ("cacda-crl", "cacda-drl", "ppo-nc", "nh-orca")
+ALL_METHODS = ("cacda-crl", "cacda-drl", "ppo-nc", "nh-orca")  # eval's default: Table 5's four
+# every method eval flies: Table 5's and NH-ORCA's tracking-polygon variant
+METHODS = (*ALL_METHODS, "nh-orca-tracking")
 # set by request_stop (SIGINT/SIGTERM in eval's process, SIGTERM from eval in a worker): the trial
 # flying ends at its next policy step with its logs closed, and no further trial starts
 STOP: dict[str, Any] = {"flag": False, "signum": None, "parent": None}
@@ -65,8 +67,8 @@ class TrialOutcome:
 
 
 def make_policy(method: str, bench: Bench, path: str | None = None) -> NhOrcaPolicy | LearnedPolicy:
-    if method == "nh-orca":
-        return NhOrcaPolicy(bench.scene, dt=bench.config.timing.policy_dt)
+    if method in ORCA_METHODS:
+        return orca_policy(method, bench.scene, dt=bench.config.timing.policy_dt)
     return LearnedPolicy(method, Path(path) if path else None)
 
 
@@ -99,7 +101,7 @@ def trial_metadata(spec: TrialSpec, bench: Bench) -> dict[str, str]:
             "scene_file": str(bench.scene.path)}
     if bench.scene.path.is_file():
         meta["scene_sha256"] = hashlib.sha256(bench.scene.path.read_bytes()).hexdigest()
-    if spec.method != "nh-orca":
+    if spec.method not in ORCA_METHODS:
         from cacda_bench.policies.learned import default_checkpoint
 
         f = Path(spec.policy_path) if spec.policy_path else default_checkpoint(spec.method)
@@ -128,12 +130,9 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
         if _orphaned():  # eval is gone (SIGKILL): end quietly, nobody reads the result
             os._exit(0)
         active = ~bench.arrived
-        if spec.method == "nh-orca":
-            yaw = sim.yaws()
-            speed = sim.velocities()[:, :2]
-            assert isinstance(policy, NhOrcaPolicy)
-            act = policy.act(sim.positions()[:, :2], yaw, speed, active,
-                             sim.dynamic_positions(), _dyn_velocities(bench))
+        if isinstance(policy, NhOrcaPolicy):
+            act = policy.act(sim.positions()[:, :2], sim.yaws(), sim.velocities()[:, :2],
+                             sim.body_rates()[:, 2], active, sim.dynamic_positions(), _dyn_velocities(bench))
         else:
             assert isinstance(policy, LearnedPolicy)
             act = policy.act([bench.observation(i) for i in range(bench.n)])
@@ -144,6 +143,12 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
     m = trial_metrics(tracks, rate, bench.arrival_times, bench.starts, bench.goals,
                       counts["uav_uav"], counts["uav_obstacle"],
                       counts["contact_uav"] + counts["contact_world"], bench.monitor.min_separation)
+    metrics = dataclasses.asdict(m)
+    n_static = len(bench.scene.obstacles)  # events name dynamic obstacles after the static ones
+    metrics["uav_static_obstacle"] = sum(e.kind == "uav_obstacle" and e.other < n_static
+                                         for e in bench.monitor.events)
+    if isinstance(policy, NhOrcaPolicy):  # the planner's own record: infeasible LPs, clipped commands
+        metrics.update(policy.stats)
     step = round(rate / 10.0)
     events = [dataclasses.asdict(e) for e in bench.monitor.events]
     dyn = np.array(bench.dyn_track)[::step]
@@ -152,7 +157,7 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
             sink.finish(bench.time, dataclasses.asdict(m))
         else:
             sink.finish(bench)
-    return TrialOutcome(spec, dataclasses.asdict(m), tracks[::step, :, :2], dyn, events, interrupted)
+    return TrialOutcome(spec, metrics, tracks[::step, :, :2], dyn, events, interrupted)
 
 
 def _dyn_velocities(bench: Bench) -> np.ndarray:

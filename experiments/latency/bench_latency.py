@@ -129,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     dyn_p = np.array([d.start for d in scene.dynamic_obstacles], dtype=float).reshape(-1, 2)
     dyn_v = np.array([d.velocity(0.0) for d in scene.dynamic_obstacles], dtype=float).reshape(-1, 2)
     results["nh-orca"] = {"batched_6": {"total": _time(
-        lambda: orca.act(own_all, heading, speed, active, dyn_p, dyn_v), args.reps)}}
+        lambda: orca.act(own_all, heading, speed, np.zeros(n), active, dyn_p, dyn_v), args.reps)}}
     meta = {"command": "python experiments/latency/bench_latency.py " + " ".join(argv or sys.argv[1:]),
             "reps": args.reps, "threads": args.threads, "torch": torch.__version__,
             "cpu": platform.processor() or platform.machine(), "python": platform.python_version(),
