@@ -189,10 +189,13 @@ def _position_loop(x: np.ndarray, C: np.ndarray, dt: float) -> None:
     if (C[C_USE_HTE] > 0.5 and thrust > 0.0 and x[X_IN_AIR] > 0.5
             and math.hypot(vel[0], vel[1]) < C[C_HTE_VXY]
             and abs(vel[2]) < C[C_HTE_VZ]):
-        old = hte[H_THR]
-        was_valid = hte[H_VALID] > 0.5
+        # the hover thrust position control flew with this tick: the estimate once valid, before
+        # that MPC_THR_HOVER (PositionControl::_hover_thrust)
+        old = cfg[C_HOVER]
         hover_thrust.update(hte, acc[2], thrust, dt, C[C_HTE_NOISE], C[C_HTE_GATE])
-        if was_valid and hte[H_VALID] > 0.5 and hte[H_THR] != old:
+        # MulticopterPositionControl calls updateHoverThrust on every valid estimate, the first
+        # included: the z integrator absorbs the change, so the thrust stays continuous
+        if hte[H_VALID] > 0.5 and hte[H_THR] != old:
             position_control.update_hover_thrust(x[X_VEL_INT:X_VEL_INT + 3], out[O_ACC + 2],
                                                  old, hte[H_THR])
 
