@@ -24,7 +24,8 @@ def _climb(up_until: float, end: float) -> dict[str, np.ndarray]:
     rows = []
     k = 0
     while sim.time < end:
-        sim.send(0, body_velocity_setpoint(0.0, 0.0, 1.0 if sim.time < up_until else 0.0, 0.0, target_system=1))
+        vz = 1.0 if sim.time < up_until else 0.0
+        sim.send(0, body_velocity_setpoint(0.0, 0.0, vz, 0.0, target_system=1))
         if k == 5:
             assert cmd.set_mode(0, "OFFBOARD") and cmd.arm(0)
         cmd.tick(TICK)
