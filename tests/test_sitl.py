@@ -165,11 +165,35 @@ def test_mavros_set_mode_and_requests(sitl: tuple[int, subprocess.Popen]) -> Non
 
 
 @pytest.mark.parametrize("sitl", ["hover6"], indirect=True)
-def test_several_vehicles_at_once(sitl: tuple[int, subprocess.Popen]) -> None:
+def test_several_vehicles_at_once_each_in_its_own_local_frame(sitl: tuple[int, subprocess.Popen]) -> None:
+    """As PX4 SITL instances: each vehicle's local frame starts where it stands (hover6's starts lie 6 m
+    apart on a circle), its global position is the world's; a LOCAL_NED position setpoint of (0, 0, -2)
+    climbs over its own start, not over the world's centre."""
     off, _ = sitl
     a, b = Client(14540 + off), Client(14541 + off)
     assert (a.tgt, b.tgt) == (1, 2)
-    assert a.command(400, 1.0) == 0 and b.command(400, 1.0) == 0
+    a.pump(0.3)
+    b.pump(0.3)
+    for c in (a, b):
+        lp = c.last["LOCAL_POSITION_NED"]
+        assert abs(lp.x) < 0.05 and abs(lp.y) < 0.05 and abs(lp.z) < 0.05  # type: ignore[attr-defined]
+        home = c.last.get("HOME_POSITION")
+        assert home is None or abs(home.x) < 0.05  # type: ignore[attr-defined]
+    ga, gb = a.last["GLOBAL_POSITION_INT"], b.last["GLOBAL_POSITION_INT"]
+    assert abs(ga.lat - gb.lat) > 100 or abs(ga.lon - gb.lon) > 100  # type: ignore[attr-defined]
+    up = mavutil.mavlink.MAVLink_set_position_target_local_ned_message(
+        0, b.tgt, 1, mavutil.mavlink.MAV_FRAME_LOCAL_NED, 0b0000_1111_1111_1000, 0.0, 0.0, -2.0,
+        0, 0, 0, 0, 0, 0, 0, 0)
+    b.m.mav.send(up)
+    assert b.command(176, 1.0, 6.0) == 0 and b.command(400, 1.0) == 0  # OFFBOARD, then arm
+    end = time.monotonic() + 9.0 / SPEED
+    while time.monotonic() < end:
+        b.m.mav.send(up)
+        b.pump(0.05 / SPEED)
+    lp = b.last["LOCAL_POSITION_NED"]
+    assert lp.z < -1.0  # type: ignore[attr-defined]
+    assert abs(lp.x) < 0.3 and abs(lp.y) < 0.3  # type: ignore[attr-defined]
+    assert a.command(400, 1.0) == 0
 
 
 def test_port_in_use_is_a_clear_error() -> None:

@@ -3,7 +3,9 @@
 Links, as PX4 SITL instance i opens them (ROMFS px4-rc.mavlink): the onboard/API link binds UDP
 14580 + i and sends to 14540 + i (MAVSDK, MAVROS, pymavlink `udpin:0.0.0.0:14540`); the GCS
 link binds 18570 + i and sends to 14550 (QGroundControl). Replies also go to the address a
-client last sent from. System id i + 1, component 1 (MAV_COMP_ID_AUTOPILOT1).
+client last sent from. System id i + 1, component 1 (MAV_COMP_ID_AUTOPILOT1). Each vehicle has its
+own local frame, as each PX4 SITL instance does: LOCAL_POSITION_NED, HOME_POSITION's x/y/z and
+LOCAL_NED position setpoints are relative to where it started; global positions are the world's.
 
 Bad input never stalls the loop: undecodable bytes, messages for other systems or components,
 unknown messages and out-of-range fields are dropped and counted in `stats`.
@@ -138,6 +140,10 @@ class VehicleEndpoint:
             Link("gcs", bind_udp(GCS_BASE + i), ("127.0.0.1", GCS_REMOTE)),
         ]
         self.boot = time.monotonic()
+        # the vehicle's local frame, as each PX4 SITL instance has its own: its EKF origin is where it
+        # started, so LOCAL_POSITION_NED starts at 0 and LOCAL_NED position setpoints are relative to
+        # it; global positions (GLOBAL_POSITION_INT, HOME_POSITION's lat/lon) stay the world's
+        self.origin = self.sim.X[self.index, layout.X_NED_POS:layout.X_NED_POS + 3].copy()
 
     def close(self) -> None:
         for link in self.links:
@@ -188,8 +194,12 @@ class VehicleEndpoint:
         if kind == "HEARTBEAT":
             return
         if kind == "SET_POSITION_TARGET_LOCAL_NED":
-            if self._for_me(msg) and not self.sim.send(self.index, msg):
-                self.stats["setpoint_rejected"] += 1
+            if self._for_me(msg):
+                if int(msg.coordinate_frame) == mav.MAV_FRAME_LOCAL_NED:  # local frame -> the world's
+                    o = self.origin
+                    msg.x, msg.y, msg.z = msg.x + o[0], msg.y + o[1], msg.z + o[2]
+                if not self.sim.send(self.index, msg):
+                    self.stats["setpoint_rejected"] += 1
             return
         if kind == "COMMAND_LONG":
             if self._for_me(msg):
@@ -354,7 +364,7 @@ class VehicleEndpoint:
         p_ned = x[layout.X_NED_POS : layout.X_NED_POS + 3]
         v_ned = x[layout.X_NED_VEL : layout.X_NED_VEL + 3]
         if name == "LOCAL_POSITION_NED":
-            return mav.MAVLink_local_position_ned_message(self._ms(), *p_ned, *v_ned)
+            return mav.MAVLink_local_position_ned_message(self._ms(), *(p_ned - self.origin), *v_ned)
         lat, lon = self._geodetic(p_ned)
         if name == "GLOBAL_POSITION_INT":
             hdg = int(math.degrees(yaw_of(self.sim, i)) % 360 * 100)
@@ -370,9 +380,8 @@ class VehicleEndpoint:
         if name == "ALTITUDE":
             amsl = HOME_ALT - p_ned[2]
             rel = s.home[2] - p_ned[2]
-            return mav.MAVLink_altitude_message(
-                self._ms() * 1000, amsl, amsl, -p_ned[2], rel, -p_ned[2], -p_ned[2]
-            )
+            local = self.origin[2] - p_ned[2]
+            return mav.MAVLink_altitude_message(self._ms() * 1000, amsl, amsl, local, rel, local, -p_ned[2])
         if name == "EXTENDED_SYS_STATE":
             return mav.MAVLink_extended_sys_state_message(0, self.commander.landed_state(i))
         if name == "HOME_POSITION":
@@ -388,8 +397,9 @@ class VehicleEndpoint:
         h = self.commander.v[self.index].home
         lat, lon = self._geodetic(np.asarray(h))
         alt_mm = int((HOME_ALT - h[2]) * 1000)
+        loc = np.asarray(h) - self.origin
         return mav.MAVLink_home_position_message(
-            int(lat * 1e7), int(lon * 1e7), alt_mm, h[0], h[1], h[2], [1, 0, 0, 0], 0, 0, 0
+            int(lat * 1e7), int(lon * 1e7), alt_mm, *loc, [1, 0, 0, 0], 0, 0, 0
         )
 
     def _autopilot_version(self) -> Any:
