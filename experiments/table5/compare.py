@@ -68,6 +68,37 @@ def targets_table(targets: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def judge_orca(scene: str, methods: dict[str, Any]) -> dict[str, Any]:
+    """Issue 42's targets for NH-ORCA in scenes 1-2: time within 15 % of the paper's, ANC 0 in scene 1,
+    ANC <= 0.3 with no static-obstacle contact in scene 2, and its Jerk above every learned method's."""
+    r, paper = methods.get("nh-orca"), PAPER[scene].get("nh-orca")
+    if r is None or paper is None:
+        return {}
+    ref = paper[1][0]
+    t: dict[str, Any] = {"orca_time_vs_paper": (r["time"]["mean"] - ref) / ref}
+    t["orca_time_within_15pct"] = abs(t["orca_time_vs_paper"]) <= 0.15
+    if scene == "scene1":
+        t["orca_anc_ok"] = r["anc"]["mean"] == 0.0
+    else:
+        static = sum(x.get("uav_static_obstacle", 0) for x in r["trials"])
+        t["orca_anc_ok"] = r["anc"]["mean"] <= 0.3 and static == 0
+    learned = [methods[m]["jerk"]["mean"] for m in ("ppo-nc", "cacda-drl", "cacda-crl") if m in methods]
+    if len(learned) == 3:
+        t["orca_jerk_highest"] = r["jerk"]["mean"] > max(learned)
+    return t
+
+
+def orca_table(targets: dict[str, dict[str, Any]]) -> list[str]:
+    lines = ["| scene | time vs paper (within 15 %) | ANC (scene 1: 0; scene 2: <= 0.3, no static contact) "
+             "| Jerk above every learned method |", "|---|---|---|---|"]
+    for scene, t in targets.items():
+        if "orca_time_vs_paper" not in t:
+            continue
+        tv = f"{100 * float(t['orca_time_vs_paper']):+.1f} % ({_yn(t, 'orca_time_within_15pct')})"
+        lines.append(f"| {scene} | {tv} | {_yn(t, 'orca_anc_ok')} | {_yn(t, 'orca_jerk_highest')} |")
+    return lines
+
+
 def main() -> int:
     lines = ["# Table 5: the bench beside the paper", "",
              "Regenerate: `bash experiments/table5/run.sh` (runs eval, then this script). Bench cells are",
@@ -84,27 +115,31 @@ def main() -> int:
         policies.update(res.get("policies") or {})
         lines += [f"## {scene} ({res['trials']} trials per method, seed {res['seed']})", "",
                   "| Method | ANC bench | ANC paper | Time bench (s) | Time paper | Jerk bench | Jerk paper "
-                  "| arrived | UAV–UAV | UAV–obstacle |",
-                  "|---|---|---|---|---|---|---|---|---|---|"]
+                  "| arrived | UAV–UAV | UAV–obstacle (static) | 3-D jerk, 10 Hz | horizontal jerk, 10 Hz |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
         for m in METHODS:
             r = res["methods"].get(m)
             p = paper[m]
             pc = [cell(*v) for v in p] if p else ["not run"] * 3
             if r is None:
-                lines.append(f"| {NAMES[m]} | – | {pc[0]} | – | {pc[1]} | – | {pc[2]} | – | – | – |")
+                lines.append(f"| {NAMES[m]} | – | {pc[0]} | – | {pc[1]} | – | {pc[2]} | – | – | – | – | – |")
                 continue
             uu = sum(t["uav_uav"] for t in r["trials"]) / max(1, len(r["trials"]))
             uo = sum(t["uav_obstacle"] for t in r["trials"]) / max(1, len(r["trials"]))
-            b = [cell(r[k]["mean"], r[k]["std"]) for k in ("anc", "time", "jerk")]
+            us = sum(t.get("uav_static_obstacle", math.nan) for t in r["trials"]) / max(1, len(r["trials"]))
+            b = [cell(r[k]["mean"], r[k]["std"]) for k in ("anc", "time", "jerk", "jerk_3d", "jerk_xy")]
             lines.append(f"| {NAMES[m]} | {b[0]} | {pc[0]} | {b[1]} | {pc[1]} | {b[2]} | {pc[2]} "
-                         f"| {100 * r['success_rate']:.0f} % | {uu:.2f} | {uo:.2f} |")
+                         f"| {100 * r['success_rate']:.0f} % | {uu:.2f} | {uo:.2f} ({us:.2f}) "
+                         f"| {b[3]} | {b[4]} |")
         lines.append("")
         crl = res["methods"].get("cacda-crl")
         learned = {m: res["methods"][m]["anc"]["mean"] for m in ("ppo-nc", "cacda-drl", "cacda-crl")
                    if m in res["methods"]}
         targets[scene] = judge(scene, None if crl is None else
                                (crl["anc"]["mean"], crl["success_rate"], crl["time"]["mean"]), learned)
+        targets[scene].update(judge_orca(scene, res["methods"]))
     lines += ["## Targets (issue 6)", "", *targets_table(targets)]
+    lines += ["", "## NH-ORCA's targets (issue 42)", "", *orca_table(targets)]
     lines += ["", "## Policies flown", ""]
     for m, info in policies.items():
         sel = info.get("selected") or {}
