@@ -19,9 +19,13 @@ def test_eval_writes_its_outputs_and_passes_the_ci_check(tmp_path: Path) -> None
     assert rc == 0
     res = json.loads((out / "results.json").read_text())
     r = res["methods"]["nh-orca"]
-    assert {"anc", "time", "jerk", "success_rate", "trials"} <= set(r)
+    assert {"anc", "time", "jerk", "jerk_3d", "jerk_xy", "success_rate", "trials", "lp3_fallbacks",
+            "clipped_commands"} <= set(r)
     assert len(r["trials"]) == 2 and set(r["trials"][0]) >= {
-        "seed", "collisions", "uav_uav", "uav_obstacle", "contacts", "arrival_times", "time", "jerk"}
+        "seed", "collisions", "uav_uav", "uav_obstacle", "uav_static_obstacle", "contacts", "arrival_times",
+        "time", "jerk", "lp3_fallbacks", "clipped_commands"}
+    # the planner's record is summed over the trials (scene 2's moving cylinder makes LP2 infeasible)
+    assert r["lp3_fallbacks"] == sum(t["lp3_fallbacks"] for t in r["trials"]) > 0
     for f in ("results.md", "config.json", "trajectories_nh-orca.png"):
         assert (out / f).is_file()
 
