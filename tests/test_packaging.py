@@ -35,6 +35,7 @@ def test_wheel_ships_assets_scenes_actors_and_measured_models(tmp_path: Path) ->
     for m in ("cacda-crl", "cacda-drl", "ppo-nc"):
         assert f"cacda_bench/policies/shipped/{m}.pt" in names
     assert "cacda_bench/policies/shipped/SHA256SUMS" in names
+    assert "cacda_bench/record/foxglove_layout.json" in names
     assert {"cacda_bench/train/measured/lag.json", "cacda_bench/train/measured/visibility.json"} <= names
     assert not any(n.startswith("experiments/") or "/experiments/" in n for n in names)
 

@@ -77,6 +77,89 @@ def test_every_channel_decodes_against_its_schema(logged) -> None:
     assert {"foxglove.FrameTransforms", "foxglove.LaserScan", "foxglove.SceneUpdate"} <= names
 
 
+def _scene_updates(mcap: Path, topic: str) -> list[tuple[float, object]]:
+    with open(mcap, "rb") as f:
+        return [(msg.log_time / 1e9, dec) for _s, _c, msg, dec in
+                make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(topics=[topic])]
+
+
+def test_uav_bodies_ride_their_frames_and_paths_grow_second_by_second(logged) -> None:
+    b, mcap, _ = logged
+    (_, scene), = _scene_updates(mcap, topics.SCENE)
+    bodies = {e.id: e for e in scene.entities if e.id.startswith("uav")}
+    assert set(bodies) == {f"uav{i}" for i in range(b.n)}
+    assert all(e.frame_id == e.id and e.frame_locked and e.texts[0].text == e.id for e in bodies.values())
+    assert all(e.frame_locked for e in scene.entities if e.id.startswith("dynamic"))
+    pieces = _scene_updates(mcap, topics.PATHS)
+    assert len(pieces) == math.ceil(SECONDS)  # one piece per second of flight
+    times, tracks = b.tracks()
+    seen: dict[str, list] = {}
+    for t, upd in pieces:
+        for e in upd.entities:
+            uav, k = e.id.removeprefix("path").split("/")
+            pts = e.lines[0].points
+            assert e.timestamp.seconds + e.timestamp.nanos / 1e9 == pytest.approx(t)
+            last = tracks[np.searchsorted(times, t - 1e-9), int(uav)]
+            assert (pts[-1].x, pts[-1].y, pts[-1].z) == pytest.approx(tuple(last), abs=1e-9)  # ends at t
+            if seen.get(uav):
+                prev = seen[uav][-1].lines[0].points[-1]
+                assert (pts[0].x, pts[0].y) == (prev.x, prev.y)  # joined to the previous piece
+            seen.setdefault(uav, []).append(e)
+    assert all(len({e.id for e in v}) == len(v) for v in seen.values())  # never replaced
+
+
+@pytest.fixture(scope="module")
+def collided(tmp_path_factory: pytest.TempPathFactory) -> tuple[Bench, Path]:
+    """Scene 1's six UAVs flown straight at the centre for 8 s: they collide."""
+    path = tmp_path_factory.mktemp("collided") / "c.mcap"
+    sink = McapSink(path)
+    b = _fly("scene1", [sink], 80, (1.0, 0.0))
+    sink.finish(b.time, {})
+    return b, path
+
+
+def test_every_collision_gets_its_own_kept_marker(collided) -> None:
+    b, path = collided
+    hits = [e for e in b.monitor.events if e.kind in ("uav_uav", "uav_obstacle")]
+    assert hits
+    markers = [(t, e) for t, upd in _scene_updates(path, topics.COLLISIONS) for e in upd.entities]
+    assert len(markers) == len(hits) and len({e.id for _, e in markers}) == len(hits)
+    for (t, e), h in zip(markers, hits, strict=True):
+        assert t == pytest.approx(h.time) and f"uav{h.uav}" in e.texts[0].text and e.frame_id == "world"
+
+
+def test_the_foxglove_layout_shows_topics_and_fields_a_recording_has(collided) -> None:
+    _, mcap = collided
+    layout = json.loads(topics.FOXGLOVE_LAYOUT.read_text())
+    with open(mcap, "rb") as f:
+        s = make_reader(f).get_summary()
+    channels = {c.topic: s.schemas[c.schema_id] for c in s.channels.values()}
+    cfg = layout["configById"]
+    assert set(_panels(layout["layout"])) == set(cfg)  # every panel placed, none missing a config
+    wanted: list[str] = []
+    for panel, c in cfg.items():
+        if panel.startswith("3D!"):
+            assert c["followTf"] == "world"
+            wanted += list(c["topics"])
+        elif panel.startswith("Plot!"):
+            for p in c["paths"]:
+                topic, _, field = p["value"].partition(".")
+                assert topic in channels, topic
+                schema = channels[topic]
+                text = schema.data.decode()
+                assert (f" {field}" in text) or (f'"{field}"' in text), (topic, field)
+        elif panel.startswith("RawMessages!"):
+            wanted.append(c["topicPath"])
+    assert set(wanted) <= set(channels), set(wanted) - set(channels)
+
+
+def _panels(node: object) -> list[str]:
+    if isinstance(node, str):
+        return [node]
+    assert isinstance(node, dict)
+    return _panels(node["first"]) + _panels(node["second"])
+
+
 def test_message_counts_equal_rates_times_duration(logged) -> None:
     b, mcap, _ = logged
     with open(mcap, "rb") as f:

@@ -25,15 +25,19 @@ import orjson
 from foxglove.channels import SceneUpdateChannel
 from foxglove.messages import (
     Color,
+    CubePrimitive,
     CylinderPrimitive,
     FrameTransforms,
     LaserScan,
+    LinePrimitive,
+    LinePrimitiveLineType,
     Point3,
     Pose,
     Quaternion,
     SceneEntity,
     SceneUpdate,
     SpherePrimitive,
+    TextPrimitive,
     Timestamp,
     TriangleListPrimitive,
     Vector3,
@@ -164,6 +168,11 @@ class McapSink(BenchListener):
         self.tf: Any = foxglove.Channel(topics.TF, message_encoding="protobuf", context=self.ctx,
                                         schema=FrameTransforms.get_schema())
         self.scene = SceneUpdateChannel(topics.SCENE, context=self.ctx)
+        self.paths = SceneUpdateChannel(topics.PATHS, context=self.ctx)
+        self.collisions = SceneUpdateChannel(topics.COLLISIONS, context=self.ctx)
+        self._path_k = 0  # the next path piece's number
+        self._path_last: list[tuple[float, float, float]] | None = None  # each UAV's last point so far
+        self._n_collisions = 0
         self.events = foxglove.Channel(
             topics.EVENTS,
             message_encoding="json",
@@ -249,6 +258,7 @@ class McapSink(BenchListener):
         gc.disable()
         try:
             self._write_ticks()
+            self._write_paths()
             self._write_scans()
             for t, uav, msg in self._sp_buf:
                 rec = {k: float(getattr(msg, k)) for k in SETPOINT_FIELDS}
@@ -299,6 +309,31 @@ class McapSink(BenchListener):
                     a = (r * n + i) * size
                     log(bytes(view[a:a + size]), ns[j], None)
 
+    def _write_paths(self) -> None:
+        """This flush's piece of every UAV's path (10 Hz points, joined to the previous piece), as new
+        entities that are never replaced: a viewer at time t shows the paths up to t."""
+        if not self._ticks:
+            return
+        sim = self._sim
+        dt = self._ticks[1][0] - self._ticks[0][0] if len(self._ticks) > 1 else 0.1
+        step = max(1, round(0.1 / dt))  # 10 Hz points
+        pts = np.array([k[1][sim._pos_idx] for k in self._ticks[::step]] + [self._ticks[-1][1][sim._pos_idx]])
+        t_end = self._ticks[-1][0]
+        ents = []
+        for i in range(pts.shape[1]):
+            line = [Point3(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in pts[:, i]]
+            if self._path_last is not None:
+                x, y, z = self._path_last[i]
+                line.insert(0, Point3(x=x, y=y, z=z))
+            ents.append(SceneEntity(
+                id=f"path{i}/{self._path_k}", frame_id="world", timestamp=_ts(t_end),
+                lines=[LinePrimitive(type=LinePrimitiveLineType.LineStrip, pose=_pose(0, 0, 0),
+                                     thickness=0.04, scale_invariant=False, points=line,
+                                     color=_uav_color(i))]))
+        self._path_last = [(float(p[0]), float(p[1]), float(p[2])) for p in pts[-1]]
+        self._path_k += 1
+        self.paths.log(SceneUpdate(entities=ents), log_time=_ns(t_end))
+
     def _write_scans(self) -> None:
         for t, readings, half, gap in self._scans_buf:
             ts, ns = _ts_field(t), _ns(t)
@@ -332,6 +367,22 @@ class McapSink(BenchListener):
             self._sp_buf.append((t, uav, msg))  # a pymavlink message is not changed after sending
 
     def on_events(self, bench: Bench, events: list) -> None:
+        pos = bench.sim.positions()
+        for e in events:
+            if e.kind in ("uav_uav", "uav_obstacle"):  # a marker where it happened, kept to the end
+                x, y, z = (float(v) for v in pos[e.uav])
+                self._n_collisions += 1
+                colour = Color(r=1.0, g=0.5, b=0.0, a=0.6) if e.kind == "uav_uav" else \
+                    Color(r=0.9, g=0.1, b=0.1, a=0.6)
+                ent = SceneEntity(
+                    id=f"collision{self._n_collisions}", frame_id="world", timestamp=_ts(e.time),
+                    spheres=[SpherePrimitive(pose=_pose(x, y, z), size=Vector3(x=1.2, y=1.2, z=1.2),
+                                             color=colour)],
+                    texts=[TextPrimitive(pose=_pose(x, y, z + 0.8), billboard=True, font_size=14,
+                                         scale_invariant=True, color=colour,
+                                         text=f"{e.kind} uav{e.uav}-{e.other} t={e.time:.2f}s")])
+                self._guard(lambda ent=ent, t=e.time: self.collisions.log(SceneUpdate(entities=[ent]),
+                                                                           log_time=_ns(t)))
         for e in events:
             self._guard(
                 lambda e=e: self.events.log(
@@ -447,6 +498,20 @@ def scene_update(bench: Bench) -> SceneUpdate:
                 **_footprint_primitives(d.shape, d.height, white, ident),
             )
         )
+    for i in range(bench.n):  # the UAVs' bodies: a frame and rotors, the R_s disc, a label
+        arm, r_s, c = 0.25, bench.config.r_s, _uav_color(i)
+        rotors = [CylinderPrimitive(pose=_pose(sx * arm, sy * arm, 0.05),
+                                    size=Vector3(x=0.24, y=0.24, z=0.02), bottom_scale=1.0, top_scale=1.0,
+                                    color=c)
+                  for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
+        disc = CylinderPrimitive(pose=_pose(0, 0, 0), size=Vector3(x=2 * r_s, y=2 * r_s, z=0.01),
+                                 bottom_scale=1.0, top_scale=1.0, color=Color(r=0.5, g=0.5, b=0.5, a=0.25))
+        ents.append(SceneEntity(
+            id=f"uav{i}", frame_id=f"uav{i}", frame_locked=True, timestamp=_ts(0.0),
+            cubes=[CubePrimitive(pose=_pose(0, 0, 0), size=Vector3(x=0.2, y=0.2, z=0.08), color=c)],
+            cylinders=[*rotors, disc],
+            texts=[TextPrimitive(pose=_pose(0, 0, 0.4), billboard=True, font_size=14, scale_invariant=True,
+                                 color=white, text=f"uav{i}")]))
     for i, g in enumerate(bench.goals):
         ents.append(
             SceneEntity(
@@ -465,6 +530,19 @@ def scene_update(bench: Bench) -> SceneUpdate:
             )
         )
     return SceneUpdate(entities=ents)
+
+
+def _pose(x: float, y: float, z: float) -> Pose:
+    return Pose(position=Vector3(x=float(x), y=float(y), z=float(z)),
+                orientation=Quaternion(x=0, y=0, z=0, w=1))
+
+
+def _uav_color(i: int) -> Color:
+    """UAV i's colour (matplotlib's tab10), the same on its body and its path."""
+    tab10 = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16), (0.58, 0.4, 0.74),
+             (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5), (0.74, 0.74, 0.13), (0.09, 0.75, 0.81))
+    r, g, b = tab10[i % 10]
+    return Color(r=r, g=g, b=b, a=1.0)
 
 
 def _footprint_primitives(shape: Any, height: float, color: Color, ident: Quaternion) -> dict[str, Any]:

@@ -140,6 +140,8 @@ def _log_tf(rec: rr.RecordingStream, tf: Any, t: float, poses: dict, track: dict
 def _log_scene(rec: rr.RecordingStream, scene: Any) -> None:
     goals = []
     for e in scene.entities:
+        if e.frame_locked and e.id.startswith("uav"):  # the UAVs' bodies: their hulls come with the TF
+            continue
         for c in e.cylinders:
             a = np.linspace(0, 2 * math.pi, 24, endpoint=False)
             r, h = c.size.x / 2, c.size.z
