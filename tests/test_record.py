@@ -444,3 +444,86 @@ def test_a_trial_log_records_what_flew(tmp_path: Path) -> None:
     assert meta["trial"]["method"] == "nh-orca" and meta["trial"]["seed"] == "7"
     assert meta["trial"]["scene"] == "scene1_v1"
     assert meta["trial"]["scene_sha256"] == hashlib.sha256(scene.path.read_bytes()).hexdigest()
+
+
+def _eval_rerun(out: Path, *extra: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "cacda_bench.eval", "scene2", "--trials", "2", "--methods", "nh-orca",
+           "--workers", "2", "--log", "rerun", "--quiet", "--out", str(out), *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+
+
+def _free_tcp_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def test_serve_starts_one_viewer_on_loopback_for_every_worker(tmp_path: Path) -> None:
+    """Two workers stream to one served viewer (before: each bound 0.0.0.0:9090, the second crashed eval)."""
+    import os
+    import re
+    import socket
+
+    grpc, web = _free_tcp_port(), _free_tcp_port()
+    p = _eval_rerun(tmp_path / "o", "--rerun", "serve", "--rerun-port", str(grpc),
+                    "--rerun-web-port", str(web))
+    m = re.search(r"pid (\d+)", p.stderr)
+    try:
+        assert p.returncode == 0, p.stderr
+        assert f"http://127.0.0.1:{web}/" in p.stderr and m is not None
+        assert json.loads((tmp_path / "o" / "results.json").read_text())["methods"]["nh-orca"]["trials"]
+        assert not list((tmp_path / "o" / "logs").glob("*.rrd"))  # streamed, not saved
+        with socket.socket() as s:  # bound to loopback only: another local address is refused
+            other = socket.gethostbyname(socket.gethostname())
+            if other != "127.0.0.1" and not other.startswith("127."):
+                assert s.connect_ex((other, grpc)) != 0
+    finally:
+        if m is not None:
+            os.kill(int(m.group(1)), signal.SIGTERM)
+
+
+def test_a_viewer_that_cannot_start_leaves_rrd_files(tmp_path: Path) -> None:
+    import socket
+
+    web = socket.socket()
+    web.bind(("127.0.0.1", 0))  # the web port taken: serve cannot start
+    p = _eval_rerun(tmp_path / "a", "--rerun", "serve", "--rerun-port", str(_free_tcp_port()),
+                    "--rerun-web-port", str(web.getsockname()[1]))
+    web.close()
+    assert p.returncode == 0, p.stderr
+    assert "is in use" in p.stderr and "saving .rrd files" in p.stderr
+    assert len(list((tmp_path / "a" / "logs").glob("*.rrd"))) == 2
+    fake = socket.socket()  # something listens on the gRPC port but never answers: not a viewer
+    fake.bind(("127.0.0.1", 0))
+    fake.listen()
+    p = _eval_rerun(tmp_path / "b", "--rerun", "serve", "--rerun-port", str(fake.getsockname()[1]))
+    fake.close()
+    assert p.returncode == 0, p.stderr
+    assert "not a Rerun viewer" in p.stderr
+    assert len(list((tmp_path / "b" / "logs").glob("*.rrd"))) == 2
+
+
+def test_a_viewer_lost_mid_trial_leaves_the_rest_in_the_rrd_file(tmp_path: Path) -> None:
+    from cacda_bench.record.viewer import answers, proxy_url, rerun_command
+
+    port = _free_tcp_port()
+    server = subprocess.Popen([*rerun_command(), "--serve-web", "--bind", "127.0.0.1", "--port",
+                               str(port), "--web-viewer-port", str(_free_tcp_port())],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        end = time.monotonic() + 30
+        while not answers("127.0.0.1", port) and time.monotonic() < end:
+            time.sleep(0.1)
+        sink = RerunSink(tmp_path / "t.rrd", "connect", url=proxy_url("127.0.0.1", port))
+        b = _fly("scene2", [sink], 15, (0.5, 0.0))  # 1.5 s streamed
+        assert sink.lost is None and not (tmp_path / "t.rrd").exists()
+    finally:
+        server.kill()
+        server.wait()
+    for _ in range(30):  # the next chunks find the viewer gone
+        b.step(np.tile([0.5, 0.0], (b.n, 1)))
+    sink.finish(b)
+    assert sink.lost is not None
+    assert {"/world/uav0", "/world/goals"} <= set(_entities(tmp_path / "t.rrd"))  # the rest, with its scene

@@ -46,7 +46,12 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--log-full-scans", action="store_true",
                     help="log every 25 ms LiDAR scan (1025 beams), not just the policy's 10 Hz ones")
     ap.add_argument("--rerun", choices=("save", "spawn", "serve"), default=None,
-                    help="save .rrd files (default without a display), spawn a viewer, or serve to a browser")
+                    help="save .rrd files (default without a display), spawn a viewer, or serve to a "
+                         "browser; spawn and serve start one viewer that every worker streams to (if it "
+                         "cannot start: .rrd files)")
+    ap.add_argument("--rerun-bind", default="127.0.0.1", help="address the served viewer listens on")
+    ap.add_argument("--rerun-port", type=int, default=9876, help="the viewer's gRPC port")
+    ap.add_argument("--rerun-web-port", type=int, default=9090, help="the served web viewer's HTTP port")
     ap.add_argument("--force", action="store_true",
                     help="--out may hold an earlier evaluation: its outputs (results, config, timing, "
                          "figures, logs) are replaced; nothing else there is touched")
@@ -147,8 +152,15 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = BenchConfig()
     log_dir = str(out / "logs") if args.log_kinds else None
-    specs = [TrialSpec(scene, m, args.seed + i, i, log_dir, args.log_kinds, args.rerun,
-                       args.log_full_scans, args.policy_files.get(m))
+    mode, url = args.rerun, None
+    if "rerun" in args.log_kinds and mode in ("spawn", "serve"):  # one viewer for every worker
+        from cacda_bench.record.viewer import start
+
+        viewer, line = start(mode, args.rerun_bind, args.rerun_port, args.rerun_web_port)
+        print(line if viewer else f"{line}: saving .rrd files in {log_dir} instead", file=sys.stderr)
+        mode, url = ("connect", viewer.url) if viewer else ("save", None)
+    specs = [TrialSpec(scene, m, args.seed + i, i, log_dir, args.log_kinds, mode,
+                       args.log_full_scans, args.policy_files.get(m), rerun_url=url)
              for m in args.methods for i in range(args.trials)]
     write_json(out / "config.json", {"scene": scene.id, "scene_file": scene_record(scene),
                                      "trials": args.trials, "seed": args.seed,

@@ -51,9 +51,10 @@ class TrialSpec:
     index: int
     log_dir: str | None = None  # where logs go; None: no logging
     log: tuple[str, ...] = ()  # "mcap", "rerun"
-    rerun_mode: str = "save"
+    rerun_mode: str = "save"  # save, or connect (to rerun_url: eval's one viewer for all workers)
     log_full_scans: bool = False  # every 25 ms scan (1025 beams) instead of the policy's 10 Hz
     policy_path: str | None = None  # a learned method's policy file; None: the shipped one
+    rerun_url: str | None = None  # the viewer's gRPC proxy (rerun_mode connect)
 
 
 @dataclass
@@ -88,7 +89,7 @@ def _sinks(spec: TrialSpec, bench: Bench) -> list:
 
         sinks.append(RerunSink(base.with_suffix(".rrd"), spec.rerun_mode,
                                recording_id=f"{bench.scene.id}/{spec.method}/{spec.index}",
-                               full_scans=spec.log_full_scans))
+                               full_scans=spec.log_full_scans, url=spec.rerun_url))
     bench.listeners.extend(sinks)
     return sinks
 

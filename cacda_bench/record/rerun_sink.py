@@ -7,14 +7,19 @@ transform and its labelled hull), `world/lidar/uav{i}` (LiDAR hits, world frame)
 coloured by time: it grows with the time cursor); `plots/uav{i}/speed` and `.../speed_setpoint`,
 `plots/uav{i}/altitude`, `plots/uav{i}/motors` (four series, m0..m3). The state is sent in chunks
 of at most one simulated second (CHUNK_S), so a live viewer follows the trial as it flies. Modes:
-`save` (write `.rrd`, headless), `spawn` (a live viewer), `serve` (gRPC + web viewer in a browser).
+`save` (write `.rrd`, headless), `connect` (stream to a viewer's gRPC proxy at `url`, which eval starts
+once for all its workers: `record/viewer.py`), and, for a single process, `spawn` (a live viewer) and
+`serve` (gRPC + web viewer in a browser). A viewer that goes away mid-trial (`connect`) is reported once,
+and the rest of the trial is saved to the trial's `.rrd` file instead (with its scene and blueprint).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlsplit
 
 import numpy as np
 import rerun as rr
@@ -23,6 +28,7 @@ from numba import njit
 
 from cacda_bench.model.geometry import Circle
 from cacda_bench.px4 import layout
+from cacda_bench.record.viewer import answers
 from cacda_bench.sensors.lidar import DECIMATION, beam_angles
 from cacda_bench.sim.bench import Bench, BenchListener
 
@@ -115,7 +121,7 @@ def _hit_points(read: np.ndarray, pose: np.ndarray, dirs: np.ndarray, max_range:
 class RerunSink(BenchListener):
     def __init__(
         self, path: Path | None, mode: str = "save", recording_id: str = "trial", full_scans: bool = False,
-        chunk_s: float = CHUNK_S,
+        chunk_s: float = CHUNK_S, url: str | None = None,
     ):
         self.rec = rr.RecordingStream("cacda_bench", recording_id=recording_id)
         self.rec.set_log_time_enabled(False)  # sim_time is the one timeline
@@ -136,9 +142,14 @@ class RerunSink(BenchListener):
         self._scan_qpos: list[np.ndarray] = []  # qpos at that scan
         self.mode = mode
         self.path = path
+        self.url = url
+        self.lost: str | None = None  # why the viewer was lost (connect), if it was
         if mode == "save":
             assert path is not None
             self.rec.save(str(path))
+        elif mode == "connect":
+            assert url is not None
+            self.rec.connect_grpc(url)
         elif mode == "spawn":
             self.rec.spawn()
         elif mode == "serve":
@@ -151,6 +162,35 @@ class RerunSink(BenchListener):
         self.rec.set_time("sim_time", duration=t)
 
     def on_start(self, bench: Bench) -> None:
+        self._path = [[] for _ in range(bench.n)]
+        ang = beam_angles()
+        self._dirs = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], 1)
+        self._log_static(bench)
+        self._check_viewer(bench)
+
+    def _check_viewer(self, bench: Bench) -> None:
+        """In `connect` mode: if the viewer no longer answers or takes the data, say so once and save
+        the rest of the trial to its `.rrd` file."""
+        if self.mode != "connect" or self.lost is not None:
+            return
+        u = urlsplit(self.url or "")
+        up = answers(u.hostname or "127.0.0.1", u.port or 9876, timeout=1.0)
+        why = None if up else "it no longer answers"
+        if why is None:
+            try:
+                self.rec.flush(timeout_sec=5.0)
+            except RuntimeError as exc:
+                why = str(exc)
+        if why is None:
+            return
+        self.lost = why
+        where = f"; the rest of the trial goes to {self.path}" if self.path is not None else ""
+        logging.getLogger(__name__).error("rerun: lost the viewer at %s (%s)%s", self.url, why, where)
+        if self.path is not None:
+            self.rec.save(str(self.path))
+            self._log_static(bench)
+
+    def _log_static(self, bench: Bench) -> None:
         self.rec.send_blueprint(blueprint(bench.n))
         self._time(0.0)
         scene = bench.scene
@@ -176,9 +216,6 @@ class RerunSink(BenchListener):
                            show_labels=True),
                 static=True,
             )
-        self._path = [[] for _ in range(bench.n)]
-        ang = beam_angles()
-        self._dirs = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)], 1)
 
     def on_monitor(self, bench: Bench, t: float) -> None:
         """Buffered: poses and time series go out as columns (one call per entity) every CHUNK_S."""
@@ -191,6 +228,7 @@ class RerunSink(BenchListener):
         if t - self._sent_to >= self.chunk_s - 1e-9:
             self._flush_columns(bench)
             self._sent_to = t
+            self._check_viewer(bench)
 
     def on_setpoint(self, bench: Bench, t: float, uav: int, msg: Any) -> None:
         self._sp.setdefault(uav, []).append((t, math.hypot(msg.vx, msg.vy)))
@@ -318,5 +356,9 @@ class RerunSink(BenchListener):
 
     def finish(self, bench: Bench) -> None:
         self._flush_columns(bench)
-        self.rec.flush()
+        self._check_viewer(bench)
+        try:
+            self.rec.flush()
+        except RuntimeError as exc:  # the viewer went in the last second: nothing to save it to now
+            logging.getLogger(__name__).error("rerun: lost the viewer at %s (%s)", self.url, exc)
         self.rec.disconnect()
