@@ -393,3 +393,23 @@ def test_out_refuses_an_earlier_runs_folder_unless_forced_and_force_touches_only
     (out / "notes.txt").write_text("mine")
     assert main([*args, "--force"]) == 2
     assert "notes.txt" in capsys.readouterr().err and (out / "notes.txt").read_text() == "mine"
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_progress_counts_the_simulated_seconds_flown(tmp_path: Path, workers: int,
+                                                     capfd: pytest.CaptureFixture) -> None:
+    """Beside the trial count, a line of simulated seconds: it ends at the trials' summed durations
+    (each trial ends when its last UAV arrives); --quiet prints neither."""
+    import re
+
+    out = tmp_path / "p"
+    assert main(["scene2", "--trials", "2", "--methods", "nh-orca", "--out", str(out), "--workers",
+                 str(workers)]) == 0
+    err = capfd.readouterr().err.replace("\r", "\n")
+    shown = [float(v) for v in re.findall(r"simulated: (\d+) s", err)]
+    trials = json.loads((out / "results.json").read_text())["methods"]["nh-orca"]["trials"]
+    flown = sum(max(t["arrival_times"]) for t in trials)
+    assert shown and abs(shown[-1] - flown) <= 1.0
+    assert main(["scene2", "--trials", "1", "--methods", "nh-orca", "--out", str(tmp_path / "q"),
+                 "--quiet"]) == 0
+    assert "simulated" not in capfd.readouterr().err

@@ -170,11 +170,28 @@ def run(args: argparse.Namespace) -> int:
     outcomes = {}
     partial = False
     t0 = time.perf_counter()
-    bar = None
-    if not args.quiet:
+    bar = sim_bar = None
+    args.progress_tick = None
+    if not args.quiet:  # the trials done, and beside them the simulated seconds flown (with their rate)
         from tqdm import tqdm
 
-        bar = tqdm(total=len(specs), unit="trial", desc=scene.id, dynamic_ncols=True)
+        from cacda_bench.eval import runner
+
+        bar = tqdm(total=len(specs), unit="trial", desc=scene.id, dynamic_ncols=True, position=0)
+        sim_bar = tqdm(unit=" sim s", desc="simulated", dynamic_ncols=True, position=1,
+                       bar_format="{desc}: {n:.0f} s [{elapsed}, {rate_fmt}]")
+        if args.workers > 1 and args.backend == "local":
+            import multiprocessing as mp
+
+            shared = mp.get_context("fork").Value("d", 0.0)
+            runner.PROGRESS["value"] = shared
+
+            def tick() -> None:
+                if shared.value > sim_bar.n:
+                    sim_bar.update(shared.value - sim_bar.n)
+            args.progress_tick = tick
+        elif args.backend == "local":
+            runner.PROGRESS["callback"] = sim_bar.update
     import signal
 
     from cacda_bench.eval.runner import STOP, request_stop
@@ -194,6 +211,13 @@ def run(args: argparse.Namespace) -> int:
             signal.signal(g, h)
         if bar is not None:
             bar.close()
+        if sim_bar is not None:
+            if args.progress_tick is not None:
+                args.progress_tick()
+            sim_bar.close()
+            from cacda_bench.eval import runner
+
+            runner.PROGRESS.update(value=None, callback=None)
     if STOP["flag"]:
         partial = True
         print("interrupted: writing the completed trials, marked partial", file=sys.stderr)
@@ -297,6 +321,8 @@ def _execute(specs: list[TrialSpec], cfg: BenchConfig,
         for r in pending:
             while not r.ready() and not STOP["flag"]:
                 r.wait(0.2)
+                if args.progress_tick is not None:
+                    args.progress_tick()
             if STOP["flag"]:
                 break
             yield r.get()

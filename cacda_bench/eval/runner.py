@@ -25,6 +25,21 @@ METHODS = (*ALL_METHODS, "nh-orca-tracking")
 STOP: dict[str, Any] = {"flag": False, "signum": None, "parent": None}
 
 
+# simulated seconds flown, for eval's progress line: "value" a shared multiprocessing Value the pool's
+# workers add to (fork inherits it), "callback" called in process (one worker); both None: not counted
+PROGRESS: dict[str, Any] = {"value": None, "callback": None}
+
+
+def _progress(dt: float) -> None:
+    v = PROGRESS["value"]
+    if v is not None:
+        with v.get_lock():
+            v.value += dt
+    cb = PROGRESS["callback"]
+    if cb is not None:
+        cb(dt)
+
+
 def request_stop(signum: int = signal.SIGINT, frame: object = None) -> None:
     STOP["flag"], STOP["signum"] = True, STOP["signum"] or signum
 
@@ -137,7 +152,9 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
         else:
             assert isinstance(policy, LearnedPolicy)
             act = policy.act([bench.observation(i) for i in range(bench.n)])
+        t_before = bench.time
         bench.step(act)
+        _progress(bench.time - t_before)
     times, tracks = bench.tracks()
     rate = bench.config.monitor_hz
     counts = bench.monitor.counts()
