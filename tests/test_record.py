@@ -503,6 +503,9 @@ def test_a_viewer_that_cannot_start_leaves_rrd_files(tmp_path: Path) -> None:
     assert p.returncode == 0, p.stderr
     assert "not a Rerun viewer" in p.stderr
     assert len(list((tmp_path / "b" / "logs").glob("*.rrd"))) == 2
+    p = _eval_rerun(tmp_path / "c", "--rerun", "connect", "--rerun-port", str(_free_tcp_port()))
+    assert p.returncode == 0 and "no viewer listens" in p.stderr
+    assert len(list((tmp_path / "c" / "logs").glob("*.rrd"))) == 2
 
 
 def test_a_viewer_lost_mid_trial_leaves_the_rest_in_the_rrd_file(tmp_path: Path) -> None:

@@ -45,10 +45,10 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--log", default="", help="comma list of mcap, rerun: per-trial logs in OUT/logs/")
     ap.add_argument("--log-full-scans", action="store_true",
                     help="log every 25 ms LiDAR scan (1025 beams), not just the policy's 10 Hz ones")
-    ap.add_argument("--rerun", choices=("save", "spawn", "serve"), default=None,
-                    help="save .rrd files (default without a display), spawn a viewer, or serve to a "
-                         "browser; spawn and serve start one viewer that every worker streams to (if it "
-                         "cannot start: .rrd files)")
+    ap.add_argument("--rerun", choices=("save", "spawn", "serve", "connect"), default=None,
+                    help="save .rrd files (default without a display), spawn a viewer, serve to a browser, "
+                         "or connect to a running viewer (127.0.0.1:--rerun-port); every worker streams to "
+                         "the one viewer (if there is none: .rrd files)")
     ap.add_argument("--rerun-bind", default="127.0.0.1", help="address the served viewer listens on")
     ap.add_argument("--rerun-port", type=int, default=9876, help="the viewer's gRPC port")
     ap.add_argument("--rerun-web-port", type=int, default=9090, help="the served web viewer's HTTP port")
@@ -153,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = BenchConfig()
     log_dir = str(out / "logs") if args.log_kinds else None
     mode, url = args.rerun, None
-    if "rerun" in args.log_kinds and mode in ("spawn", "serve"):  # one viewer for every worker
+    if "rerun" in args.log_kinds and mode in ("spawn", "serve", "connect"):  # one viewer for every worker
         from cacda_bench.record.viewer import start
 
         viewer, line = start(mode, args.rerun_bind, args.rerun_port, args.rerun_web_port)

@@ -4,7 +4,8 @@ sink, in any worker, streams to it over gRPC.
 - `serve`: a Rerun gRPC proxy with the web viewer (`python -m rerun --serve-web`), bound to
   127.0.0.1 unless another address is asked for, detached so that it keeps serving the recordings
   after eval ends, as a spawned viewer does (its pid is printed: stop it with `kill PID`);
-- `spawn`: the native viewer (`rr.spawn`), whose gRPC server listens on the same port.
+- `spawn`: the native viewer (`rr.spawn`), whose gRPC server listens on the same port;
+- `connect`: a viewer already running there (`rerun`, or one an earlier eval started).
 
 A port already listening is taken to be an earlier Rerun viewer and is connected to (Rerun's own
 `spawn` does the same) if it answers as one. If nothing can be started the caller falls back to
@@ -83,6 +84,8 @@ def start(mode: str, bind: str = "127.0.0.1", grpc_port: int = DEFAULT_GRPC_PORT
           web_port: int = DEFAULT_WEB_PORT, wait_s: float = 15.0) -> tuple[Viewer | None, str]:
     """(the viewer, a line for the user); (None, why) when none could be started or found."""
     host = "127.0.0.1" if bind in ("0.0.0.0", "::") else bind
+    if mode == "connect" and not listening(host, grpc_port):
+        return None, f"rerun: no viewer listens on {host}:{grpc_port}"
     if listening(host, grpc_port):
         if not answers(host, grpc_port):
             return None, f"rerun: port {host}:{grpc_port} is in use by something that is not a Rerun viewer"
