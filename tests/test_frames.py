@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from cacda_bench.frames import (
+from cacda_bench.px4.frames import (
     quat_enu_flu_to_ned_frd,
     quat_ned_frd_to_enu_flu,
     vec_enu_to_ned,

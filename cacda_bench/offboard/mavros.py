@@ -11,7 +11,11 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from cacda_bench.px4.offboard import MAV_FRAME_BODY_NED, VELOCITY_YAWRATE_MASK
+# MAVROS's setpoint_raw/local type_mask for a velocity and a yaw rate: position, acceleration and yaw
+# ignored (the client's own constant: the autopilot's receiver is not imported on this side)
+VELOCITY_YAWRATE_MASK = sum(getattr(mavlink, f"POSITION_TARGET_TYPEMASK_{k}_IGNORE")
+                            for k in ("X", "Y", "Z", "AX", "AY", "AZ", "YAW"))
+MAV_FRAME_BODY_NED = mavlink.MAV_FRAME_BODY_NED
 
 
 def body_velocity_setpoint(vx: float, vy: float, vz: float, yaw_rate: float, *,

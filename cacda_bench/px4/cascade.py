@@ -15,9 +15,9 @@ import math
 import numpy as np
 from numba import njit
 
-from cacda_bench.frames import quat_enu_flu_to_ned_frd, vec_enu_to_ned, vec_flu_to_frd
 from cacda_bench.px4 import attitude_control, hover_thrust, position_control, rate_control
 from cacda_bench.px4.allocation import allocate
+from cacda_bench.px4.frames import quat_enu_flu_to_ned_frd, vec_enu_to_ned, vec_flu_to_frd
 from cacda_bench.px4.hover_thrust import H_THR, H_VALID
 from cacda_bench.px4.layout import (
     C_ALLOC,

@@ -26,7 +26,6 @@ import mujoco
 import numpy as np
 
 from cacda_bench.errors import SimulationUnstable
-from cacda_bench.frames import vec_enu_to_ned, yaw_enu_to_ned
 from cacda_bench.model.builder import GRAVITY, build_spec, uav_prefix
 from cacda_bench.model.scene import SceneSpec, load_scene
 from cacda_bench.model.vehicle import load_vehicle
@@ -34,6 +33,7 @@ from cacda_bench.px4 import hover_thrust, layout
 from cacda_bench.px4 import position_control as pc
 from cacda_bench.px4.cascade import biquad_reset, read_estimates, step
 from cacda_bench.px4.config import build_config
+from cacda_bench.px4.frames import vec_enu_to_ned, yaw_enu_to_ned
 from cacda_bench.px4.layout import (
     MODE_DISARMED,
     MODE_HOLD,
