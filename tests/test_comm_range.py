@@ -73,7 +73,7 @@ def test_the_adapter_feeds_the_trainers_saturated_neighbour(tmp_path: Path) -> N
     assert (d > r).any() and (d < r).any()
     np.testing.assert_allclose(np.hypot(*t["neighbor"].T), np.minimum(d, r), rtol=1e-5)
     np.testing.assert_allclose(got, trainer_action(policy, t), atol=1e-4)
-    # the same file without a range (every file before session 28) sees the neighbour at any distance
+    # the same file without a range (any file written before the option) sees the neighbour at any distance
     plain = LearnedPolicy("cacda-crl", crl_file(tmp_path, comm_range=None))
     assert plain.comm_range is None
     assert not np.allclose(plain.act(bench_obs(scene)), got, atol=1e-4)

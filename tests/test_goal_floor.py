@@ -57,7 +57,7 @@ def test_the_adapter_feeds_the_trainers_floored_goal(tmp_path: Path) -> None:
     t = {k: v[0] for k, v in s2.observation().items()}
     np.testing.assert_allclose(np.hypot(*t["goal"].T), np.maximum(d, f), rtol=1e-5)
     np.testing.assert_allclose(got, trainer_action(policy, t), atol=1e-4)
-    # the same file without a floor (every file before session 30) sees the goal as it is
+    # the same file without a floor (every file written before the option existed) sees the goal as it is
     unfloored = LearnedPolicy("cacda-crl", crl_file(tmp_path))
     assert unfloored.goal_floor == 0.0
     assert not np.allclose(unfloored.act(bench_obs(scene)), got, atol=1e-4)

@@ -55,7 +55,7 @@ def test_selection_picks_the_best_candidate_on_the_training_scenes(run: Path) ->
 
 
 def test_equal_scores_go_to_the_later_iteration_whatever_the_rounding_of_their_sums() -> None:
-    # session 17's two PPO-NC candidates: crossing -49/72 and field +1/96 (iteration 580), crossing
+    # two real PPO-NC candidates (a 2026 selection): crossing -49/72 and field +1/96 (iteration 580), crossing
     # -13/18 and field +5/96 (iteration 670), both -193/288, which the float sums miss by one bit
     early = {"iteration": 580, "score": -0.6805555555555555 + 0.01041666666666663}
     late = {"iteration": 670, "score": -0.7222222222222223 + 0.05208333333333337}

@@ -56,7 +56,7 @@ def test_the_shift_is_rigid_within_the_disc_fresh_and_keeps_clear_of_the_obstacl
 
 
 def test_a_turn_only_layout_draws_as_before_one_angle_per_reset() -> None:
-    """shift 0 draws nothing from the shift stream and keeps the turn's draws (the session-10 runs'
+    """shift 0 draws nothing from the shift stream and keeps the turn's draws (turned-layout runs'
     exact resume depends on it)."""
     sim = Sim2D(Sim2DConfig(scene="stage2", n_envs=3, rotate=True, seed=7))
     shift_state = sim.shift_rng.bit_generator.state

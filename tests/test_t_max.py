@@ -1,6 +1,6 @@
 """The batch per update (`python -m cacda_bench.train METHOD --t-max N`, T_max of Algorithm 1, Table 2:
 8000 samples): every iteration collects at least N samples; a resume with another N ends the stage where
-it is and trains the rest of the budget as a new stage "<stage>_tmaxN" (before session 21 a resume took
+it is and trains the rest of the budget as a new stage "<stage>_tmaxN" (before that rule a resume took
 the new N silently, for the whole run's record); stages recorded before the option read as the run's
 recorded --t-max; a T_max below one sample is refused by name."""
 
