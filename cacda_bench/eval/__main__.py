@@ -28,8 +28,16 @@ from cacda_bench.sim.bench import BenchConfig
 def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="python -m cacda_bench.eval", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("scene")
+    ap.add_argument("scene", nargs="?", default=None,
+                    help="a scene name (scene2), id (scene2_v1) or file; or a family: "
+                         "family:NAME[:key=value,...] with --seeds (--families lists them)")
     ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--seeds", default=None, metavar="A-B",
+                    help="a family's seeds, one trial of each method per generated scene "
+                         "(e.g. 0-99, 3,7,10-12)")
+    ap.add_argument("--families", action="store_true", help="list the scene families and their parameters")
+    ap.add_argument("--write-scenes", type=Path, default=None, metavar="DIR",
+                    help="write a family's generated scenes (--seeds) to DIR as scene files, and fly nothing")
     ap.add_argument("--methods", nargs="+", default=list(ALL_METHODS),
                     help="methods to fly, separated by spaces or commas (default: Table 5's four; "
                          "nh-orca-tracking, NH-ORCA's tracking-polygon variant, on request)")
@@ -62,6 +70,15 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = parse(argv)
     try:
+        if args.families:
+            from cacda_bench.model.families import describe
+
+            print(describe())
+            return 0
+        if args.scene is None:
+            raise UserInputError("a scene (or family:NAME with --seeds, or --families) is required")
+        if args.write_scenes is not None:
+            return write_scenes(args)
         return run(args)
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -77,6 +94,21 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         raise UserInputError(f"--trials must be >= 1, got {args.trials}")
     if args.workers <= 0:
         raise UserInputError(f"--workers must be >= 1, got {args.workers}")
+    args.family = None
+    if args.scene.startswith("family:"):
+        from cacda_bench.model.families import generate, label, parse_seeds
+        from cacda_bench.model.families import parse as parse_family
+
+        name, params = parse_family(args.scene)
+        if args.seeds is None:
+            raise UserInputError(f"{args.scene}: a family needs --seeds (e.g. --seeds 0-99)")
+        seeds = parse_seeds(args.seeds)
+        args.family = {"name": name, "params": params, "label": label(name, params), "seeds": seeds,
+                       "scenes": [generate(name, params, s) for s in seeds]}
+        args.trials = len(seeds)
+    elif args.seeds is not None:
+        raise UserInputError(f"--seeds {args.seeds}: seeds are for a family's scenes (family:NAME); a scene "
+                             "file flies --trials trials from --seed")
     methods = [m for item in args.methods for m in item.split(",") if m]
     for m in methods:
         if m not in METHODS:
@@ -85,7 +117,7 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
     if twice:
         raise UserInputError(f"--methods: {', '.join(twice)} given more than once")
     args.methods = methods
-    scene = load_scene(args.scene)
+    scene = args.family["scenes"][0] if args.family else load_scene(args.scene)
     args.policy_paths = {m: str(f) for m, f in policy_files(args.policy).items()}
     # forked workers must not inherit an OpenMP pool (they hang in it): torch on one thread
     import torch
@@ -111,7 +143,8 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
     args.log_kinds = kinds
     if args.rerun is None:
         args.rerun = "spawn" if os.environ.get("DISPLAY") else "save"
-    out = args.out or Path("runs") / f"{scene.id}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    stem = f"family-{args.family['name']}" if args.family else scene.id
+    out = args.out or Path("runs") / f"{stem}_{datetime.now().strftime('%Y%m%d-%H%M%S')}"
     earlier = _outputs(out)
     if out.is_dir() and any(out.iterdir()):
         if not args.force:
@@ -159,10 +192,14 @@ def run(args: argparse.Namespace) -> int:
         viewer, line = start(mode, args.rerun_bind, args.rerun_port, args.rerun_web_port)
         print(line if viewer else f"{line}: saving .rrd files in {log_dir} instead", file=sys.stderr)
         mode, url = ("connect", viewer.url) if viewer else ("save", None)
-    specs = [TrialSpec(scene, m, args.seed + i, i, log_dir, args.log_kinds, mode,
+    fam = args.family
+    seeds = fam["seeds"] if fam else [args.seed + i for i in range(args.trials)]
+    scenes = fam["scenes"] if fam else [scene] * args.trials
+    specs = [TrialSpec(scenes[i], m, seeds[i], i, log_dir, args.log_kinds, mode,
                        args.log_full_scans, args.policy_files.get(m), rerun_url=url)
              for m in args.methods for i in range(args.trials)]
-    write_json(out / "config.json", {"scene": scene.id, "scene_file": scene_record(scene),
+    scene_id = fam["label"] if fam else scene.id
+    write_json(out / "config.json", {"scene": scene_id, "scene_file": scene_record(scene, fam),
                                      "trials": args.trials, "seed": args.seed,
                                      "methods": args.methods, "policies": args.policy_info,
                                      "bench": dataclasses.asdict(cfg),
@@ -221,11 +258,18 @@ def run(args: argparse.Namespace) -> int:
     if STOP["flag"]:
         partial = True
         print("interrupted: writing the completed trials, marked partial", file=sys.stderr)
-    per_method = {m: [dict(seed=args.seed + i, **_trial_row(outcomes[(m, i)]))
+    per_method = {m: [dict(seed=seeds[i], **({"scene": scenes[i].id} if fam else {}),
+                           **_trial_row(outcomes[(m, i)]))
                       for i in range(args.trials) if (m, i) in outcomes] for m in args.methods}
-    res = summarize(scene.id, args.trials, args.seed, per_method, partial)
+    res = summarize(scene_id, args.trials, seeds[0], per_method, partial)
     res["policies"] = args.policy_info
-    res["scene_file"] = scene_record(scene)
+    res["scene_file"] = scene_record(scene, fam)
+    if fam:
+        from cacda_bench.eval.report import family_aggregates
+
+        res["family"] = {"name": fam["name"], "params": fam["params"], "label": fam["label"],
+                         "seeds": args.seeds}
+        res["aggregates"] = family_aggregates(per_method, fam["label"])
     write_json(out / "results.json", res)
     (out / "results.md").write_text(table_md(res))
     write_json(out / "timing.json", {"wall_s": time.perf_counter() - t0, "workers": args.workers,
@@ -258,17 +302,42 @@ def _outputs(out: Path) -> list[Path]:
                                                              and p.suffix == ".png")]
 
 
-def scene_record(scene: SceneSpec) -> dict[str, str]:
+def scene_record(scene: SceneSpec, family: dict | None = None) -> dict[str, str]:
     """The scene file flown: a shipped one as `scenes/FILE` (the same in a checkout and a wheel
-    install), any other by its absolute path; and the sha256 of its bytes."""
+    install), any other by its absolute path; and the sha256 of its bytes. A family's scenes: the
+    family's spec and seeds (each scene is regenerated from them bit for bit)."""
     import hashlib
 
     from cacda_bench.paths import scenes_dir
 
+    if family is not None:
+        return {"family": family["label"], "seeds": ",".join(map(str, family["seeds"]))}
     path = scene.path.resolve()
     shipped = scenes_dir().resolve()
     shown = f"scenes/{path.relative_to(shipped)}" if path.is_relative_to(shipped) else str(path)
     return {"path": shown, "sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+
+
+def write_scenes(args: argparse.Namespace) -> int:
+    """--write-scenes DIR: a family's scenes for --seeds as files DIR/NAME_v1.yaml (loadable as any)."""
+    from cacda_bench.model.families import parse as parse_family
+    from cacda_bench.model.families import parse_seeds, scene_yaml
+
+    if not args.scene.startswith("family:"):
+        raise UserInputError(f"--write-scenes: {args.scene} is not a family (family:NAME[:key=value,...])")
+    if args.seeds is None:
+        raise UserInputError(f"{args.scene}: --write-scenes needs --seeds")
+    name, params = parse_family(args.scene)
+    seeds = parse_seeds(args.seeds)
+    texts = {s: scene_yaml(name, params, s) for s in seeds}
+    try:
+        args.write_scenes.mkdir(parents=True, exist_ok=True)
+        for s, text in texts.items():
+            (args.write_scenes / f"{name}-s{s}_v1.yaml").write_text(text)
+    except OSError as exc:
+        raise UserInputError(f"--write-scenes {args.write_scenes}: not writable ({exc.strerror})") from None
+    print(f"{len(texts)} scene files in {args.write_scenes}")
+    return 0
 
 
 def _trial_row(o: TrialOutcome) -> dict:

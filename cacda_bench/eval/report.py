@@ -55,6 +55,32 @@ def summarize(scene: str, trials: int, seed: int, per_method: dict[str, list[dic
     return out
 
 
+def family_aggregates(per_method: dict[str, list[dict]], label: str, worst: int = 5) -> dict[str, Any]:
+    """Per method over a family's scenes: ANC and its split, arrival rate, mean arrival time, minimum
+    separation (the smallest and the median of the trials'), and the `worst` scenes (most collisions,
+    then fewest arrivals) with their seeds and the command that flies one again."""
+    out: dict[str, Any] = {}
+    for m, rows in per_method.items():
+        if not rows:
+            continue
+        order = sorted(rows, key=lambda r: (-r["anc"], r["success_rate"], r["seed"]))
+        sep = [r["min_separation"] for r in rows if math.isfinite(r["min_separation"])]
+        out[m] = {
+            "scenes": len(rows),
+            "anc": float(np.mean([r["anc"] for r in rows])),
+            "uav_uav": float(np.mean([r["uav_uav"] for r in rows])),
+            "uav_obstacle": float(np.mean([r["uav_obstacle"] for r in rows])),
+            "arrival_rate": float(np.mean([r["success_rate"] for r in rows])),
+            "time": _stat([r["time"] for r in rows])["mean"],
+            "min_separation": {"min": float(min(sep)) if sep else float("nan"),
+                               "median": float(np.median(sep)) if sep else float("nan")},
+            "worst": [{"seed": r["seed"], "anc": r["anc"], "success_rate": r["success_rate"],
+                       "replay": f"python -m cacda_bench.eval {label} --seeds {r['seed']} --methods {m}"}
+                      for r in order[:worst] if r["anc"] > 0 or r["success_rate"] < 1.0],
+        }
+    return out
+
+
 def table_md(res: dict[str, Any]) -> str:
     lines = [f"# {res['scene']}: {res['trials']} trials per method, seed {res['seed']}"
              + (" (PARTIAL: interrupted)" if res.get("partial") else ""), "",
@@ -67,8 +93,22 @@ def table_md(res: dict[str, Any]) -> str:
         d3, xy = r.get("jerk_3d", nan), r.get("jerk_xy", nan)
         lines.append(f"| {m} | {' | '.join(cell)} | {r['success_rate']:.2f} "
                      f"| {d3['mean']:.2f} ({d3['std']:.2f}) | {xy['mean']:.2f} ({xy['std']:.2f}) |")
+    agg = res.get("aggregates")
+    if agg:
+        lines += ["", f"## Over the family ({res['family']['label']}, seeds {res['family']['seeds']})", "",
+                  "| Method | scenes | ANC (UAV-UAV + UAV-obstacle) | arrived | time (s) "
+                  "| min separation: min / median (m) | worst seeds |", "|---|---|---|---|---|---|---|"]
+        for m, a in agg.items():
+            worst = ", ".join(str(w["seed"]) for w in a["worst"]) or "–"
+            sep = a["min_separation"]
+            split = f"{a['anc']:.2f} ({a['uav_uav']:.2f} + {a['uav_obstacle']:.2f})"
+            lines.append(f"| {m} | {a['scenes']} | {split} "
+                         f"| {100 * a['arrival_rate']:.0f} % | {a['time']:.2f} | {sep['min']:.2f} / "
+                         f"{sep['median']:.2f} | {worst} |")
     sf = res.get("scene_file")
-    if sf:
+    if sf and "family" in sf:
+        lines += ["", f"Scenes: `{sf['family']}`, seeds {sf['seeds']} (regenerated bit for bit from these)"]
+    elif sf:
         lines += ["", f"Scene file: `{sf['path']}` (sha256 {sf['sha256'][:16]}…)"]
     pol = res.get("policies") or {}
     if pol:

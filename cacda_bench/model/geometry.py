@@ -15,6 +15,11 @@ class Circle:
     center: tuple[float, float]
     radius: float
 
+    def distances(self, pts: np.ndarray) -> np.ndarray:
+        """Distances (m,) of points (m, 2) to the disc (0 inside)."""
+        p = np.asarray(pts, dtype=float)
+        return np.maximum(0.0, np.hypot(p[:, 0] - self.center[0], p[:, 1] - self.center[1]) - self.radius)
+
     def distance(self, p: np.ndarray) -> float:
         """Distance from point p (2,) to the footprint (0 inside)."""
         return max(0.0, math.hypot(p[0] - self.center[0], p[1] - self.center[1]) - self.radius)
@@ -32,21 +37,25 @@ class Polygon:
 
     vertices: tuple[tuple[float, float], ...]
 
+    def distances(self, pts: np.ndarray) -> np.ndarray:
+        """Distances (m,) of points (m, 2) to the polygon (0 inside)."""
+        a = np.asarray(self.vertices, dtype=float)
+        e = np.roll(a, -1, axis=0) - a  # (k, 2)
+        d = np.asarray(pts, dtype=float)[:, None, :2] - a[None]  # (m, k, 2)
+        inside = np.all(e[None, :, 0] * d[..., 1] - e[None, :, 1] * d[..., 0] >= 0.0, axis=1)
+        t = np.clip(np.einsum("mkj,kj->mk", d, e) / np.einsum("kj,kj->k", e, e), 0.0, 1.0)
+        near = np.min(np.hypot(*(d - t[..., None] * e[None]).transpose(2, 0, 1)), axis=1)
+        return np.where(inside, 0.0, near)
+
     def distance(self, p: np.ndarray) -> float:
-        """Distance from point p (2,) to the polygon (0 inside)."""
-        v = np.asarray(self.vertices)
-        inside = True
-        best = math.inf
-        n = len(v)
-        for i in range(n):
-            a, b = v[i], v[(i + 1) % n]
-            e = b - a
-            cross = e[0] * (p[1] - a[1]) - e[1] * (p[0] - a[0])
-            if cross < 0.0:
-                inside = False
-            t = float(np.clip(np.dot(p - a, e) / np.dot(e, e), 0.0, 1.0))
-            best = min(best, float(np.hypot(*(a + t * e - p))))
-        return 0.0 if inside else best
+        """Distance from point p (2,) to the polygon (0 inside): the nearest edge, all edges at once."""
+        a = np.asarray(self.vertices, dtype=float)
+        e = np.roll(a, -1, axis=0) - a
+        d = np.asarray(p, dtype=float)[:2] - a
+        if np.all(e[:, 0] * d[:, 1] - e[:, 1] * d[:, 0] >= 0.0):  # left of every edge: inside
+            return 0.0
+        t = np.clip(np.einsum("ij,ij->i", d, e) / np.einsum("ij,ij->i", e, e), 0.0, 1.0)
+        return float(np.min(np.hypot(*(d - t[:, None] * e).T)))
 
     def centered(self) -> Polygon:
         c = np.mean(np.asarray(self.vertices), axis=0)

@@ -154,13 +154,24 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
         raise UserInputError(f"{path}: cannot read scene file ({exc.strerror})") from None
     except UnicodeDecodeError as exc:
         raise UserInputError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+    return scene_from_text(text, path)
+
+
+def scene_from_text(text: str, path: Path, origin: str | None = None) -> SceneSpec:
+    """A scene from its YAML text, checked as a file at `path` is (the name must match the path's
+    stem); `origin` (e.g. a generated scene's family and seed) replaces the path in messages."""
+    where = origin or path
     try:
-        node = yaml.compose(text)
+        node = yaml.compose(text, Loader=_LOADER)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else "?"
-        raise UserInputError(f"{path}:{line}: not valid YAML ({getattr(exc, 'problem', exc)})") from None
+        raise UserInputError(f"{where}:{line}: not valid YAML ({getattr(exc, 'problem', exc)})") from None
     return _Validator(path).scene(node)
+
+
+# libyaml's safe loader where PyYAML was built with it (the same YAML 1.1 resolution, ~10x faster)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 class _Validator:
@@ -195,8 +206,8 @@ class _Validator:
     def scalar(self, node: Any, field: str, kind: type) -> Any:
         if not isinstance(node, yaml.ScalarNode):
             raise self.fail(node, field, f"expected a {kind.__name__}")
-        value = yaml.safe_load(node.value) if node.style is None else node.value
-        if kind is float and isinstance(value, str) and node.style is None and _FLOAT_12.match(value):
+        value = yaml.load(node.value, Loader=_LOADER) if not node.style else node.value
+        if kind is float and isinstance(value, str) and not node.style and _FLOAT_12.match(value):
             value = float(value)  # YAML 1.2's float (1.0e12: PyYAML's 1.1 wants a sign on the exponent)
         if kind is float and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
@@ -295,14 +306,15 @@ class _Validator:
                                        self.point(o["end"], f"{f}.end"),
                                        self.positive(o["speed"], f"{f}.speed"),
                                        self.positive(o["height"], f"{f}.height")))
-        for i, (un, u) in enumerate(zip(uav_nodes, uavs, strict=True)):
-            umap = {k.value: v for k, v in un.value}
-            for what in ("start", "goal"):
-                p = np.asarray(getattr(u, what))
-                for k, ob in enumerate(obstacles):
-                    if ob.shape.distance(p) < MIN_OBSTACLE_CLEARANCE:
-                        raise self.fail(umap[what], f"uavs[{i}].{what}",
-                                        f"lies within {MIN_OBSTACLE_CLEARANCE} m of obstacles[{k}]")
+        if obstacles:  # every start and goal against every obstacle at once; the first miss in file order
+            ends = np.array([[u.start, u.goal] for u in uavs], dtype=float).reshape(-1, 2)
+            near = np.stack([ob.shape.distances(ends) for ob in obstacles], axis=1) < MIN_OBSTACLE_CLEARANCE
+            if near.any():
+                e, k = divmod(int(np.argmax(near.ravel())), len(obstacles))
+                i, what = e // 2, ("start", "goal")[e % 2]
+                umap = {key.value: v for key, v in uav_nodes[i].value}
+                raise self.fail(umap[what], f"uavs[{i}].{what}",
+                                f"lies within {MIN_OBSTACLE_CLEARANCE} m of obstacles[{k}]")
         from cacda_bench.model.vehicle import available_vehicles
 
         vehicle = self.scalar(top["vehicle"], "vehicle", str)
