@@ -4,12 +4,12 @@ are refused by name, exit 2, before anything is flown or written."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from cacda_bench.eval.report import read_results
 from tests.tiny import load_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -24,7 +24,7 @@ def _script() -> Any:
 
 @pytest.mark.parametrize("method", ["cacda-crl", "cacda-drl", "ppo-nc"])
 def test_the_summary_agrees_with_evals_figures(method: str) -> None:
-    results = json.loads(RESULTS.read_text())
+    results = read_results(RESULTS)  # strict JSON: an arrival that never happened is null, read as NaN
     s = _script().summary(results, method)
     assert s["arrived_uavs"] / s["uavs"] == pytest.approx(results["methods"][method]["success_rate"])
     assert s["uav_uav"] + s["uav_obstacle"] == pytest.approx(s["anc"])
