@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from cacda_bench.errors import SimulationUnstable
+from cacda_bench.model.scene import available_scenes, load_scene
 from cacda_bench.px4 import layout
 from cacda_bench.sim.world import Sim
 from tests.conftest import fly
@@ -62,14 +63,20 @@ def test_altitude_holds_while_flying_and_turning(hover_sim: Sim) -> None:
     assert np.linalg.norm(rows[-1, 4:6]) > 0.8
 
 
-def test_same_seed_bit_identical() -> None:
-    a = fly(Sim("hover6"), _step_profile(1.0, 0.3), 2.0, noise_std=0.1, seed=7, record_every=5)
-    b = fly(Sim("hover6"), _step_profile(1.0, 0.3), 2.0, noise_std=0.1, seed=7, record_every=5)
+# the scene invariants, over every shipped scene file
+SCENES = available_scenes()
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_same_seed_bit_identical(scene: str) -> None:
+    a = fly(Sim(load_scene(scene)), _step_profile(1.0, 0.3), 2.0, noise_std=0.1, seed=7, record_every=5)
+    b = fly(Sim(load_scene(scene)), _step_profile(1.0, 0.3), 2.0, noise_std=0.1, seed=7, record_every=5)
     assert a.tobytes() == b.tobytes()
 
 
-def test_reset_is_independent_of_history() -> None:
-    sim = Sim("hover")
+@pytest.mark.parametrize("scene", SCENES)
+def test_reset_is_independent_of_history(scene: str) -> None:
+    sim = Sim(load_scene(scene))
     fresh = sim.data.qpos.copy(), sim.X.copy()
     fly(sim, _step_profile(), 2.0)
     sim.reset()
@@ -77,9 +84,9 @@ def test_reset_is_independent_of_history() -> None:
     assert np.array_equal(sim.X, fresh[1], equal_nan=True)
 
 
-@pytest.mark.parametrize("scene", ["hover", "hover6"])
+@pytest.mark.parametrize("scene", SCENES)
 def test_no_mujoco_warning(scene: str) -> None:
-    sim = Sim(scene)
+    sim = Sim(load_scene(scene))
     fly(sim, _step_profile(1.0, 0.5), 3.0, record_every=25)
     assert all(w.number == 0 for w in sim.data.warning)
 
