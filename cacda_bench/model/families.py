@@ -60,7 +60,8 @@ FAMILIES: dict[str, tuple[str, dict[str, Param]]] = {
     "swap": ("n UAVs on a circle swap to the antipodes", {
         "n": Param(6, 2, 64, True, "UAVs"),
         "radius": Param(6.0, 2.0, 100.0, False, "circle radius, m"),
-        "jitter": Param(5.0, 0.0, 30.0, False, "start-angle jitter, degrees (0: exactly symmetric)"),
+        "jitter": Param(5.0, 0.0, 30.0, False, "start-angle jitter, degrees, at most 30 % of the angle "
+                        "between neighbours (0: exactly symmetric)"),
         **_common()}),
     "pillars": ("a swap through random circular pillars near the centre", {
         "n": Param(6, 2, 64, True, "UAVs"),
@@ -183,7 +184,8 @@ class _Layout:
 
     def circle_swap(self, n: int, radius: float, jitter_deg: float) -> None:
         a = np.linspace(0, 2 * math.pi, n, endpoint=False) + self.rng.uniform(0, 2 * math.pi)
-        a = a + np.radians(self.rng.uniform(-jitter_deg, jitter_deg, n))
+        jit = min(math.radians(jitter_deg), 0.3 * 2 * math.pi / n)  # at most 30 % of the neighbours' angle
+        a = a + self.rng.uniform(-1.0, 1.0, n) * jit
         for t in a:
             p = radius * np.array([math.cos(t), math.sin(t)])
             self.uavs.append((p, -p))
