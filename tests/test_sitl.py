@@ -186,8 +186,9 @@ def test_several_vehicles_at_once_each_in_its_own_local_frame(sitl: tuple[int, s
         0, 0, 0, 0, 0, 0, 0, 0)
     b.m.mav.send(up)
     assert b.command(176, 1.0, 6.0) == 0 and b.command(400, 1.0) == 0  # OFFBOARD, then arm
-    end = time.monotonic() + 9.0 / SPEED
-    while time.monotonic() < end:
+    t0 = b.last["LOCAL_POSITION_NED"].time_boot_ms  # type: ignore[attr-defined]
+    end = time.monotonic() + 120.0  # sim time, not wall time: a loaded machine runs the SITL slower
+    while time.monotonic() < end and b.last["LOCAL_POSITION_NED"].time_boot_ms - t0 < 9000:  # type: ignore[attr-defined]
         b.m.mav.send(up)
         b.pump(0.05 / SPEED)
     lp = b.last["LOCAL_POSITION_NED"]

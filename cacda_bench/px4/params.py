@@ -102,6 +102,11 @@ PARAM_DEFS: tuple[ParamDef, ...] = (
     _p("COM_OBL_RC_ACT", 0, 0, 7, "enum", "offboard loss action (0 = Position: hold)", integer=True),
     _p("COM_SPOOLUP_TIME", 1.0, 0.0, 30.0, "s", "motor spool-up time after arming"),
     _p("COM_DISARM_PRFLT", 10.0, -1.0, 20.0, "s", "auto-disarm if no takeoff"),
+    # land_detector (multicopter)
+    _p("LNDMC_TRIG_TIME", 1.0, 0.1, 10.0, "s", "time through the three land-detection stages"),
+    _p("LNDMC_Z_VEL_MAX", 0.25, 0.0, 10.0, "m/s", "vertical speed below which the vehicle is not moving"),
+    _p("LNDMC_XY_VEL_MAX", 1.5, 0.0, 10.0, "m/s", "horizontal speed allowed in the landed state"),
+    _p("LNDMC_ROT_MAX", 20.0, 0.0, 360.0, "deg/s", "roll/pitch rate allowed in the landed state"),
     # control allocation geometry (airframe); positions in FRD metres, KM > 0 for CCW
     _p("CA_ROTOR_COUNT", 4, 4, 4, "-", "number of rotors (quadrotors only)", integer=True),
     *(

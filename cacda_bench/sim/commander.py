@@ -9,10 +9,16 @@ setpoint is zero and the integrators are reset); a land detector; auto-disarm af
 (COM_DISARM_LAND) and when no takeoff follows arming (COM_DISARM_PRFLT); the offboard-loss
 failsafe (COM_OF_LOSS_T -> Hold).
 
-Simplified, and stated: the land detector declares "landed" after 0.3 s of ground contact
-with a vertical speed below 0.3 m/s (PX4 combines thrust, accelerations and velocities over
-several stages); Hold brakes with a position step to the point of entry (PX4's navigator plans a
-jerk-limited stop); AUTO.TAKEOFF climbs to MIS_TAKEOFF_ALT = 2.5 m above the arming point at
+The land detector is MulticopterLandDetector's (PX4 v1.14): three stages, each entered after its
+condition has held for LNDMC_TRIG_TIME / 3 and left at once when it fails (no distance sensor, so no
+longer hysteresis): ground contact (low thrust, i.e. at most MPC_THR_MIN + 30 % (60 % with a valid
+hover-thrust estimate) of the way to hover thrust, no vertical movement beyond LNDMC_Z_VEL_MAX (x2.5
+once landed), no horizontal movement beyond LNDMC_XY_VEL_MAX, and, until maybe-landed, a commanded
+descent of at least 1.1 LNDMC_Z_VEL_MAX), maybe landed (thrust at most 10 % of the way from
+MPC_THR_MIN to hover, roll/pitch rate below LNDMC_ROT_MAX (x2.5 once landed), ground contact),
+landed (maybe landed). Disarmed is landed. Not emulated: the free-fall and ground-effect states.
+Simplified, and stated: Hold brakes with a position step to the point of entry (PX4's navigator plans
+a jerk-limited stop); AUTO.TAKEOFF climbs to MIS_TAKEOFF_ALT = 2.5 m above the arming point at
 MPC_TKO_SPEED and then holds.
 """
 
@@ -26,12 +32,12 @@ import numpy as np
 
 from cacda_bench.model.builder import GRAVITY
 from cacda_bench.px4 import layout
+from cacda_bench.px4.hover_thrust import H_SIZE, H_THR, H_VALID, initial_state
 from cacda_bench.px4.mathlib import quat_yaw
 from cacda_bench.sim.world import Event, Sim
 
 MIS_TAKEOFF_ALT = 2.5  # m
 COM_DISARM_LAND = 2.0  # s
-LAND_CONTACT_TIME = 0.3  # s
 NAV_STATES = ("AUTO.LOITER", "POSCTL", "OFFBOARD", "AUTO.TAKEOFF", "AUTO.LAND")
 TKO_DISARMED, TKO_SPOOLUP, TKO_READY, TKO_RAMPUP, TKO_FLIGHT = range(5)
 
@@ -44,13 +50,29 @@ class VehicleState:
     spool_t: float = 0.0
     ramp: float = 0.0
     landed: bool = True
-    contact_t: float = 0.0
+    # the land detector's stages (hysteresis from false: `since` is when the condition began to hold)
+    ground_contact: bool = True
+    maybe_landed: bool = True
+    gc_since: float | None = None
+    ml_since: float | None = None
+    ld_since: float | None = None
     landed_t: float = 0.0
     armed_t: float = 0.0
     has_flown: bool = False
     home: tuple[float, float, float] = (0.0, 0.0, 0.0)  # NED
     takeoff_z: float = 0.0  # NED target of AUTO.TAKEOFF
     failsafe: bool = False
+
+
+def _hysteresis(state: bool, since: float | None, want: bool, now: float,
+                delay: float) -> tuple[bool, float | None]:
+    """PX4's systemlib::Hysteresis with a delay from false to true only: (state, since)."""
+    if want == state:
+        return state, None
+    if not want:
+        return False, None
+    since = now if since is None else since
+    return (True, None) if now - since >= delay - 1e-9 else (False, since)
 
 
 class Commander:
@@ -61,10 +83,10 @@ class Commander:
         self.v = [VehicleState() for _ in range(sim.n)]
         for i in range(sim.n):
             self.v[i].home = tuple(sim.X[i, layout.X_NED_POS:layout.X_NED_POS + 3])
-            self.v[i].contact_t = LAND_CONTACT_TIME  # at rest on the ground since boot
             if not sim.on_ground:  # airborne reset: armed, flying, in OFFBOARD
                 self.v[i] = VehicleState(armed=True, nav="OFFBOARD", takeoff=TKO_FLIGHT, landed=False,
-                                         has_flown=True, home=self.v[i].home)
+                                         ground_contact=False, maybe_landed=False, has_flown=True,
+                                         home=self.v[i].home)
 
     @property
     def p(self) -> Any:
@@ -116,9 +138,8 @@ class Commander:
 
     # ------------------------------------------------------------------------- the loop
     def tick(self, dt: float) -> None:
-        _, world_contact = self.sim.contacts()
         for i in range(self.sim.n):
-            self._land_detector(i, bool(world_contact[i]), dt)
+            self._land_detector(i)
             s = self.v[i]
             if not s.armed:
                 continue
@@ -134,28 +155,43 @@ class Commander:
             elif not s.has_flown and self.sim.time - s.armed_t >= self.p["COM_DISARM_PRFLT"] > 0:
                 self.disarm(i, reason="no takeoff")
 
-    def _land_detector(self, i: int, contact: bool, dt: float) -> None:
-        s = self.v[i]
-        slow = abs(self.sim.velocities()[i, 2]) < 0.3
-        thrust = -self.sim.X[i, layout.X_POS_OUT + 15]  # collective, normalized
-        hover = self.p["MPC_THR_HOVER"]
-        low_throttle = thrust <= 0.3 * hover or not s.armed  # MulticopterLandDetector's bound
-        s.contact_t = s.contact_t + dt if (contact and slow and low_throttle) else 0.0
-        landed = s.contact_t >= LAND_CONTACT_TIME or (not s.armed and contact)
-        if not s.armed and not contact and s.landed and abs(self.sim.velocities()[i, 2]) < 0.3:
-            landed = True  # PX4's land detector: disarmed on (or within mm of) the ground is landed
+    def _land_detector(self, i: int) -> None:
+        """MulticopterLandDetector (module docstring): the three stages from this tick's state, each
+        condition computed from the stages as they stood, then every stage's hysteresis updated."""
+        s, x, p, now = self.v[i], self.sim.X[i], self.p, self.sim.time
+        vel = x[layout.X_NED_VEL:layout.X_NED_VEL + 3]
+        thrust = -x[layout.X_POS_OUT + 15]  # the collective thrust setpoint, normalized
+        hte_valid = x[layout.X_HTE + H_VALID] > 0.5
+        hover = float(x[layout.X_HTE + H_THR]) if hte_valid else p["MPC_THR_HOVER"]
+        thr_min = p["MPC_THR_MIN"]
+        z_max = p["LNDMC_Z_VEL_MAX"] * (2.5 if s.landed else 1.0)
+        vertical = not abs(vel[2]) < z_max
+        horizontal = math.hypot(vel[0], vel[1]) > p["LNDMC_XY_VEL_MAX"]
+        low = thrust <= thr_min + (hover - thr_min) * (0.6 if hte_valid else 0.3)
+        sp = x[layout.X_SP:layout.X_SP + 11]
+        vz_sp = sp[5] if x[layout.X_MODE] == layout.MODE_OFFBOARD else (
+            p["MPC_LAND_SPEED"] if x[layout.X_MODE] == layout.MODE_LAND else math.nan)
+        in_descend = math.isfinite(vz_sp) and vz_sp >= 1.1 * p["LNDMC_Z_VEL_MAX"]
+        contact_now = low and (in_descend or s.maybe_landed or s.landed)
+        rot_max = math.radians(p["LNDMC_ROT_MAX"]) * (2.5 if s.landed else 1.0)
+        rates = x[layout.X_GYRO:layout.X_GYRO + 3]
+        minimum = thrust <= thr_min + (hover - thr_min) * 0.1
+        gc_now = not s.armed or (contact_now and not horizontal and not vertical)
+        ml_now = not s.armed or (minimum and math.hypot(rates[0], rates[1]) <= rot_max
+                                 and s.ground_contact)
+        ld_now = not s.armed or s.maybe_landed
+        delay = p["LNDMC_TRIG_TIME"] / 3.0
+        s.ground_contact, s.gc_since = _hysteresis(s.ground_contact, s.gc_since, gc_now, now, delay)
+        s.maybe_landed, s.ml_since = _hysteresis(s.maybe_landed, s.ml_since, ml_now, now, delay)
+        landed, s.ld_since = _hysteresis(s.landed, s.ld_since, ld_now, now, delay)
         if landed and not s.landed:
-            s.landed_t = self.sim.time
-            self.sim.events.append(Event(self.sim.time, i, "landed"))
+            s.landed_t = now
+            self.sim.events.append(Event(now, i, "landed"))
         s.landed = landed
-        x = self.sim.X[i]
-        # the hover-thrust estimate runs only off the ground: on it, thrust moves nothing
-        x[layout.X_IN_AIR] = 0.0 if landed or contact or not s.armed else 1.0
+        # the hover-thrust estimate runs only in the air: on the ground, thrust moves nothing
+        x[layout.X_IN_AIR] = 0.0 if landed or s.maybe_landed or not s.armed else 1.0
         if landed:  # PX4 resets the hover thrust to MPC_THR_HOVER while not flying
-            from cacda_bench.px4.hover_thrust import H_SIZE, initial_state
-
-            x[layout.X_HTE:layout.X_HTE + H_SIZE] = initial_state(self.p["MPC_THR_HOVER"],
-                                                                self.p["HTE_HT_ERR_INIT"])
+            x[layout.X_HTE:layout.X_HTE + H_SIZE] = initial_state(p["MPC_THR_HOVER"], p["HTE_HT_ERR_INIT"])
 
     def _want_takeoff(self, i: int) -> bool:
         s = self.v[i]
