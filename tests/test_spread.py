@@ -14,7 +14,7 @@ from tests.tiny import load_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "experiments" / "table5" / "scene2" / "results.json"
-POLICY = ROOT / "experiments" / "train" / "ppo-nc-lrv" / "selected.pt"
+POLICY = ROOT / "cacda_bench" / "policies" / "shipped" / "ppo-nc.pt"  # a PPO-NC actor that stays in the tree
 SCENES = ("scene1", "scene2", "scene3")
 
 
@@ -72,11 +72,22 @@ def test_a_methods_mean_is_over_its_actors_and_the_targets_are_judged_on_it() ->
     assert [targets[s]["ppo_nc_most_collisions"] for s in SCENES] == [True, False, True]
 
 
-def test_an_actor_already_in_a_tables_actors_folder_is_linked_others_copied(tmp_path: Path) -> None:
+def _committed_copy(script: Any, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A copy of a PPO-NC actor as a table's committed `actors/ppo-nc-iter865.pt`, with the tables' root at
+    `tmp_path` (the tests build their files: no run's actor is tracked)."""
+    monkeypatch.setattr(script, "HERE", tmp_path)
+    committed = tmp_path / "spread" / "actors" / "ppo-nc-iter865.pt"
+    committed.parent.mkdir(parents=True)
+    committed.write_bytes(POLICY.read_bytes() + b"\0")  # other bytes than POLICY's
+    return committed
+
+
+def test_an_actor_already_in_a_tables_actors_folder_is_linked_others_copied(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     script = _script()
-    committed = ROOT / "experiments" / "table5" / "spread" / "actors" / "ppo-nc-iter865.pt"
-    (tmp_path / "actors").mkdir()
-    linked, copied = tmp_path / "actors" / "a.pt", tmp_path / "actors" / "b.pt"
+    committed = _committed_copy(script, tmp_path, monkeypatch)
+    (tmp_path / "out" / "actors").mkdir(parents=True)
+    linked, copied = tmp_path / "out" / "actors" / "a.pt", tmp_path / "out" / "actors" / "b.pt"
     script.keep(committed, linked)
     script.keep(POLICY, copied)
     assert linked.is_symlink() and linked.resolve() == committed.resolve()
@@ -85,12 +96,13 @@ def test_an_actor_already_in_a_tables_actors_folder_is_linked_others_copied(tmp_
     assert not linked.is_symlink() and committed.read_bytes() != POLICY.read_bytes()
 
 
-def test_an_averaged_actor_is_named_by_its_snapshots_and_its_copy_read_back() -> None:
+def test_an_averaged_actor_is_named_by_its_snapshots_and_its_copy_read_back(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     script = _script()
     ck = {"selected": {"iteration": 1120}, "averaged": {"iterations": [925, 930, 1120]}}
     assert script.actor_name(ck) == "avg 925-1120"
     assert script.actor_name({"selected": {"iteration": 945}}) == "945"
-    copy = ROOT / "experiments" / "table5" / "spread" / "actors" / "ppo-nc-iter865.pt"
+    copy = _committed_copy(script, tmp_path, monkeypatch)
     assert script.parse_actor(str(copy)) == ("ppo-nc", copy)
     with pytest.raises(script.UserInputError, match="no such policy file"):
         script.parse_actor("cacda-crl-avg925-1120.pt")  # the method read from the name, the file missing

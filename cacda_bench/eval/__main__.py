@@ -48,7 +48,7 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
     ap.add_argument("--policy", action="append", default=[], metavar="METHOD=FILE",
                     help="fly this policy file for a learned method "
-                    "(default: experiments/train/METHOD/selected.pt, else policy.pt)")
+                    "(default: the shipped actor, cacda_bench/policies/shipped/METHOD.pt)")
     ap.add_argument("--check", type=Path, default=None)
     ap.add_argument("--log", default="", help="comma list of mcap, rerun: per-trial logs in OUT/logs/")
     ap.add_argument("--log-full-scans", action="store_true",
