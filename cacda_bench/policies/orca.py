@@ -124,6 +124,33 @@ class TrackingConfig:
 
 # ------------------------------------------------------------------------- the paper's NH-ORCA
 @njit(cache=True)
+def _circle_lines(p: np.ndarray, v: np.ndarray, r: float, circ: np.ndarray, tau_o: float, v_max: float,
+                  dt: float, lines: np.ndarray, m: int) -> int:
+    """ORCA lines of the static circles (k, 3) within reach of the agent (p, v, r) in tau_o, written from
+    lines[m]; the next free row."""
+    zero = np.zeros(2)
+    for k in range(circ.shape[0]):
+        c = circ[k]
+        if math.hypot(c[0] - p[0], c[1] - p[1]) - c[2] < tau_o * v_max + r:
+            orca_line(p, v, r, c[0:2], zero, c[2], tau_o, dt, 1.0, lines[m])
+            m += 1
+    return m
+
+
+@njit(cache=True)
+def _mover_lines(p: np.ndarray, v: np.ndarray, r: float, dyn: np.ndarray, nd: float, tau: float,
+                 dt: float, lines: np.ndarray, m: int) -> int:
+    """ORCA lines of the moving circles (q, 5: x, y, vx, vy, r) within the neighbour distance nd, as
+    non-responding agents, written from lines[m]; the next free row."""
+    for k in range(dyn.shape[0]):
+        c = dyn[k]
+        if math.hypot(c[0] - p[0], c[1] - p[1]) < nd + c[4]:
+            orca_line(p, v, r, c[0:2], c[2:4], c[4], tau, dt, 1.0, lines[m])
+            m += 1
+    return m
+
+
+@njit(cache=True)
 def nh_orca_effective(pos: np.ndarray, heading: np.ndarray, vel: np.ndarray, yaw_rate: np.ndarray,
                       goals: np.ndarray, active: np.ndarray, circ: np.ndarray, point: np.ndarray,
                       nxt: np.ndarray, prv: np.ndarray, direc: np.ndarray, convex: np.ndarray,
@@ -150,28 +177,19 @@ def nh_orca_effective(pos: np.ndarray, heading: np.ndarray, vel: np.ndarray, yaw
     lines = np.empty((point.shape[0] + circ.shape[0] + max_neighbors + dyn.shape[0] + 1, 4))
     res = np.empty(2)
     pref = np.empty(2)
-    zero = np.zeros(2)
     for i in range(n):
         if not active[i]:
             out[i, 0], out[i, 1] = 0.0, 0.0
             continue
         m = obstacle_lines(pe[i], ve[i], R, tau_o, v_max, point, nxt, prv, direc, convex, lines, 0)
-        for k in range(circ.shape[0]):
-            c3 = circ[k]
-            if math.hypot(c3[0] - pe[i, 0], c3[1] - pe[i, 1]) - c3[2] < tau_o * v_max + R:
-                orca_line(pe[i], ve[i], R, c3[0:2], zero, c3[2], tau_o, dt, 1.0, lines[m])
-                m += 1
+        m = _circle_lines(pe[i], ve[i], R, circ, tau_o, v_max, dt, lines, m)
         n_obst = m
         nb = _neighbors(pe, i, nd, max_neighbors)
         for k in range(nb.shape[0]):
             j = nb[k]
             orca_line(pe[i], ve[i], R, pe[j], ve[j], R, tau, dt, 0.5 if active[j] else 1.0, lines[m])
             m += 1
-        for k in range(dyn.shape[0]):
-            c5 = dyn[k]
-            if math.hypot(c5[0] - pe[i, 0], c5[1] - pe[i, 1]) < nd + c5[4]:
-                orca_line(pe[i], ve[i], R, c5[0:2], c5[2:4], c5[4], tau, dt, 1.0, lines[m])
-                m += 1
+        m = _mover_lines(pe[i], ve[i], R, dyn, nd, tau, dt, lines, m)
         gx, gy = goals[i, 0] - pe[i, 0], goals[i, 1] - pe[i, 1]
         g = math.hypot(gx, gy)
         scale = v_max / g if g > slow else v_max / slow
@@ -263,28 +281,19 @@ def nh_orca_tracking(pos: np.ndarray, heading: np.ndarray, vel: np.ndarray, goal
     lines = np.empty((samples + point.shape[0] + circ.shape[0] + max_neighbors + dyn.shape[0] + 1, 4))
     res = np.empty(2)
     pref = np.empty(2)
-    zero = np.zeros(2)
     for i in range(n):
         if not active[i]:
             out[i, 0], out[i, 1] = 0.0, 0.0
             continue
         m = ahv_lines(heading[i], T, E, v_max, w_max, samples, lines)
         m = obstacle_lines(pos[i], vel[i], r_eff, tau_o, v_max, point, nxt, prv, direc, convex, lines, m)
-        for k in range(circ.shape[0]):
-            c = circ[k]
-            if math.hypot(c[0] - pos[i, 0], c[1] - pos[i, 1]) - c[2] < tau_o * v_max + r_eff:
-                orca_line(pos[i], vel[i], r_eff, c[0:2], zero, c[2], tau_o, dt, 1.0, lines[m])
-                m += 1
+        m = _circle_lines(pos[i], vel[i], r_eff, circ, tau_o, v_max, dt, lines, m)
         n_obst = m
         nb = _neighbors(pos, i, nd, max_neighbors)
         for k in range(nb.shape[0]):
             orca_line(pos[i], vel[i], r_eff, pos[nb[k]], vel[nb[k]], r_eff, tau, dt, 0.5, lines[m])
             m += 1
-        for k in range(dyn.shape[0]):
-            c = dyn[k]
-            if math.hypot(c[0] - pos[i, 0], c[1] - pos[i, 1]) < nd + c[4]:
-                orca_line(pos[i], vel[i], r_eff, c[0:2], c[2:4], c[4], tau, dt, 1.0, lines[m])
-                m += 1
+        m = _mover_lines(pos[i], vel[i], r_eff, dyn, nd, tau, dt, lines, m)
         gx, gy = goals[i, 0] - pos[i, 0], goals[i, 1] - pos[i, 1]
         g = math.hypot(gx, gy)
         if g > v_max:

@@ -247,6 +247,25 @@ def _left_of(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -
 
 
 @njit(cache=True)
+def _cutoff_circle_line(vx: float, vy: float, cx: float, cy: float, r: float, line: np.ndarray) -> None:
+    """The ORCA line of velocity (vx, vy) projected on the cut-off circle at (cx, cy) of radius r (RVO2's
+    velocity-obstacle cut-off at a vertex): the tangent at the projection, pointing clockwise."""
+    wx, wy = vx - cx, vy - cy
+    wl = math.hypot(wx, wy)
+    ux, uy = wx / wl, wy / wl
+    line[0], line[1] = cx + r * ux, cy + r * uy
+    line[2], line[3] = uy, -ux
+
+
+@njit(cache=True)
+def _edge_line(cx: float, cy: float, dx: float, dy: float, r: float, line: np.ndarray) -> None:
+    """The ORCA line along direction (dx, dy) through the point r to its left of (cx, cy): a cut-off edge
+    or a leg of the velocity obstacle."""
+    line[0], line[1] = cx - r * dy, cy + r * dx
+    line[2], line[3] = dx, dy
+
+
+@njit(cache=True)
 def obstacle_lines(pos: np.ndarray, vel: np.ndarray, radius: float, tau_obst: float, v_max: float,
                    point: np.ndarray, nxt: np.ndarray, prv: np.ndarray, direc: np.ndarray,
                    convex: np.ndarray, lines: np.ndarray, m: int) -> int:
@@ -369,19 +388,11 @@ def obstacle_lines(pos: np.ndarray, vel: np.ndarray, radius: float, tau_obst: fl
         t_left = (vx - lcx) * llx + (vy - lcy) * lly
         t_right = (vx - rcx) * rlx + (vy - rcy) * rly
         if (t < 0.0 and t_left < 0.0) or (same and t_left < 0.0 and t_right < 0.0):
-            wx, wy = vx - lcx, vy - lcy
-            wl = math.hypot(wx, wy)
-            ux, uy = wx / wl, wy / wl
-            lines[m, 0], lines[m, 1] = lcx + radius * inv * ux, lcy + radius * inv * uy
-            lines[m, 2], lines[m, 3] = uy, -ux
+            _cutoff_circle_line(vx, vy, lcx, lcy, radius * inv, lines[m])
             m += 1
             continue
         if t > 1.0 and t_right < 0.0:
-            wx, wy = vx - rcx, vy - rcy
-            wl = math.hypot(wx, wy)
-            ux, uy = wx / wl, wy / wl
-            lines[m, 0], lines[m, 1] = rcx + radius * inv * ux, rcy + radius * inv * uy
-            lines[m, 2], lines[m, 3] = uy, -ux
+            _cutoff_circle_line(vx, vy, rcx, rcy, radius * inv, lines[m])
             m += 1
             continue
         dsc = np.inf if (t < 0.0 or t > 1.0 or same) else \
@@ -390,23 +401,18 @@ def obstacle_lines(pos: np.ndarray, vel: np.ndarray, radius: float, tau_obst: fl
         dsr = np.inf if t_right < 0.0 else \
             (vx - rcx - t_right * rlx) ** 2 + (vy - rcy - t_right * rly) ** 2
         if dsc <= dsl and dsc <= dsr:  # the cut-off line
-            dx, dy = -direc[o1, 0], -direc[o1, 1]
-            lines[m, 0], lines[m, 1] = lcx + radius * inv * -dy, lcy + radius * inv * dx
-            lines[m, 2], lines[m, 3] = dx, dy
+            _edge_line(lcx, lcy, -direc[o1, 0], -direc[o1, 1], radius * inv, lines[m])
             m += 1
             continue
         if dsl <= dsr:  # the left leg
             if left_foreign:
                 continue
-            lines[m, 0], lines[m, 1] = lcx + radius * inv * -lly, lcy + radius * inv * llx
-            lines[m, 2], lines[m, 3] = llx, lly
+            _edge_line(lcx, lcy, llx, lly, radius * inv, lines[m])
             m += 1
             continue
         if right_foreign:  # the right leg
             continue
-        dx, dy = -rlx, -rly
-        lines[m, 0], lines[m, 1] = rcx + radius * inv * -dy, rcy + radius * inv * dx
-        lines[m, 2], lines[m, 3] = dx, dy
+        _edge_line(rcx, rcy, -rlx, -rly, radius * inv, lines[m])
         m += 1
     return m
 
