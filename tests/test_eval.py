@@ -294,15 +294,18 @@ def _start_eval(out: Path, *extra: str) -> tuple[object, bytearray]:
     return p, err
 
 
-@pytest.mark.parametrize(("sig", "code"), [("SIGINT", 130), ("SIGTERM", 143)])
+@pytest.mark.parametrize(("sig", "code", "backend"), [("SIGINT", 130, "local"), ("SIGTERM", 143, "local"),
+                                                     ("SIGINT", 130, "ray"), ("SIGTERM", 143, "ray")])
 def test_a_stop_signal_keeps_the_finished_trials_and_closes_every_log(tmp_path: Path, sig: str,
-                                                                       code: int) -> None:
+                                                                       code: int, backend: str) -> None:
     import signal
 
     from mcap.reader import make_reader
 
+    if backend == "ray":
+        pytest.importorskip("ray")
     out = tmp_path / "o"
-    p, err = _start_eval(out)
+    p, err = _start_eval(out, "--backend", backend)
     p.send_signal(getattr(signal, sig))  # type: ignore[attr-defined]
     assert p.wait(timeout=120) == code, bytes(err).decode(errors="replace")  # type: ignore[attr-defined]
     res = json.loads((out / "results.json").read_text())
@@ -333,6 +336,39 @@ def test_the_workers_end_by_themselves_when_eval_is_killed(tmp_path: Path) -> No
     while time.monotonic() < deadline and any(_alive(k) for k in kids):
         time.sleep(0.05)
     assert not any(_alive(k) for k in kids)
+
+
+def test_the_ray_workers_trials_end_by_themselves_when_eval_is_killed(tmp_path: Path) -> None:
+    import os
+    import signal
+    import time
+
+    pytest.importorskip("ray")
+    p, _ = _start_eval(tmp_path / "o", "--backend", "ray")
+
+    def flying() -> list[int]:  # Ray names a worker's process by the task it runs
+        return [int(d) for d in os.listdir("/proc") if d.isdigit() and _cmdline(int(d)).startswith(
+            "ray::_run_for_ray")]
+
+    deadline = time.monotonic() + 30
+    while not flying() and time.monotonic() < deadline:  # between two trials, a worker is idle
+        time.sleep(0.01)
+    assert flying()
+    os.kill(p.pid, signal.SIGKILL)  # type: ignore[attr-defined]
+    p.wait()  # type: ignore[attr-defined]
+    # a trial ends at its next policy step (1.5 s measured with three training runs on the 2 cores); a
+    # worker still being handed its task is Ray's to end, which it does as its cluster goes down
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline and any(_alive(k) for k in flying()):
+        time.sleep(0.05)
+    assert not [k for k in flying() if _alive(k)]
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
+    except OSError:
+        return ""
 
 
 def _ppid(pid: int) -> int:

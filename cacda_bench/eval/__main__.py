@@ -17,6 +17,7 @@ import time
 from collections.abc import Iterator
 from datetime import datetime
 from pathlib import Path
+from typing import Any
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.eval.runner import ALL_METHODS, METHODS, TrialOutcome, TrialSpec
@@ -360,18 +361,7 @@ def _execute(specs: list[TrialSpec], cfg: BenchConfig,
 
     jobs = [(s, cfg) for s in specs]
     if args.backend == "ray":
-        try:
-            import ray
-        except ImportError:
-            raise UserInputError("--backend ray needs Ray: pip install 'ray[default]'") from None
-        ray.init(address=args.address, ignore_reinit_error=True, log_to_driver=False)
-        remote = ray.remote(_run_for_pool)
-        refs = [remote.remote(j) for j in jobs]
-        for r in refs:
-            if STOP["flag"]:
-                ray.cancel(r)
-                continue
-            yield ray.get(r)
+        yield from _execute_ray(jobs, args)
         return
     if args.workers == 1:
         for j in jobs:
@@ -413,6 +403,45 @@ def _execute(specs: list[TrialSpec], cfg: BenchConfig,
             if proc.pid is not None and proc.is_alive():
                 os.kill(proc.pid, signal.SIGKILL)
         pool.terminate()
+
+
+def _execute_ray(jobs: list[tuple[TrialSpec, BenchConfig]],
+                 args: argparse.Namespace) -> Iterator[TrialOutcome]:
+    """_execute on Ray: on a stop, eval sets its stop board; trials flying end at their next policy step
+    (their logs closed), trials not started return at once, and every outcome is collected."""
+    from cacda_bench.eval.runner import STOP, StopBoard, _run_for_ray, request_stop
+
+    try:
+        import ray
+    except ImportError:
+        raise UserInputError("--backend ray needs Ray: pip install 'ray[default]'") from None
+    import signal
+
+    ray.init(address=args.address, ignore_reinit_error=True, log_to_driver=False)
+    signal.signal(signal.SIGTERM, request_stop)  # ray.init's handler exits at once; eval stops cleanly
+    board: Any = ray.remote(StopBoard).remote()  # typed loosely: Ray's stubs, where installed, differ
+    remote = ray.remote(_run_for_ray)
+    import socket
+
+    driver = (socket.gethostname(), os.getpid())
+    refs = [remote.remote(j, board, driver) for j in jobs]
+    told = False
+    for r in refs:
+        while not ray.wait([r], timeout=0.2)[0]:
+            if STOP["flag"] and not told:
+                ray.get(board.set.remote())
+                told = True
+            if args.progress_tick is not None:
+                args.progress_tick()
+        if STOP["flag"] and not told:
+            ray.get(board.set.remote())
+            told = True
+        try:
+            yield ray.get(r)
+        except ray.exceptions.RayError:  # a worker lost while stopping: its trial is not kept
+            if not STOP["flag"]:
+                raise
+    ray.kill(board)
 
 
 if __name__ == "__main__":

@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import os
 import signal
+import socket
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,7 +24,10 @@ ALL_METHODS = ("cacda-crl", "cacda-drl", "ppo-nc", "nh-orca")  # eval's default:
 METHODS = (*ALL_METHODS, "nh-orca-tracking")
 # set by request_stop (SIGINT/SIGTERM in eval's process, SIGTERM from eval in a worker): the trial
 # flying ends at its next policy step with its logs closed, and no further trial starts
-STOP: dict[str, Any] = {"flag": False, "signum": None, "parent": None}
+STOP: dict[str, Any] = {"flag": False, "signum": None, "parent": None, "board": None, "polled": 0.0,
+                        "driver": None}
+# a Ray worker asks eval's stop board (a Ray actor, STOP["board"]) at most this often, in wall seconds
+BOARD_POLL_S = 0.25
 
 
 # simulated seconds flown, for eval's progress line: "value" a shared multiprocessing Value the pool's
@@ -53,7 +58,37 @@ def worker_init(parent_pid: int) -> None:
 
 
 def _orphaned() -> bool:
-    return STOP["parent"] is not None and os.getppid() != STOP["parent"]
+    """Whether eval is gone: a pool worker's parent changed, or a Ray worker on eval's machine finds
+    eval's process no more (STOP["driver"]: (host, pid); a worker on another machine cannot tell)."""
+    if STOP["parent"] is not None and os.getppid() != STOP["parent"]:
+        return True
+    driver = STOP["driver"]
+    if driver is None or driver[0] != socket.gethostname():
+        return False
+    try:
+        os.kill(driver[1], 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:  # alive, another user's
+        return False
+    return False
+
+
+def _stopping() -> bool:
+    """Whether a stop was requested: by a signal in this process, or, in a Ray worker, on eval's stop
+    board (asked at most every BOARD_POLL_S of wall time)."""
+    board = STOP["board"]
+    if not STOP["flag"] and board is not None and time.monotonic() - STOP["polled"] >= BOARD_POLL_S:
+        import ray
+
+        STOP["polled"] = time.monotonic()
+        try:
+            STOP["flag"] = bool(ray.get(board.is_set.remote(), timeout=BOARD_POLL_S))
+        except ray.exceptions.GetTimeoutError:  # a busy machine: asked again at the next poll
+            pass
+        except ray.exceptions.RayError:  # the board is gone with eval: stop
+            STOP["flag"] = True
+    return bool(STOP["flag"])
 
 
 @dataclass(frozen=True)
@@ -129,7 +164,7 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
               policy: NhOrcaPolicy | LearnedPolicy | None = None) -> TrialOutcome:
     """Fly one trial; `policy` (else the method's, from make_policy) decides for every UAV."""
     cfg = config or BenchConfig()
-    if STOP["flag"]:  # stopping: start nothing
+    if _stopping():  # stopping: start nothing
         return TrialOutcome(spec, {}, np.zeros((0, 0, 2)), np.zeros((0, 0, 2)), [], interrupted=True)
     if spec.log and spec.log_full_scans:  # per-scan noise keeps the flight unchanged
         cfg = dataclasses.replace(cfg, full_scan_rate=True)
@@ -140,11 +175,11 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
     sim = bench.sim
     interrupted = False
     while not bench.done():
-        if STOP["flag"]:
-            interrupted = True
-            break
         if _orphaned():  # eval is gone (SIGKILL): end quietly, nobody reads the result
             os._exit(0)
+        if _stopping():
+            interrupted = True
+            break
         active = ~bench.arrived
         if isinstance(policy, NhOrcaPolicy):
             act = policy.act(sim.positions()[:, :2], sim.yaws(), sim.velocities()[:, :2],
@@ -185,3 +220,31 @@ def _dyn_velocities(bench: Bench) -> np.ndarray:
 
 def _run_for_pool(args: tuple[TrialSpec, BenchConfig]) -> TrialOutcome:
     return run_trial(*args)
+
+
+class StopBoard:
+    """eval's stop request as a Ray actor (`ray.remote(StopBoard)`): set once by eval on SIGINT/SIGTERM,
+    read by the Ray workers' trials, which then end at their next policy step with their logs closed
+    (the local pool's workers get SIGTERM instead)."""
+
+    def __init__(self) -> None:
+        self._set = False
+
+    def set(self) -> None:
+        self._set = True
+
+    def is_set(self) -> bool:
+        return self._set
+
+
+def _run_for_ray(args: tuple[TrialSpec, BenchConfig], board: Any, driver: tuple[str, int]) -> TrialOutcome:
+    """A trial in a Ray worker: Ctrl-C, which a terminal sends to every process of the group, is eval's
+    to handle (it sets the board); eval's process `driver` (host, pid) gone, the worker ends at once; the
+    worker's own state is restored for its next task."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    STOP.update(flag=False, signum=None, board=board, polled=0.0, driver=driver)
+    try:
+        return run_trial(*args)
+    finally:
+        STOP.update(flag=False, board=None, driver=None)
+        signal.signal(signal.SIGINT, previous)
