@@ -140,7 +140,7 @@ def main() -> None:
         against_baseline(args.baseline, args.repeats, args.iterations, args.out)
         return
     torch.set_num_threads(args.threads)
-    cfg = PPOConfig(bf16=True)  # the bf16 autocast this benchmark measured (session 3)
+    cfg = PPOConfig(bf16=True)  # the bf16 autocast this benchmark measured (2026-12-15)
     tr = Trainer(TrainConfig(method="cacda-drl", budget=10**9, n_envs=args.envs, threads=args.threads),
                  args.out / "scratch")
     res: dict[str, list[float]] = {"env": [], "raw": [], "update": [], "iteration": []}

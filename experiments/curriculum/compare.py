@@ -25,14 +25,14 @@ RUNS = {"cacda-crl-scale": "stage 1 scaled, stage 2 as the paper",
         "cacda-crl-rehearse-shift": "`cacda-crl-rehearse-rotate` at 2.08 M samples, then stage 2 turned and "
                                     "shifted within 5 m (still rehearsing)",
         "cacda-crl-scale-randobst": "`cacda-crl-scale-shift` at 2.75 M samples, then stage 2 turned, shifted "
-                                    "and in random obstacle fields (Table 5's CRL in session 12)",
+                                    "and in random obstacle fields (Table 5's CRL on 2026-12-17)",
         "cacda-crl-rehearse-moving": "`cacda-crl-scale-randobst` at 3.51 M samples, then also two random "
                                      "moving obstacles and 3 of 8 envs rehearsing the crossing at U(0.4, 1) "
-                                     "(session 13)",
+                                     "(2026-12-17)",
         "cacda-crl-rehearse-sparse": "`cacda-crl-scale-randobst` at 3.51 M samples, then 3 of 8 envs "
                                      "rehearsing the crossing at U(0.33, 1) with 4-12 of its UAVs "
-                                     "(session 14; session 14's Table 5 flew its train.select choice, "
-                                     "iteration 525, this is its in-loop one; session 15's Table 5 flies "
+                                     "(2026-12-17; 2026-12-17's Table 5 flew its train.select choice, "
+                                     "iteration 525, this is its in-loop one; 2026-12-17's Table 5 flies "
                                      "its continuation `cacda-crl-rehearse1-sparse`)"}
 SCENES = ("scene1", "scene2", "scene3")
 
@@ -51,7 +51,7 @@ def main() -> None:
     shipped = {s: t5[s]["methods"]["cacda-crl"] for s in SCENES}
     t5_path = str(t5["scene1"]["policies"]["cacda-crl"]["path"])
     # Table 5's CRL gets its own row unless one of the runs here flew the same actor (its run and
-    # selected iteration: session 12's selected.pt was its policy.pt; session 14's is not)
+    # selected iteration: 2026-12-17's selected.pt was its policy.pt; 2026-12-17's is not)
     t5_iter = (t5["scene1"]["policies"]["cacda-crl"].get("selected") or {}).get("iteration")
     pols = {r: json.loads((HERE / r / "scene1" / "results.json").read_text())["policies"]["cacda-crl"]
             for r in runs}

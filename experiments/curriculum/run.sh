@@ -4,12 +4,12 @@
 # comparison table of every run that has results.
 #   bash experiments/curriculum/run.sh [TRIALS] [RUN ...]   (about 6 min per run on 2 cores at 20 trials)
 # Runs (experiments/train/RUN; default all six): cacda-crl-scale (stage 1 scaled, stage 2 as the paper),
-# cacda-crl-rehearse (the same stage 1; stage 2 with --stage2-rehearsal 2), and (session 10) each of
-# them resumed with --rotate-layout: cacda-crl-scale-rotate, cacda-crl-rehearse-rotate, and (session 11)
+# cacda-crl-rehearse (the same stage 1; stage 2 with --stage2-rehearsal 2), and (2026-12-16) each of
+# them resumed with --rotate-layout: cacda-crl-scale-rotate, cacda-crl-rehearse-rotate, and (2026-12-17)
 # those resumed with --shift-layout 5 as well: cacda-crl-scale-shift, cacda-crl-rehearse-shift, and
-# (session 12) the first of them resumed with --random-obstacles: cacda-crl-scale-randobst, and (session
-# 13) that one resumed with --moving-obstacles 2 --stage2-rehearsal 3: cacda-crl-rehearse-moving, and
-# (session 14) with --stage2-rehearsal 3 --rehearsal-scale 0.33 1 --rehearsal-uavs 4 12: cacda-crl-rehearse-sparse.
+# (2026-12-17) the first of them resumed with --random-obstacles: cacda-crl-scale-randobst, and (also
+# 2026-12-17) that one resumed with --moving-obstacles 2 --stage2-rehearsal 3: cacda-crl-rehearse-moving, and
+# (2026-12-17) with --stage2-rehearsal 3 --rehearsal-scale 0.33 1 --rehearsal-uavs 4 12: cacda-crl-rehearse-sparse.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 TRIALS=${1:-20}

@@ -1,21 +1,21 @@
-"""Stage 2 of the session-9 CRL runs, their session-10 continuations in turned layouts, their
-session-11 continuations in turned and shifted layouts, and the session-12 continuations (CRL, DRL and
-PPO-NC) with random obstacle fields, and the session-13 continuations of those (CRL also rehearsing
-the crossing) with two random moving obstacles, and the session-14 ones (CRL rehearsing sparse
-crossings, DRL and PPO-NC going on in the session-12 stage), the session-15 CRL (1 of 8 rehearsing)
-and the session-16 -goal runs (all three with 3 random obstacles before the goals, `--goal-obstacles
-3`), the session-18 -sigma runs (the same stage exploring with sigma 0.15 instead of 0.3, `--sigma
+"""Stage 2 of the 2026-12-16 CRL runs, their 2026-12-16 continuations in turned layouts, their
+2026-12-17 continuations in turned and shifted layouts, and the 2026-12-17 continuations (CRL, DRL and
+PPO-NC) with random obstacle fields, and the 2026-12-17 continuations of those (CRL also rehearsing
+the crossing) with two random moving obstacles, and the 2026-12-17 ones (CRL rehearsing sparse
+crossings, DRL and PPO-NC going on in the 2026-12-17 stage), the 2026-12-17 CRL (1 of 8 rehearsing)
+and the 2026-12-17 -goal runs (all three with 3 random obstacles before the goals, `--goal-obstacles
+3`), the 2026-12-17 -sigma runs (the same stage exploring with sigma 0.15 instead of 0.3, `--sigma
 0.15`; their "sampled" column and selection score are sampled with 0.15, so they do not compare with
 the earlier stages' 0.3, while the mean-action columns do) and `cacda-crl-goal6` (six goal obstacles,
-in its evaluations too; stopped after 0.24 M samples), the session-19 -clear runs (the sigma stage with
-the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), the session-20 -prox runs (the
+in its evaluations too; stopped after 0.24 M samples), the 2026-12-18 -clear runs (the sigma stage with
+the obstacle clearance shaping, `--clearance 2`; sampled with 0.15 too), the 2026-12-18 -prox runs (the
 sigma stage with the obstacle proximity penalty, `--proximity 0.1 1.5`; sampled with 0.15 too), the
-session-21 -batch runs (the sigma stage collecting 32 000 samples per update, `--t-max 32000`, evaluated
-every 2 of those iterations; sampled with 0.15 too), the session-22 -lam runs (the goal stage, sigma
-0.3, with GAE lambda 0.5 instead of Table 2's 0.95, `--gae-lambda 0.5`; continued in session 23, whose
-iterations also log the critic's explained variance), the session-23 -lrv runs (the lambda stage fitting
+2026-12-21 -batch runs (the sigma stage collecting 32 000 samples per update, `--t-max 32000`, evaluated
+every 2 of those iterations; sampled with 0.15 too), the 2026-12-21 -lam runs (the goal stage, sigma
+0.3, with GAE lambda 0.5 instead of Table 2's 0.95, `--gae-lambda 0.5`; continued on 2026-12-21, whose
+iterations also log the critic's explained variance), the 2026-12-21 -lrv runs (the lambda stage fitting
 its critic with Adam's step 1e-4 instead of Table 2's 1e-3, `--critic-lr 1e-4 --carry-optimizer`), the
-session-24 -lrv3 runs (that stage with the critic's step 3e-4, `--critic-lr 3e-4 --carry-optimizer`), from
+2026-12-21 -lrv3 runs (that stage with the critic's step 3e-4, `--critic-lr 3e-4 --carry-optimizer`), from
 their metrics: every
 model-selection evaluation of each run's own (last) stage (the -long runs' stage began in their
 -randobst runs).
@@ -25,7 +25,7 @@ model-selection evaluation of each run's own (last) stage (the -long runs' stage
 Evaluation (trainer, world_lag / ring, 12 UAVs; train/trainer.py `_select`): on the stage-2 scene
 one mean-action and two sampled episodes per UAV, score = arrivals - collisions (sampled weighted 2);
 a rehearsing run also scores the crossing at its rehearsal scale's ends and middle (k = 0.33, 0.665
-and 1; the session-13 run 0.4, 0.7 and 1; mean action; the session-14 run 0.33, 0.665 and 1, each
+and 1; the 2026-12-17 run 0.4, 0.7 and 1; mean action; the 2026-12-17 run 0.33, 0.665 and 1, each
 with its own random 4 to 12 of the UAVs, the same draws every time) and its selection score is the
 mean of the two. In a turned-layout stage (`stage2_rotate`) the mean action flies four
 fixed turns of the stage-2 scene and the sampled episodes random ones; in a turned and shifted stage
@@ -51,7 +51,7 @@ RUNS = ("cacda-crl-scale", "cacda-crl-rehearse", "cacda-crl-scale-rotate", "cacd
         "ppo-nc-clear", "cacda-crl-prox", "cacda-drl-prox", "ppo-nc-prox", "cacda-crl-batch",
         "cacda-drl-batch", "ppo-nc-batch", "cacda-crl-lam", "cacda-drl-lam", "ppo-nc-lam",
         "cacda-crl-lrv", "cacda-drl-lrv", "ppo-nc-lrv", "cacda-crl-lrv3", "cacda-drl-lrv3", "ppo-nc-lrv3")
-SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the session-8 runs
+SHIPPED = ("cacda-crl", "cacda-drl", "ppo-nc")  # the 2026-12-16 runs
 
 
 def _median(x: list[float]) -> float:
@@ -104,7 +104,7 @@ def main() -> None:
                   f"0.0015), beta {min(r['beta'] for r in s2):.3g} to {max(r['beta'] for r in s2):.3g} "
                   "(Algorithm 1 adapts it to hold the KL near KL_target)."]
         ev = [r["v_explained_variance"] for r in s2 if "v_explained_variance" in r]
-        if ev:  # logged from session 23 on
+        if ev:  # logged from 2026-12-21 on
             lines[-1] += (f" The critic's explained variance of each batch's returns (before it fits "
                           f"them; {len(ev)} iterations): {_spread(ev)}")
             ev0 = [r["v_explained_variance"] for r in rows if r["stage"] != last["stage"]
@@ -113,7 +113,7 @@ def main() -> None:
                 lines[-1] += f"; in the stage before ({len(ev0)} iterations that logged it): {_spread(ev0)}"
             lines[-1] += "."
         lines.append("")
-    lines += ["## For comparison: the session-8 runs' first 60 stage-2 iterations", "",
+    lines += ["## For comparison: the 2026-12-16 runs' first 60 stage-2 iterations", "",
               "| run | actor updates stopped early by the KL limit | of them after 1-2 of the 20 epochs |",
               "|---|---|---|"]
     for run in SHIPPED:

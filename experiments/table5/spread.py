@@ -1,6 +1,6 @@
 """Table 5's learned rows flown with other actors that the selection cannot tell apart from the shipped one.
 
-`train.select` ranks a run's candidates by their score on the training scenes; session 24 measured that
+`train.select` ranks a run's candidates by their score on the training scenes; 2026-12-21 measured that
 score to vary by ~0.05-0.1 between repeats of a candidate's episodes and found the leading candidates of
 each run within that noise of each other (experiments/train/selection_noise_*.md). This flies each given
 actor on the bench as Table 5 does (`python -m cacda_bench.eval SCENE --trials N --methods METHOD --policy
@@ -64,7 +64,7 @@ def actor_name(ck: dict[str, Any]) -> str:
 
 
 def _actor(row: dict[str, Any]) -> str:
-    return str(row.get("actor", row["iteration"]))  # rows written before session 25 name iterations only
+    return str(row.get("actor", row["iteration"]))  # rows written before 2026-12-21 name iterations only
 
 
 def keep(file: Path, copy: Path) -> None:

@@ -1,6 +1,6 @@
 """How much of one update's policy gradient is signal: independent batches from one frozen actor.
 
-Every stage since session 9 moves the actor by about Table 2's KL_target per iteration, so what a
+Every stage since 2026-12-16 moves the actor by about Table 2's KL_target per iteration, so what a
 step is worth depends on how well one batch's gradient points. This resumes a copy of a run's
 checkpoint (the run itself is not touched) with the run's own trainer options, collects `--batches`
 successive batches of the stage's T_max samples with the actor frozen (no update between them), and

@@ -1,8 +1,8 @@
-"""Four draws of stage 2's random obstacle field (`--random-obstacles`, with the session-11 turn and
-5 m shift, and the session-13 `--moving-obstacles 2`: each mover drawn at its start, with its path over
+"""Four draws of stage 2's random obstacle field (`--random-obstacles`, with the 2026-12-17 turn and
+5 m shift, and the 2026-12-17 `--moving-obstacles 2`: each mover drawn at its start, with its path over
 the first 40 s), as the trainer's first four environments start them, beside Table 3's fixed field;
-below, four draws of session 16's layout (the same field with `--goal-obstacles 3`: three more random
-shapes 2-6 m before random UAVs' goals, in orange; no movers); at the bottom, four draws of session 27's
+below, four draws of 2026-12-17's layout (the same field with `--goal-obstacles 3`: three more random
+shapes 2-6 m before random UAVs' goals, in orange; no movers); at the bottom, four draws of 2026-12-22's
 `--scatter-obstacles` (that layout with the field's obstacles at places uniform over the disc the UAVs
 cross instead of about stage 2's rings).
 

@@ -12,29 +12,29 @@
 #   FROM=-shift LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles" SUFFIX=-randobst ...
 #     (the copy is made from experiments/train/METHOD$FROM instead: a continuation of a continuation)
 #   FROM=-randobst LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --moving-obstacles 2" \
-#     SUFFIX=-moving ...   (session 13: two random discs also cross the field at every reset)
+#     SUFFIX=-moving ...   (2026-12-17: two random discs also cross the field at every reset)
 #   FROM=-randobst LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles" SUFFIX=-long ...
-#     (session 14: the same stage, more samples; the copy takes the stage's snapshots too, so that
+#     (2026-12-17: the same stage, more samples; the copy takes the stage's snapshots too, so that
 #     train.select sees all of its candidates)
 #   FROM=-long LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --goal-obstacles 3" SUFFIX=-goal ...
-#     (session 16: three random obstacles also stand 2-6 m before random UAVs' goals at every reset)
+#     (2026-12-17: three random obstacles also stand 2-6 m before random UAVs' goals at every reset)
 #   FROM=-goal LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --goal-obstacles 3 --sigma 0.15" \
-#     SUFFIX=-sigma ...   (session 18: the same stage exploring with sigma 0.15 instead of 0.3; LAYOUT
+#     SUFFIX=-sigma ...   (2026-12-17: the same stage exploring with sigma 0.15 instead of 0.3; LAYOUT
 #     carries any further trainer options)
-#   FROM=-sigma LAYOUT="... --sigma 0.15 --clearance 2" SUFFIX=-clear ...   (session 19: the reward also
+#   FROM=-sigma LAYOUT="... --sigma 0.15 --clearance 2" SUFFIX=-clear ...   (2026-12-18: the reward also
 #     shapes the approach to the nearest obstacle within 2 m as eq. 9 does a neighbour's, ours)
-#   FROM=-sigma LAYOUT="... --sigma 0.15 --proximity 0.1 1.5" SUFFIX=-prox ...   (session 20: the reward
+#   FROM=-sigma LAYOUT="... --sigma 0.15 --proximity 0.1 1.5" SUFFIX=-prox ...   (2026-12-18: the reward
 #     also charges every step within 1.5 m of an obstacle, 0.1 at contact, ours; not refunded)
-#   FROM=-sigma LAYOUT="... --sigma 0.15 --t-max 32000 --eval-every 2" SUFFIX=-batch ...   (session 21:
+#   FROM=-sigma LAYOUT="... --sigma 0.15 --t-max 32000 --eval-every 2" SUFFIX=-batch ...   (2026-12-21:
 #     four times Table 2's samples per update, in-loop evaluations every 64 000 samples)
 #   FROM=-goal LAYOUT="--rotate-layout --shift-layout 5 --random-obstacles --goal-obstacles 3 --gae-lambda 0.5" \
-#     SUFFIX=-lam ...   (session 22: the goal stage, sigma 0.3, with GAE lambda 0.5 instead of 0.95)
-#   FROM=-lam LAYOUT="... --gae-lambda 0.5 --critic-lr 1e-4 --carry-optimizer" SUFFIX=-lrv ...   (session 23:
+#     SUFFIX=-lam ...   (2026-12-21: the goal stage, sigma 0.3, with GAE lambda 0.5 instead of 0.95)
+#   FROM=-lam LAYOUT="... --gae-lambda 0.5 --critic-lr 1e-4 --carry-optimizer" SUFFIX=-lrv ...   (2026-12-21:
 #     the lambda stage fitting its critic with Adam's step 1e-4 instead of 1e-3, beta and moments carried)
-#   FROM=-lrv LAYOUT="... --gae-lambda 0.5 --critic-lr 3e-4 --carry-optimizer" SUFFIX=-lrv3 ...   (session 24:
+#   FROM=-lrv LAYOUT="... --gae-lambda 0.5 --critic-lr 3e-4 --carry-optimizer" SUFFIX=-lrv3 ...   (2026-12-21:
 #     the same stage with the critic's step 3e-4, between the two)
 #   MOTION=world_lag VISIBILITY=ring FROM=-lrv LAYOUT="... --critic-lr 3e-4 --goal-starts 0.25 --carry-optimizer --precision fp32" \
-#     SUFFIX=-gstart ... 9050000 cacda-drl ppo-nc   (session 30: -lrv3's stage with a quarter of the UAVs of
+#     SUFFIX=-gstart ... 9050000 cacda-drl ppo-nc   (2026-12-23: -lrv3's stage with a quarter of the UAVs of
 #     every reset started 1-5 m from their goals, as cacda-crl-gstart; READMEs in the run folders)
 # On 2 cores, two runs at a time train faster in total than three (less contention).
 set -euo pipefail

@@ -11,7 +11,7 @@ action) with each neighbour range of --ranges ("none": eq. 5's nearest UAV at an
 
 1. on the bench as eval flies it (--trials seeded trials, §4.1's height noise, the moving cylinder);
 2. in the 2-D trainer (world_lag motion, ring visibility, as the runs train; the cylinder moving as
-   the trainer moves it since session 13), --trials episodes (ring noise seeds 0..N-1), UAVs flying
+   the trainer moves it since 2026-12-17), --trials episodes (ring noise seeds 0..N-1), UAVs flying
    on after a contact as on the bench, for the scene's time limit,
 
 and reports for each UAV its arrival share, and for every UAV that does not arrive where it ends: its

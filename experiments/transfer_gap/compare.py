@@ -8,7 +8,7 @@ For each learned method and scene, the share of UAVs that reach their goal witho
 2-D simulator (deterministic; a collision ends a UAV's episode there) and over --trials seeded
 trials on the bench (MuJoCo, the PX4 cascade, sensor and height noise; UAVs fly on after a
 collision, so "arrived clean" counts UAVs that arrived with no event). The default scenes are scene 1
-and the training scene stage 2; since session 13 the trainer also moves scenes 2-3's cylinders, so
+and the training scene stage 2; since 2026-12-17 the trainer also moves scenes 2-3's cylinders, so
 `--scenes scene2 scene3` fly too (obstacle_hits.py attributes their events per obstacle).
 """
 

@@ -10,8 +10,8 @@ and triangle 3.5-4.7 m before three goals). Random fields (train/obstacles.py) a
 places, all within ~9 m of its centre, and its goals are 15 m out. So this measures
 
 1. how far each goal is from its nearest obstacle: in stage 2's training layout as the runs since
-   session 12 draw it (turned, shifted within 5 m, random field; 200 resets) and with
-   `--goal-obstacles 3` (session 16), and in scenes 2-3;
+   2026-12-17 draw it (turned, shifted within 5 m, random field; 200 resets) and with
+   `--goal-obstacles 3` (2026-12-17), and in scenes 2-3;
 2. per actor (mean action), in the trainer flying scenes 2-3 without their cylinder (world_lag, ring;
    obstacle_hits.py's case 3, --trials episodes), each UAV–obstacle event's distance from that UAV to
    its own goal;
@@ -48,7 +48,7 @@ GOAL_OBSTACLES = (0, 3)
 
 
 def training_goal_clearances(goal_obstacles: int) -> np.ndarray:
-    """Every goal's distance (m) to its nearest obstacle over RESETS resets of the session-12 layout."""
+    """Every goal's distance (m) to its nearest obstacle over RESETS resets of the 2026-12-17 layout."""
     sim = Sim2D(Sim2DConfig(n_envs=10, lidar=False, rotate=True, shift=5.0, random_obstacles=True,
                             goal_obstacles=goal_obstacles, seed=3))
     out = []
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     lines = ["# Obstacles near the goals: scenes 2-3, the training layout, and where the actors hit", "",
              f"`{cmd}`", "",
              "Each goal's distance to its nearest obstacle's footprint, m. Training: stage 2 turned, "
-             f"shifted within 5 m, random field (the runs since session 12), {RESETS} resets; quantiles "
+             f"shifted within 5 m, random field (the runs since 2026-12-17), {RESETS} resets; quantiles "
              f"{q}.", "",
              "| layout | goals | quantiles (m) |", "|---|---|---|"]
     for k, t in res["training"].items():

@@ -4,7 +4,7 @@
         [--scenes scene2 scene3] [--name NAME]
         -> experiments/transfer_gap/obstacle_hits[_NAME].json, obstacle_hits[_NAME].md
 
-experiments/curriculum/compare.md: every CRL actor of session 9 collides with obstacles 4-6 times per
+experiments/curriculum/compare.md: every CRL actor of 2026-12-16 collides with obstacles 4-6 times per
 trial in scenes 2 and 3 on the bench, while the stage-2 training scene's obstacle field is solved in
 the trainer. Scenes 2 and 3 add two things the training scene has not: a moving cylinder (1 m/s) and,
 in scene 3, shapes training never shows. So each actor (a learned policy file, mean action) flies each
@@ -14,7 +14,7 @@ scene
 2. on the bench without the dynamic obstacle (the same seeds);
 3. in the 2-D trainer (world_lag motion, ring visibility, as the runs train) without the dynamic
    obstacle, --trials episodes (the ring model's noise seeds 0..N-1), UAVs flying on after a
-   contact as on the bench, for the scene's time limit; and (since session 13, when the trainer
+   contact as on the bench, for the scene's time limit; and (since 2026-12-17, when the trainer
    learned to move dynamic obstacles) with it, as case "trainer";
 
 4. in the trainer, the stage-2 training scene itself with its twelve starts, goals and headings
@@ -181,8 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     lines = ["# Which obstacles the learned actors hit in scenes 2-3, bench and trainer", "", f"`{cmd}`", "",
              "Per run (bench trial or trainer episode), mean action: eq. 9 events (R_s = 0.5 m, one per "
              "entry). \"static\": the scene without its moving cylinder. Trainer: world_lag / ring, UAVs fly "
-             "on after a contact, the scene's time limit; \"trainer\": with the cylinder (since session "
-             "13).", "",
+             "on after a contact, the scene's time limit; \"trainer\": with the cylinder (since "
+             "2026-12-17).", "",
              "| actor | scene | case | runs | UAV–obstacle | of which per obstacle | UAV–UAV | arrived |",
              "|---|---|---|---|---|---|---|---|"]
     for name, r in res["actors"].items():

@@ -7,7 +7,7 @@
 Each learned method's policy flies --episodes mean-action episodes of the training scene (the first
 from Table 3's starts, the others from starts moved by N(0, --jitter) m; collisions terminal, as
 the policies trained) in three models of train/sim2d.py: the unicycle with every other UAV always
-seen (`unicycle`/`full`, how every run before session 7 trained), the world-frame velocity lag
+seen (`unicycle`/`full`, how every run before 2026-12-16 trained), the world-frame velocity lag
 (`world_lag`/`full`, experiments/transfer_lag/turn.md), and that with the planar ring's
 visibility of other UAVs (`world_lag`/`ring`, cacda_bench/train/measured/visibility.json). Beside
 them the bench's share of collided UAVs with a primary first event (the like-for-like number)
