@@ -6,6 +6,9 @@ setpoints, events and metrics).
 Frames: `world` (ENU, z up) with children `uav{i}` (FLU body) and `dynamic{k}`; scans are in the
 `uav{i}` frame with the ring's mount offset as their pose. The file is chunked; `close` writes
 the summary, and an interrupted run leaves chunks the mcap reader recovers.
+
+The sink is here; the hand-written protobuf encoding in `mcap_encoding`, the autopilot's structs in
+`mcap_px4`, the scene in `mcap_scene`.
 """
 
 from __future__ import annotations
@@ -14,7 +17,6 @@ import gc
 import json
 import logging
 import math
-import struct
 from pathlib import Path
 from typing import Any
 
@@ -25,8 +27,6 @@ import orjson
 from foxglove.channels import SceneUpdateChannel
 from foxglove.messages import (
     Color,
-    CubePrimitive,
-    CylinderPrimitive,
     FrameTransforms,
     LaserScan,
     LinePrimitive,
@@ -38,103 +38,30 @@ from foxglove.messages import (
     SceneUpdate,
     SpherePrimitive,
     TextPrimitive,
-    Timestamp,
-    TriangleListPrimitive,
     Vector3,
 )
 
-from cacda_bench.model.geometry import Circle
-from cacda_bench.px4 import layout
 from cacda_bench.record import topics
+from cacda_bench.record.mcap_encoding import (
+    _frame,
+    _frame_head,
+    _json_schema,
+    _ns,
+    _scan_head,
+    _ts,
+    _ts_field,
+    _varint,
+)
+from cacda_bench.record.mcap_px4 import _PX4_ALL, PX4_FIELDS, px4_msg_definition, px4_structs
+from cacda_bench.record.mcap_scene import _pose, _uav_color, scene_update
 from cacda_bench.sensors.lidar import FOV_DEG
 from cacda_bench.sim.bench import Bench, BenchListener
 
 log = logging.getLogger(__name__)
 
-
-def _ts(t: float) -> Timestamp:
-    """The header stamp of time t: the log time's integer nanoseconds split (no float rounding of the
-    fraction, which put 4.9999999 s at 4 s + 1e9 ns -> 4 s)."""
-    sec, nsec = divmod(_ns(t), 1_000_000_000)
-    return Timestamp(sec=sec, nsec=nsec)
-
-
-def _ns(t: float) -> int:
-    return round(t * 1e9)
-
-
-# --- protobuf wire format for the two hot messages (foxglove.FrameTransforms, foxglove.LaserScan)
-def _varint(v: int) -> bytes:
-    if v < 0x80:
-        return _BYTE[v]
-    out = bytearray()
-    while True:
-        b = v & 0x7F
-        v >>= 7
-        if v:
-            out.append(b | 0x80)
-        else:
-            out.append(b)
-            return bytes(out)
-
-
-_BYTE = [bytes((i,)) for i in range(256)]
-
-
-def _ts_field(t: float) -> bytes:
-    """Field 1 (timestamp) of FrameTransform and LaserScan: Timestamp {sec = 1, nsec = 2}."""
-    ts = _ts(t)
-    body = (b"\x08" + _varint(ts.sec) if ts.sec else b"") + (b"\x10" + _varint(ts.nsec) if ts.nsec else b"")
-    return b"\x0a" + _varint(len(body)) + body
-
-
-def _frame_head(child: str) -> bytes:
-    """FrameTransform fields 2 and 3: parent "world", the child frame."""
-    c = child.encode()
-    return b"\x12\x05world\x1a" + _varint(len(c)) + c
-
-
-# translation (4): Vector3 {x = 1, y = 2, z = 3}; rotation (5): Quaternion {x, y, z, w = 1..4}
-_POSE = struct.Struct("<BBBdBdBdBBBdBdBdBd")
-
-
-def _frame(ts: bytes, head: bytes, x: float, y: float, z: float, qx: float, qy: float, qz: float,
-           qw: float) -> bytes:
-    """One `transforms` entry (field 1) of FrameTransforms."""
-    ft = ts + head + _POSE.pack(0x22, 27, 0x09, x, 0x11, y, 0x19, z, 0x2A, 36, 0x09, qx, 0x11, qy, 0x19, qz,
-                                0x21, qw)
-    n = len(ft)
-    return (_BYTE[n] if n < 0x80 else _varint(n)).join((b"\x0a", ft))
-
-
-def _scan_head(frame: str, pose: Pose, half: float, gap: float) -> bytes:
-    """A LaserScan's frame, pose and angles as the SDK encodes them (no timestamp, no ranges)."""
-    enc = LaserScan(timestamp=Timestamp(sec=0, nsec=0), frame_id=frame, pose=pose, start_angle=-half,
-                    end_angle=half - gap, ranges=[], intensities=[]).encode()
-    if enc.startswith(b"\x0a\x00"):  # the empty timestamp: ours goes first instead
-        enc = enc[2:]
-    return enc
-
-
-def _json_schema(name: str, props: dict[str, str]) -> foxglove.Schema:
-    schema = {
-        "title": name,
-        "type": "object",
-        "properties": {k: {"type": v} for k, v in props.items()},
-        "required": list(props),
-    }
-    return foxglove.Schema(name=name, encoding="jsonschema", data=json.dumps(schema).encode())
-
-
 SETPOINT_FIELDS = {
     k: "number"
     for k in ("time_boot_ms", "target_system", "coordinate_frame", "type_mask", "vx", "vy", "vz", "yaw_rate")
-}
-PX4_FIELDS = {
-    "local_position": {k: "number" for k in ("x", "y", "z", "vx", "vy", "vz", "heading")},
-    "attitude_setpoint": {k: "number" for k in ("q_d_w", "q_d_x", "q_d_y", "q_d_z", "thrust_body_z")},
-    "rates_setpoint": {k: "number" for k in ("roll", "pitch", "yaw")},
-    "actuator_motors": {k: "number" for k in ("m0", "m1", "m2", "m3")},
 }
 
 
@@ -418,171 +345,4 @@ class McapSink(BenchListener):
     def _fail(self, exc: OSError) -> None:
         self.failed = f"{self.path}: logging stopped ({exc.strerror or exc}); results are kept"
         log.error(self.failed)
-
-
-_PX4_COLUMNS = {  # cascade-state columns of each topic's fields (local_position's heading is computed)
-    "local_position": np.r_[layout.X_NED_POS : layout.X_NED_POS + 3, layout.X_NED_VEL : layout.X_NED_VEL + 3],
-    "attitude_setpoint": np.arange(layout.X_POS_OUT + 11, layout.X_POS_OUT + 16),
-    "rates_setpoint": np.arange(layout.X_RATE_SP, layout.X_RATE_SP + 3),
-    "actuator_motors": np.arange(layout.X_U, layout.X_U + 4),
-}
-_PX4_ALL = np.concatenate([*_PX4_COLUMNS.values(), np.arange(layout.X_Q, layout.X_Q + 4)])
-_PX4_AT: dict[str, np.ndarray] = {}  # each topic's columns within X[:, _PX4_ALL]
-_k = 0
-for _name, _cols in _PX4_COLUMNS.items():
-    _PX4_AT[_name] = np.arange(_k, _k + len(_cols))
-    _k += len(_cols)
-_Q_AT = np.arange(_k, _k + 4)
-
-
-PX4_DOC = {
-    "local_position": "vehicle_local_position (subset): m and m/s NED, heading rad",
-    "attitude_setpoint": "vehicle_attitude_setpoint (subset): q_d FRD -> NED, normalized thrust",
-    "rates_setpoint": "vehicle_rates_setpoint (subset): rad/s FRD",
-    "actuator_motors": "actuator_motors: normalized motor commands in [0, 1]",
-}
-
-
-def px4_msg_definition(name: str) -> str:
-    """The topic as a packed struct, ULog-style: uint64 timestamp (us) then float32 fields."""
-    return "\n".join([f"# PX4 {PX4_DOC[name]}", "uint64 timestamp  # us of sim time (PX4's hrt clock)",
-                      *[f"float32 {k}" for k in PX4_FIELDS[name]]]) + "\n"
-
-
-def _px4_dtype(name: str) -> np.dtype:
-    return np.dtype([("timestamp", "<u8"), *[(k, "<f4") for k in PX4_FIELDS[name]]])
-
-
-def px4_structs(xs: np.ndarray, times: np.ndarray, name: str) -> tuple[bytes, int]:
-    """Packed messages of every tick and vehicle from X[..., _PX4_ALL] of shape (T, n, ...):
-    one buffer (tick-major) and the size of one message."""
-    cols = xs[:, :, _PX4_AT[name]]
-    if name == "local_position":
-        qq = xs[:, :, _Q_AT]
-        heading = np.arctan2(2 * (qq[..., 0] * qq[..., 3] + qq[..., 1] * qq[..., 2]),
-                             1 - 2 * (qq[..., 2] ** 2 + qq[..., 3] ** 2))
-        cols = np.concatenate([cols, heading[..., None]], axis=2)
-    dt = _px4_dtype(name)
-    out = np.empty(cols.shape[:2], dtype=dt)
-    out["timestamp"] = np.round(np.asarray(times) * 1e6).astype(np.uint64)[:, None]
-    for k, field in enumerate(PX4_FIELDS[name]):
-        out[field] = cols[..., k]
-    return out.tobytes(), dt.itemsize
-
-
-def scene_update(bench: Bench) -> SceneUpdate:
-    """Obstacles (extruded footprints), goals and the dynamic obstacles' bodies."""
-    ents = []
-    grey, white, green = (
-        Color(r=0.2, g=0.2, b=0.2, a=1.0),
-        Color(r=0.95, g=0.95, b=0.95, a=1.0),
-        Color(r=0.1, g=0.8, b=0.2, a=1.0),
-    )
-    ident = Quaternion(x=0, y=0, z=0, w=1)
-    for k, o in enumerate(bench.scene.obstacles):
-        ents.append(
-            SceneEntity(
-                id=f"obstacle{k}",
-                frame_id="world",
-                timestamp=_ts(0.0),
-                **_footprint_primitives(o.shape, o.height, grey, ident),
-            )
-        )
-    for k, d in enumerate(bench.scene.dynamic_obstacles):
-        ents.append(
-            SceneEntity(
-                id=f"dynamic{k}",
-                frame_id=f"dynamic{k}",
-                frame_locked=True,  # it moves with its frame's transforms
-                timestamp=_ts(0.0),
-                **_footprint_primitives(d.shape, d.height, white, ident),
-            )
-        )
-    for i in range(bench.n):  # the UAVs' bodies: a frame and rotors, the R_s disc, a label
-        arm, r_s, c = 0.25, bench.config.r_s, _uav_color(i)
-        rotors = [CylinderPrimitive(pose=_pose(sx * arm, sy * arm, 0.05),
-                                    size=Vector3(x=0.24, y=0.24, z=0.02), bottom_scale=1.0, top_scale=1.0,
-                                    color=c)
-                  for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
-        disc = CylinderPrimitive(pose=_pose(0, 0, 0), size=Vector3(x=2 * r_s, y=2 * r_s, z=0.01),
-                                 bottom_scale=1.0, top_scale=1.0, color=Color(r=0.5, g=0.5, b=0.5, a=0.25))
-        ents.append(SceneEntity(
-            id=f"uav{i}", frame_id=f"uav{i}", frame_locked=True, timestamp=_ts(0.0),
-            cubes=[CubePrimitive(pose=_pose(0, 0, 0), size=Vector3(x=0.2, y=0.2, z=0.08), color=c)],
-            cylinders=[*rotors, disc],
-            texts=[TextPrimitive(pose=_pose(0, 0, 0.4), billboard=True, font_size=14, scale_invariant=True,
-                                 color=white, text=f"uav{i}")]))
-    for i, g in enumerate(bench.goals):
-        ents.append(
-            SceneEntity(
-                id=f"goal{i}",
-                frame_id="world",
-                timestamp=_ts(0.0),
-                spheres=[
-                    SpherePrimitive(
-                        pose=Pose(
-                            position=Vector3(x=g[0], y=g[1], z=bench.scene.altitude), orientation=ident
-                        ),
-                        size=Vector3(x=0.3, y=0.3, z=0.3),
-                        color=green,
-                    )
-                ],
-            )
-        )
-    return SceneUpdate(entities=ents)
-
-
-def _pose(x: float, y: float, z: float) -> Pose:
-    return Pose(position=Vector3(x=float(x), y=float(y), z=float(z)),
-                orientation=Quaternion(x=0, y=0, z=0, w=1))
-
-
-def _uav_color(i: int) -> Color:
-    """UAV i's colour (matplotlib's tab10), the same on its body and its path."""
-    tab10 = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16), (0.58, 0.4, 0.74),
-             (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5), (0.74, 0.74, 0.13), (0.09, 0.75, 0.81))
-    r, g, b = tab10[i % 10]
-    return Color(r=r, g=g, b=b, a=1.0)
-
-
-def _footprint_primitives(shape: Any, height: float, color: Color, ident: Quaternion) -> dict[str, Any]:
-    if isinstance(shape, Circle):
-        return {
-            "cylinders": [
-                CylinderPrimitive(
-                    pose=Pose(
-                        position=Vector3(x=shape.center[0], y=shape.center[1], z=height / 2),
-                        orientation=ident,
-                    ),
-                    size=Vector3(x=2 * shape.radius, y=2 * shape.radius, z=height),
-                    bottom_scale=1.0,
-                    top_scale=1.0,
-                    color=color,
-                )
-            ]
-        }
-    v = shape.vertices
-    pts = []
-    n = len(v)
-    for a in range(n):  # side walls
-        b = (a + 1) % n
-        for x, y, z in (
-            (v[a][0], v[a][1], 0.0),
-            (v[b][0], v[b][1], 0.0),
-            (v[b][0], v[b][1], height),
-            (v[a][0], v[a][1], 0.0),
-            (v[b][0], v[b][1], height),
-            (v[a][0], v[a][1], height),
-        ):
-            pts.append(Point3(x=x, y=y, z=z))
-    for a in range(1, n - 1):  # top fan
-        for j in (0, a, a + 1):
-            pts.append(Point3(x=v[j][0], y=v[j][1], z=height))
-    return {
-        "triangles": [
-            TriangleListPrimitive(
-                pose=Pose(position=Vector3(x=0, y=0, z=0), orientation=ident), points=pts, color=color
-            )
-        ]
-    }
 
