@@ -41,8 +41,8 @@ def logged(tmp_path_factory: pytest.TempPathFactory) -> tuple[Bench, Path, Path]
     b.reset(0)
     for _ in range(round(SECONDS / 0.1)):
         b.step(np.tile([0.8, 0.3], (6, 1)))
-    mc.finish(b.time, {"anc": 0})
-    rs.finish(b)
+    mc.finish(b, {"anc": 0})
+    rs.finish(b, {})
     return b, d / "t.mcap", d / "t.rrd"
 
 
@@ -114,7 +114,7 @@ def collided(tmp_path_factory: pytest.TempPathFactory) -> tuple[Bench, Path]:
     path = tmp_path_factory.mktemp("collided") / "c.mcap"
     sink = McapSink(path)
     b = _fly("scene1", [sink], 80, (1.0, 0.0))
-    sink.finish(b.time, {})
+    sink.finish(b, {})
     return b, path
 
 
@@ -325,7 +325,7 @@ def test_scans_in_the_mcap_equal_the_readings(tmp_path: Path) -> None:
             seen.append(readings[1].astype(float))
 
     b = _fly("scene2", [sink, Keep()], 15, (0.7, 0.3))
-    sink.finish(b.time, {})
+    sink.finish(b, {})
     got = []
     with open(tmp_path / "s.mcap", "rb") as f:
         for _s, _c, msg, dec in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages(
@@ -349,7 +349,7 @@ def test_px4_topics_carry_the_cascade_state(tmp_path: Path) -> None:
     sink = McapSink(tmp_path / "p.mcap")
     b = _fly("scene1", [sink], 10, (0.6, 0.2))
     x = b.sim.X[2].copy()
-    sink.finish(b.time, {})
+    sink.finish(b, {})
     last: dict[str, object] = {}
     with open(tmp_path / "p.mcap", "rb") as f:
         r = make_reader(f, decoder_factories=[Ros1DecoderFactory()])
@@ -388,14 +388,14 @@ def test_rerun_lidar_hits_lie_at_the_readings_along_the_beams(tmp_path: Path) ->
                          np.full(n_hit, pose[2])]
             np.testing.assert_allclose(p, want, atol=1e-9)
     assert sum(sum(lengths) for _, lengths in hits) > 0  # scene 2's UAVs see things
-    rs.finish(b)
+    rs.finish(b, {})
 
 
 def test_header_stamps_equal_the_log_time_over_a_long_trial(tmp_path: Path) -> None:
     """Every stamped topic over 22 s (whole seconds from 5 s on once ran a second early)."""
     mc = McapSink(tmp_path / "long.mcap")
     b = _fly("scene1", [mc], 220, (0.5, 0.1))
-    mc.finish(b.time, {"anc": 0})
+    mc.finish(b, {"anc": 0})
     last: dict[str, int] = {}
     n = 0
     with open(tmp_path / "long.mcap", "rb") as f:
@@ -420,7 +420,7 @@ def test_every_view_shows_data_on_one_timeline_and_the_trial_streams_as_it_flies
     rs.on_events(b, [SimpleNamespace(uav=0, kind="uav_uav", time=1.0)])
     rs.on_events(b, [SimpleNamespace(uav=3, kind="uav_obstacle", time=2.0)])
     assert len(rs._collisions) == 2
-    rs.finish(b)
+    rs.finish(b, {})
     e = _entities(tmp_path / "v.rrd")
     for name, origin, contents in plot_views(b.n):
         for path in contents or [origin]:
@@ -527,6 +527,6 @@ def test_a_viewer_lost_mid_trial_leaves_the_rest_in_the_rrd_file(tmp_path: Path)
         server.wait()
     for _ in range(30):  # the next chunks find the viewer gone
         b.step(np.tile([0.5, 0.0], (b.n, 1)))
-    sink.finish(b)
+    sink.finish(b, {})
     assert sink.lost is not None
     assert {"/world/uav0", "/world/goals"} <= set(_entities(tmp_path / "t.rrd"))  # the rest, with its scene

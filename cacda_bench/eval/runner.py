@@ -17,7 +17,7 @@ from cacda_bench.eval.metrics import trial_metrics
 from cacda_bench.model.scene import SceneSpec
 from cacda_bench.policies.learned import LearnedPolicy
 from cacda_bench.policies.orca import ORCA_METHODS, NhOrcaPolicy, orca_policy
-from cacda_bench.sim.bench import Bench, BenchConfig
+from cacda_bench.sim.bench import Bench, BenchConfig, BenchListener
 
 ALL_METHODS = ("cacda-crl", "cacda-drl", "ppo-nc", "nh-orca")  # eval's default: Table 5's four
 # every method eval flies: Table 5's and NH-ORCA's tracking-polygon variant
@@ -123,8 +123,8 @@ def make_policy(method: str, bench: Bench, path: str | None = None) -> NhOrcaPol
     return LearnedPolicy(method, Path(path) if path else None)
 
 
-def _sinks(spec: TrialSpec, bench: Bench) -> list:
-    sinks: list = []
+def _sinks(spec: TrialSpec, bench: Bench) -> list[BenchListener]:
+    sinks: list[BenchListener] = []
     if not spec.log or spec.log_dir is None:
         return sinks
     base = Path(spec.log_dir) / f"{spec.method}_{spec.index:03d}"
@@ -206,10 +206,7 @@ def run_trial(spec: TrialSpec, config: BenchConfig | None = None,
     events = [dataclasses.asdict(e) for e in bench.monitor.events]
     dyn = np.array(bench.dyn_track)[::step]
     for sink in sinks:
-        if hasattr(sink, "path") and sink.path is not None and str(sink.path).endswith(".mcap"):
-            sink.finish(bench.time, dataclasses.asdict(m))
-        else:
-            sink.finish(bench)
+        sink.finish(bench, dataclasses.asdict(m))
     return TrialOutcome(spec, metrics, tracks[::step, :, :2], dyn, events, interrupted)
 
 

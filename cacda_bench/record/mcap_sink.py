@@ -153,7 +153,7 @@ class McapSink(BenchListener):
             }
             for i in range(n)
         ]
-        self._mount = np.asarray(bench.lidar._origin_body)
+        self._mount = np.asarray(bench.lidar.mount)
         self._uav_frames = [f"uav{i}" for i in range(n)]
         self._dyn_frames = [f"dynamic{k}" for k in range(len(bench.scene.dynamic_obstacles))]
         self._ident = Quaternion(x=0, y=0, z=0, w=1)
@@ -203,7 +203,7 @@ class McapSink(BenchListener):
         sim = self._sim
         times = [k[0] for k in self._ticks]
         Q = np.array([k[1] for k in self._ticks])  # (T, nq)
-        pos, quat = Q[:, sim._pos_idx].tolist(), Q[:, sim._quat_idx].tolist()
+        pos, quat = Q[:, sim.pos_idx].tolist(), Q[:, sim.quat_idx].tolist()
         starts = np.array([d.start for d in sim.scene.dynamic_obstacles], dtype=float).reshape(-1, 2)
         dyn = (starts[None] + Q[:, sim.dyn_qadr[:, None] + np.arange(2)]).tolist()
         xs = np.array([k[2] for k in self._ticks])[:, :, _PX4_ALL]  # (T, n, ...)
@@ -244,7 +244,7 @@ class McapSink(BenchListener):
         sim = self._sim
         dt = self._ticks[1][0] - self._ticks[0][0] if len(self._ticks) > 1 else 0.1
         step = max(1, round(0.1 / dt))  # 10 Hz points
-        pts = np.array([k[1][sim._pos_idx] for k in self._ticks[::step]] + [self._ticks[-1][1][sim._pos_idx]])
+        pts = np.array([k[1][sim.pos_idx] for k in self._ticks[::step]] + [self._ticks[-1][1][sim.pos_idx]])
         t_end = self._ticks[-1][0]
         ents = []
         for i in range(pts.shape[1]):
@@ -318,10 +318,10 @@ class McapSink(BenchListener):
                 )
             )
 
-    def finish(self, t: float, metrics: dict[str, Any]) -> None:
+    def finish(self, bench: Bench, metrics: dict[str, Any]) -> None:
         self.flush()
         clean = json.loads(json.dumps(metrics, default=float).replace("NaN", "null"))
-        self._guard(lambda: self.metrics.log({"metrics": clean}, log_time=_ns(t)))
+        self._guard(lambda: self.metrics.log({"metrics": clean}, log_time=_ns(bench.time)))
         self.close()
 
     def close(self) -> None:

@@ -254,10 +254,10 @@ class RerunSink(BenchListener):
         """(S, n, 4): x, y, z, yaw of every UAV at each kept scan."""
         sim = self._sim
         Q = np.asarray(self._scan_qpos)
-        q = Q[:, sim._quat_idx]
+        q = Q[:, sim.quat_idx]
         w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
         yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-        return np.concatenate([Q[:, sim._pos_idx], yaw[..., None]], axis=2)
+        return np.concatenate([Q[:, sim.pos_idx], yaw[..., None]], axis=2)
 
     def _scan_hits(self, max_range: float) -> list[tuple[np.ndarray, list[int]]]:
         """Per UAV: world-frame hit points over every kept scan, and the count per scan."""
@@ -294,8 +294,8 @@ class RerunSink(BenchListener):
         idx = [rr.TimeColumn("sim_time", duration=t)]
         sim = self._sim
         Q, V = np.asarray(self._qpos), np.asarray(self._qvel)
-        pos, quat = Q[:, sim._pos_idx], Q[:, sim._quat_idx]
-        vel, motors = V[:, sim._vel_idx][..., :2], np.asarray(self._motors)
+        pos, quat = Q[:, sim.pos_idx], Q[:, sim.quat_idx]
+        vel, motors = V[:, sim.vel_idx][..., :2], np.asarray(self._motors)
         for i in range(bench.n):
             xyzw = np.c_[quat[:, i, 1:], quat[:, i, 0]]
             self.rec.send_columns(
@@ -354,7 +354,7 @@ class RerunSink(BenchListener):
             self.rec.log("world/collisions",
                          rr.Points3D(self._collisions, radii=0.6, colors=[255, 140, 0], labels=labels))
 
-    def finish(self, bench: Bench) -> None:
+    def finish(self, bench: Bench, metrics: dict[str, Any] | None = None) -> None:
         self._flush_columns(bench)
         self._check_viewer(bench)
         try:

@@ -92,6 +92,11 @@ class Lidar:
         self._caster = RingCaster(model)
         self._layouts: list[tuple[np.ndarray | None, tuple[np.ndarray, float, float, bool]]] = []
 
+    @property
+    def mount(self) -> np.ndarray:
+        """(3,) the ring's origin in the UAV's body frame (FLU), m."""
+        return self._origin_body
+
     def _beam_layout(self, beams: np.ndarray | None) -> tuple[np.ndarray, float, float, bool]:
         """The beams' body-frame directions, and their first angle and spacing when they lie at
         uniform angles in the body's xy plane (the caster's culling needs that)."""

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -52,6 +53,9 @@ class BenchListener:
     def on_setpoint(self, bench: Bench, t: float, uav: int, msg: object) -> None: ...
 
     def on_events(self, bench: Bench, events: list) -> None: ...
+
+    def finish(self, bench: Bench, metrics: dict[str, Any]) -> None:
+        """The trial is over (or interrupted): `metrics` are its Table 5 figures; write them and close."""
 
 
 @dataclass(frozen=True)
@@ -132,7 +136,7 @@ class Bench:
         """Hold `actions` (n, 2) [vx m/s, wz rad/s] for one policy period."""
         self.actions = np.where(self.arrived[:, None], 0.0, np.asarray(actions, dtype=float))
         t = self.config.timing
-        k0 = self.sim._k
+        k0 = self.sim.physics_steps
         ticks: dict[int, list[str]] = {}
         off = t.offboard_steps
         for k in range(0, t.policy_steps, off):
@@ -229,15 +233,15 @@ class Bench:
         for bl in self.listeners:
             bl.on_scan(self, now, readings)
         if abs(now / self.config.timing.policy_dt - round(now / self.config.timing.policy_dt)) < 1e-9:
-            self._last_policy_scan = (self.sim._k, readings[:, DECIMATION])
+            self._last_policy_scan = (self.sim.physics_steps, readings[:, DECIMATION])
 
     def _policy_scan(self) -> np.ndarray:
         cached = self._last_policy_scan
-        if cached is not None and cached[0] == self.sim._k:
+        if cached is not None and cached[0] == self.sim.physics_steps:
             return cached[1]
         self._kinematics()
         now = self.sim.time
-        if self.config.full_scan_rate and self.sim._k == 0:
+        if self.config.full_scan_rate and self.sim.physics_steps == 0:
             readings = self.lidar.readings(self.lidar.raw(self.sim.data), self._scan_key(now))
             for bl in self.listeners:
                 bl.on_scan(self, now, readings)

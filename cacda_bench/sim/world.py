@@ -380,6 +380,26 @@ class Sim:
             f"unstable physics at t={t:.3f} s in {who}: {', '.join(names) or 'non-finite state'}")
 
     # ------------------------------------------------------------------------- read-outs
+    @property
+    def physics_steps(self) -> int:
+        """Physics steps since the last reset (the bench's clock of scans and caches)."""
+        return self._k
+
+    @property
+    def pos_idx(self) -> np.ndarray:
+        """(n, 3) indices of each UAV's position in qpos (world ENU): qpos-shaped records read by them."""
+        return self._pos_idx
+
+    @property
+    def quat_idx(self) -> np.ndarray:
+        """(n, 4) indices of each UAV's attitude quaternion (w, x, y, z) in qpos."""
+        return self._quat_idx
+
+    @property
+    def vel_idx(self) -> np.ndarray:
+        """(n, 3) indices of each UAV's linear velocity in qvel (world ENU)."""
+        return self._vel_idx
+
     def positions(self) -> np.ndarray:
         """(n, 3) float64, m, world ENU."""
         return self.data.qpos[self._pos_idx]
