@@ -13,12 +13,12 @@ import pytest
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.model.geometry import FootprintSet
+from cacda_bench.task.layout import Layout
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.sim2d import (
     GOAL_START_DIST,
     GOAL_START_SPACING,
     LAYOUT_CLEARANCE,
-    Layout,
     Sim2D,
     Sim2DConfig,
 )

@@ -16,7 +16,8 @@ LEGACY = ROOT / "tests" / "legacy_artefacts.txt"
 
 def _tracked() -> dict[str, int]:
     try:
-        out = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-z"], capture_output=True, check=True).stdout
+        out = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-z"], capture_output=True,
+                             check=True).stdout
     except (OSError, subprocess.CalledProcessError):
         pytest.skip("needs a git checkout")
     names = [n for n in out.decode().split("\0") if n]

@@ -63,10 +63,10 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--collisions-continue", action="store_true",
                     help="a collision is penalized but does not end the UAV's episode (as on the bench)")
     ap.add_argument("--motion", choices=("unicycle", "world_lag"), default="unicycle",
-                    help="the 2-D motion model (train/sim2d.py): unicycle (Long et al.'s, the default) or "
+                    help="the 2-D motion model (train/sim2d/): unicycle (Long et al.'s, the default) or "
                          "world_lag (the world-frame velocity lags the body setpoint, as PX4's loop does)")
     ap.add_argument("--visibility", choices=("full", "ring"), default="full",
-                    help="how the LiDAR sees other UAVs (train/sim2d.py): full (tall squares, the default) "
+                    help="how the LiDAR sees other UAVs (train/sim2d/): full (tall squares, the default) "
                          "or ring (only where the tilted ring plane cuts their hull at their noisy altitude, "
                          "as on the bench)")
     ap.add_argument("--stage1-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("LO", "HI"),

@@ -9,7 +9,7 @@ method alike), one mean-action episode and `--sampled` sampled-action episodes p
 in-loop scores of stages in different 2-D models do not compare), and writes `RUN/selected.pt`
 (the best by arrivals minus collisions, summed over the scenes; the mean action and the sampled
 ones weigh equally; later wins ties) with `RUN/selection.json` (every candidate's rates). Every
-candidate flies in the motion and visibility models of the run's last stage (train/sim2d.py), the
+candidate flies in the motion and visibility models of the run's last stage (train/sim2d/), the
 most bench-like it trained in (or `--like FILE`'s stage, another run's, so that runs whose last stages
 differ compare on the same terms), so that actors of earlier stages (e.g. the unicycle's) compete on
 the same terms; where that stage turned or shifted its layout (`--rotate-layout`, `--shift-layout`)
