@@ -163,11 +163,11 @@ def main() -> None:
         "update_samples_per_s": med["update"],
         "update_over_raw": med["update"] / med["raw"],
         "iteration_wall_s": med["iteration"],
-        "stage2_samples_per_hour": cfg.t_max / med["iteration"] * 3600.0,
+        "stage2_samples_per_hour": tr.cfg.stage.t_max / med["iteration"] * 3600.0,
     }
     meta = {"command": f"python experiments/bench_train.py --envs {args.envs} --repeats {args.repeats} "
                        f"--threads {args.threads}", "threads": args.threads, "envs": args.envs,
-            "t_max": cfg.t_max, "statistic": f"median of {args.repeats}",
+            "t_max": tr.cfg.stage.t_max, "statistic": f"median of {args.repeats}",
             "cpu_count": os.cpu_count(), "load_avg_at_start": os.getloadavg()}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps({"config": meta, "result": row}, indent=2) + "\n")

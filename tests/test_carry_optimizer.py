@@ -24,8 +24,7 @@ BETA = 7.0  # the first stage's β as its checkpoint records it (set, so that it
 
 
 def _tiny(lam: float, budget: int, carry: bool = False) -> Any:
-    return tiny_config(budget=budget, carry_optimizer=carry,
-                       ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1, lam=lam))
+    return tiny_config(budget=budget, carry_optimizer=carry, lam=lam)
 
 
 def _first_stage(out: Path) -> dict[str, Any]:

@@ -1,12 +1,11 @@
 """A communication range (`python -m cacda_bench.train METHOD --comm-range R`, ours): a nearest neighbour
 farther than R m is observed at R m in its own direction, nearer ones as they are; the trainer observes
 it so, its policy files record R, and the bench's adapter hands the network the trainer's input for the
-same poses; a resume that changes R trains the rest as a new stage; a range that is not > 0 m is refused
+same poses (a resume that changes R: test_stage_settings.py); a range that is not > 0 m is refused
 by name."""
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -15,14 +14,11 @@ import torch
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.model.scene import load_scene
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.policies.learned import LearnedPolicy
 from cacda_bench.policies.network import ActorCritic
 from cacda_bench.task.observation import saturate_neighbor
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
-from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
 from tests.test_adapters import bench_obs, scattered
 
 
@@ -77,41 +73,6 @@ def test_the_adapter_feeds_the_trainers_saturated_neighbour(tmp_path: Path) -> N
     plain = LearnedPolicy("cacda-crl", crl_file(tmp_path, comm_range=None))
     assert plain.comm_range is None
     assert not np.allclose(plain.act(bench_obs(scene)), got, atol=1e-4)
-
-
-def _cfg(**kw: object) -> TrainConfig:
-    base = TrainConfig(method="cacda-drl", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=1,
-                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
-
-
-def resume_starts_a_stage(tmp_path: Path, capsys: pytest.CaptureFixture[str], field: str, value: object,
-                          unset: object, stage: str) -> Path:
-    """A run trained without `field`, resumed with it: the rest of the budget is a new `stage` whose
-    simulator and policy file carry `value`; a resume back to `unset` with no budget left is refused, by
-    the flag's name. The run's folder, for the caller's own checks of its policy file."""
-    out = tmp_path / "run"
-    Trainer(_cfg(), out).run()
-    assert read_checkpoint(out / "policy.pt")[field] == unset
-    t = Trainer(_cfg(budget=1600, **{field: value}), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, getattr(s, field)) for s in t.stages] == [("stage2", unset), (stage, value)]
-    t.run()
-    assert getattr(t.sim.config, field) == value
-    ck = read_checkpoint(out / "policy.pt")
-    assert (ck["stage"], ck[field]) == (stage, value)
-    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
-    assert train_main(["cacda-drl", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
-                       "--t-max", "400", "--quiet"]) == 2
-    flag = field.replace("_", "-")
-    assert f"--{flag} {unset} differs from the run's {value}" in capsys.readouterr().err
-    return out
-
-
-def test_resume_with_a_range_trains_the_rest_as_a_new_stage_recorded_in_the_policy(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = resume_starts_a_stage(tmp_path, capsys, "comm_range", 5.0, None, "stage2_comm5")
-    assert LearnedPolicy("cacda-drl", out / "policy.pt").comm_range == 5.0
 
 
 @pytest.mark.parametrize("r", [0.0, -1.0, float("inf"), float("nan")])

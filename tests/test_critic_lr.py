@@ -1,8 +1,7 @@
 """The critic's Adam step as a stage setting (`python -m cacda_bench.train METHOD --critic-lr LR`, Table 2's
 lr_φ 1e-3): a resume with another LR ends the stage where it is and trains the rest of the budget as a new
 stage "<stage>_lrvLR" whose critic fits take that step (with fresh or, with --carry-optimizer, the stage
-before's moments); stages recorded before the option read as the run's ppo.lr_v; a step that is not
-positive is refused by name."""
+before's moments); a step that is not positive is refused by name."""
 
 from __future__ import annotations
 
@@ -17,14 +16,12 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train import trainer as trainer_mod
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.trainer import CHECKPOINT, Trainer
 from tests.tiny import tiny_config
 
 
 def _tiny(lr_v: float, budget: int = 800, carry: bool = False) -> Any:
-    return tiny_config(budget=budget, carry_optimizer=carry,
-                       ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1, lr_v=lr_v))
+    return tiny_config(budget=budget, carry_optimizer=carry, lr_v=lr_v)
 
 
 def _spy_updates(monkeypatch: pytest.MonkeyPatch) -> list[dict[str, Any]]:
@@ -81,19 +78,6 @@ def test_a_carried_stage_takes_its_own_step_over_the_moments_before(
     assert seen[0]["state"].keys() == ck["opt_v"]["state"].keys()
     assert all(torch.equal(seen[0]["state"][k]["exp_avg"], ck["opt_v"]["state"][k]["exp_avg"])
                for k in seen[0]["state"])
-
-
-def test_stages_recorded_before_the_option_read_as_the_runs_critic_step(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    Trainer(_tiny(3e-4), out).run()
-    path = out / CHECKPOINT
-    ck = read_checkpoint(path)
-    for s in ck["config"]["stages"]:
-        del s["lr_v"]
-    torch.save(ck, path)
-    t = Trainer(_tiny(3e-4, budget=1600), out)
-    t.load(path)
-    assert [(s.name, s.lr_v) for s in t.stages] == [("stage2", 3e-4)]
 
 
 @pytest.mark.parametrize("lr", [0.0, -1e-3, float("nan"), float("inf")])

@@ -1,7 +1,6 @@
 """GAE's lambda as a stage setting (`python -m cacda_bench.train METHOD --gae-lambda L`, Table 2: 0.95):
 a resume with another L ends the stage where it is and trains the rest of the budget as a new stage
-"<stage>_lamL" whose rollouts estimate advantages with L; stages recorded before the option read as the
-run's recorded ppo.lam; a lambda outside [0, 1] is refused by name."""
+"<stage>_lamL" whose rollouts estimate advantages with L; a lambda outside [0, 1] is refused by name."""
 
 from __future__ import annotations
 
@@ -10,19 +9,18 @@ from typing import Any
 
 import numpy as np
 import pytest
-import torch
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.ppo import PPOConfig, gae
+from cacda_bench.train.ppo import gae
 from cacda_bench.train.rollout import Collector
 from cacda_bench.train.trainer import CHECKPOINT, Trainer
 from tests.tiny import tiny_config
 
 
 def _tiny(lam: float, budget: int = 800) -> Any:
-    return tiny_config(budget=budget, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1, lam=lam))
+    return tiny_config(budget=budget, lam=lam)
 
 
 def test_resume_with_another_lambda_trains_the_rest_as_a_new_stage_with_it(
@@ -48,19 +46,6 @@ def test_resume_with_another_lambda_trains_the_rest_as_a_new_stage_with_it(
     assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--t-max", "400", "--out", str(out),
                        "--resume", "--quiet"]) == 2
     assert "--gae-lambda 0.95 differs from the run's 0.5" in capsys.readouterr().err
-
-
-def test_stages_recorded_before_the_option_read_as_the_runs_lambda(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    Trainer(_tiny(0.8), out).run()
-    path = out / CHECKPOINT
-    ck = read_checkpoint(path)
-    for s in ck["config"]["stages"]:
-        del s["lam"]
-    torch.save(ck, path)
-    t = Trainer(_tiny(0.8, budget=1600), out)
-    t.load(path)
-    assert [(s.name, s.lam) for s in t.stages] == [("stage2", 0.8)]
 
 
 def test_lambda_zero_is_the_one_step_td_error_and_one_the_return_minus_value() -> None:

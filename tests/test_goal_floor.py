@@ -1,8 +1,8 @@
 """A goal floor (`python -m cacda_bench.train METHOD --goal-floor F`, ours): a goal nearer than F m is
 observed at F m in its own direction, farther ones as they are; only the observation changes (the UAVs
 fly, arrive and are rewarded by their true distances); the trainer observes it so, its policy files
-record F, and the bench's adapter hands the network the trainer's input for the same poses; a resume
-that changes F trains the rest as a new stage; a floor that is negative or not finite is refused by
+record F, and the bench's adapter hands the network the trainer's input for the same poses (a
+resume that changes F: test_stage_settings.py); a floor that is negative or not finite is refused by
 name."""
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from cacda_bench.task.observation import floor_goal
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
 from tests.test_adapters import bench_obs, scattered
-from tests.test_comm_range import assert_moved_radially, crl_file, resume_starts_a_stage, trainer_action
+from tests.test_comm_range import assert_moved_radially, crl_file, trainer_action
 
 
 def test_the_floor_keeps_the_direction_and_moves_out_only_the_near_goals() -> None:
@@ -77,12 +77,6 @@ def test_the_floor_changes_what_the_uavs_see_not_how_they_fly_or_arrive() -> Non
     np.testing.assert_array_equal(sims[0].status, sims[1].status)
     g0, g1 = (s.observation()["goal"] for s in sims)
     assert not np.array_equal(g0, g1)
-
-
-def test_resume_with_a_floor_trains_the_rest_as_a_new_stage_recorded_in_the_policy(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = resume_starts_a_stage(tmp_path, capsys, "goal_floor", 3.0, 0.0, "stage2_gfloor3")
-    assert LearnedPolicy("cacda-drl", out / "policy.pt").goal_floor == 3.0
 
 
 @pytest.mark.parametrize("f", [-1.0, float("inf"), float("nan")])

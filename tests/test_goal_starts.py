@@ -1,12 +1,10 @@
 """Goal starts (`python -m cacda_bench.train METHOD --goal-starts P`, ours): every reset moves each UAV's
 start, with probability P, to 1-5 m from its own goal at a random bearing and heading, clear of the
 obstacles, the other starts and the goals; the goals and the static obstacle field stay as without it
-(the moving discs are drawn across the starts); P = 0 draws nothing; the draws resume exactly; a resume
-that changes P trains the rest as a new stage; a P outside [0, 1] is refused by name."""
+(the moving discs are drawn across the starts); P = 0 draws nothing; the draws resume exactly (a
+resume that changes P: test_stage_settings.py); a P outside [0, 1] is refused by name."""
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,7 +20,6 @@ from cacda_bench.train.sim2d import (
     Sim2D,
     Sim2DConfig,
 )
-from tests.test_comm_range import resume_starts_a_stage
 
 FIELD = dict(scene="stage2", n_envs=2, rotate=True, shift=5.0, random_obstacles=True, goal_obstacles=3,
              moving_obstacles=1, seed=3)
@@ -77,11 +74,6 @@ def test_no_goal_starts_draws_nothing_and_the_draws_resume_exactly() -> None:
     np.testing.assert_array_equal(a.pos, b.pos)
     np.testing.assert_array_equal(a.yaw, b.yaw)
     assert Layout.of({}).goal_starts == 0.0  # a file recorded before goal starts: none
-
-
-def test_resume_with_goal_starts_trains_the_rest_as_a_new_stage(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    resume_starts_a_stage(tmp_path, capsys, "goal_starts", 0.25, 0.0, "stage2_gstart0.25")
 
 
 @pytest.mark.parametrize("p", [-0.1, 1.5, float("nan")])

@@ -3,23 +3,19 @@ environment leaves each of the scene's obstacles out or gives it a new shape (a 
 polygon of 3 to MAX_VERTS vertices) about its jittered place. Each field is valid footprints near the
 scene's places, fresh per reset and per environment, clear of every start and goal; what the UAVs sense
 and hit is that environment's field; a fixed field draws nothing; a scene without obstacles refuses it
-by name; a resumed run that redraws trains on as a new stage. (The draws resume exactly:
-test_shift_layout.py.)"""
+by name. (The draws resume exactly: test_shift_layout.py; a resume that redraws starts a new stage:
+test_stage_settings.py.)"""
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.model.geometry import Circle, FootprintSet, Polygon, is_convex_ccw
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.task.observation import LIDAR_RANGE
-from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.obstacles import (
     DISC_RADIUS,
     JITTER,
@@ -28,9 +24,7 @@ from cacda_bench.train.obstacles import (
     POLY_RADIUS,
     random_convex_polygon,
 )
-from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.sim2d import COLLIDED, LAYOUT_CLEARANCE, Sim2D, Sim2DConfig, _squares, cast
-from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
 
 
 def test_random_polygons_are_convex_counter_clockwise_and_within_their_circle() -> None:
@@ -115,36 +109,3 @@ def test_a_fixed_field_draws_nothing_and_is_the_scenes() -> None:
 def test_a_scene_without_obstacles_refuses_random_obstacles_by_name() -> None:
     with pytest.raises(UserInputError, match=r"random obstacles: stage1_v1 has no obstacles"):
         Sim2D(Sim2DConfig(scene="stage1", n_envs=1, lidar=False, random_obstacles=True))
-
-
-def _cfg(**kw: object) -> TrainConfig:
-    base = TrainConfig(method="ppo-nc", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=1,
-                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
-
-
-@pytest.mark.parametrize("field, value, part, flag, default, base", [
-    ("random_obstacles", True, "randobst", "--random-obstacles", False, {}),
-    ("moving_obstacles", 2, "moving2", "--moving-obstacles", 0, {}),
-    ("goal_obstacles", 2, "goal2", "--goal-obstacles", 0, {"random_obstacles": True}),
-    ("scatter_obstacles", True, "scatter", "--scatter-obstacles", False, {"random_obstacles": True})])
-def test_resume_with_a_changed_field_trains_the_rest_as_a_new_stage(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str], field: str, value: object, part: str, flag: str,
-        default: object, base: dict) -> None:
-    """Random fields here, random movers (test_moving_obstacles.py), goal obstacles
-    (test_goal_obstacles.py) and scattered fields (test_scatter_obstacles.py), these two on random fields
-    from the start: a new stage named by the change."""
-    out = tmp_path / "run"
-    Trainer(_cfg(**base), out).run()
-    t = Trainer(_cfg(budget=1600, **base, **{field: value}), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, getattr(s, field)) for s in t.stages] == [("stage2", default), (f"stage2_{part}", value)]
-    t.run()
-    assert getattr(t.sim.config, field) == value
-    ck = read_checkpoint(out / "policy.pt")
-    assert (ck["stage"], ck[field]) == (f"stage2_{part}", value)
-    # the CLI names the flag when the checkpoint's run cannot change it any more
-    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
-    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
-                       "--quiet", *(["--random-obstacles"] if base else [])]) == 2
-    assert f"{flag} {default} differs from the run's {value}" in capsys.readouterr().err

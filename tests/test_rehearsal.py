@@ -18,16 +18,19 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.settings import StageSettings
 from cacda_bench.train.sim2d import ABSENT
 from cacda_bench.train.trainer import CHECKPOINT, METRICS, TrainConfig, Trainer
+from tests.tiny import configured
 
 
 def _cfg(**kw: object) -> TrainConfig:
     # stage 1: 1200 samples (3 iterations), then stage 2 with 1 of 3 environments rehearsing
     base: dict[str, object] = dict(method="cacda-crl", budget=2400, n_envs=3, checkpoint_every_iter=1,
-                                   eval_every=0, max_steps=40, stage1_scale=(0.4, 0.8), stage2_rehearsal=1,
-                                   ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return TrainConfig(**(base | kw))  # type: ignore[arg-type]
+                                   eval_every=0, max_steps=40, stage1_scale=(0.4, 0.8),
+                                   stage=StageSettings(rehearsal=1, t_max=400),
+                                   ppo=PPOConfig(epochs_pi=1, epochs_v=1))
+    return configured(TrainConfig(**base), **kw)  # type: ignore[arg-type]
 
 
 def test_stage_2_splits_its_environments_and_samples_between_the_two_scenes(tmp_path: Path) -> None:
@@ -77,10 +80,10 @@ def test_a_rehearsing_stage_2_resumes_exactly(tmp_path: Path) -> None:
 
 
 def test_resuming_with_another_rehearsal_trains_the_rest_as_a_new_stage(tmp_path: Path) -> None:
-    b = Trainer(_cfg(stage2_rehearsal=0), tmp_path / "b")
+    b = Trainer(_cfg(rehearsal=0), tmp_path / "b")
     b.run(max_iterations=4)  # stage 2 without rehearsal: all 3 environments in the field
     assert b.stage_idx == 1 and len(b.collectors) == 1
-    more = _cfg(stage2_rehearsal=2, rehearsal_scale=(0.5, 0.6), budget=3200)
+    more = _cfg(rehearsal=2, rehearsal_scale=(0.5, 0.6), budget=3200)
     c = Trainer(more, tmp_path / "b")
     c.load(tmp_path / "b" / CHECKPOINT)
     c.run(max_iterations=2)
@@ -97,7 +100,7 @@ def test_resuming_with_another_rehearsal_trains_the_rest_as_a_new_stage(tmp_path
     d.run(max_iterations=1)
     with pytest.raises(UserInputError,
                        match=r"--stage2-rehearsal 0 differs from the run's 1 \(scale 0.4-0.8\)"):
-        Trainer(_cfg(stage2_rehearsal=0), tmp_path / "d").load(tmp_path / "d" / CHECKPOINT)
+        Trainer(_cfg(rehearsal=0), tmp_path / "d").load(tmp_path / "d" / CHECKPOINT)
 
 
 def test_the_cli_refuses_bad_rehearsals_by_name(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

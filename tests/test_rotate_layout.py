@@ -1,23 +1,21 @@
 """A turned training layout (`python -m cacda_bench.train METHOD --rotate-layout`): every reset turns
 the starts, goals and start headings about the origin by a random angle while the obstacles stay.
 The egocentric task is unchanged where the scene has no obstacles, the turn is rigid and fresh per
-reset, the draws resume exactly, and a resumed run that turns its layout trains on as a new stage."""
+reset, and the draws resume exactly (a resume that turns its layout starts a new stage:
+test_stage_settings.py)."""
 
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint
-from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.settings import StageSettings
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig
-from cacda_bench.train.trainer import CHECKPOINT, METRICS, TrainConfig, Trainer
+from cacda_bench.train.trainer import TrainConfig, Trainer
 
 
 def _obs(sim: Sim2D) -> dict[str, np.ndarray]:
@@ -76,36 +74,7 @@ def test_the_turns_resume_exactly() -> None:
     np.testing.assert_array_equal(a.yaw, b.yaw)
 
 
-def _cfg(**kw: object) -> TrainConfig:
-    base = TrainConfig(method="cacda-drl", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=1,
-                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
-
-
-def test_resume_with_a_turned_layout_trains_the_rest_as_a_new_stage(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    Trainer(_cfg(), out).run()
-    first = Trainer(_cfg(), out)
-    first.load(out / CHECKPOINT)
-    done = first.samples
-    turned = _cfg(budget=1600, rotate_layout=True)
-    with pytest.raises(UserInputError, match=r"--rotate-layout True differs from the run's False"):
-        Trainer(dataclasses.replace(turned, budget=done), out).load(out / CHECKPOINT)
-    t = Trainer(turned, out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.rotate, s.budget) for s in t.stages] == [
-        ("stage2", False, done), ("stage2_rotate", True, 1600 - done)]
-    t.run()
-    assert t.sim.config.rotate
-    rows = [json.loads(r) for r in (out / METRICS).read_text().splitlines()]
-    assert {r["stage"] for r in rows if r["samples_total"] > done} == {"stage2_rotate"}
-    ck = read_checkpoint(out / "policy.pt")
-    assert (ck["stage"], ck["rotate"]) == ("stage2_rotate", True)
-    stages = json.loads((out / "config.json").read_text())["stages"]
-    assert [s["rotate"] for s in stages] == [False, True]
-
-
 def test_a_new_run_turns_only_its_obstacle_stage() -> None:
-    t = Trainer(TrainConfig(method="cacda-crl", budget=800, rotate_layout=True), Path("unused"))
+    t = Trainer(TrainConfig(method="cacda-crl", budget=800, stage=StageSettings(rotate=True)), Path("unused"))
     assert [(s.name, s.rotate) for s in t.stages] == [("stage1", False), ("stage2", True)]
     assert not t.sim.config.rotate

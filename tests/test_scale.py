@@ -16,6 +16,7 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.settings import StageSettings
 from cacda_bench.train.sim2d import ACTIVE, ARRIVED, Sim2D, Sim2DConfig
 from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
 
@@ -69,7 +70,8 @@ def test_bad_ranges_and_obstacle_scenes_are_refused_by_name() -> None:
 
 def _cfg(**kw: object) -> TrainConfig:
     return TrainConfig(method="cacda-crl", n_envs=2, checkpoint_every_iter=1, eval_every=0, max_steps=60,
-                       ppo=PPOConfig(t_max=400, epochs_pi=2, epochs_v=2), **kw)  # type: ignore[arg-type]
+                       stage=StageSettings(t_max=400), ppo=PPOConfig(epochs_pi=2, epochs_v=2),
+                       **kw)  # type: ignore[arg-type]
 
 
 def test_a_scaled_stage_1_run_records_its_scale_and_resumes_exactly(tmp_path: Path) -> None:

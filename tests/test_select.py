@@ -13,12 +13,15 @@ import torch
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.select import beats, candidates, main, mean_se, select
+from cacda_bench.train.settings import StageSettings
 from cacda_bench.train.trainer import SNAPSHOTS, TrainConfig, Trainer
+from tests.tiny import configured
 
 
 def _cfg(budget: int = 4000) -> TrainConfig:
     return TrainConfig(method="cacda-crl", budget=budget, n_envs=2, checkpoint_every_iter=1, eval_every=2,
-                       max_steps=60, snapshots=True, ppo=PPOConfig(t_max=400, epochs_pi=2, epochs_v=2))
+                       max_steps=60, snapshots=True, stage=StageSettings(t_max=400),
+                       ppo=PPOConfig(epochs_pi=2, epochs_v=2))
 
 
 @pytest.fixture(scope="module")
@@ -193,9 +196,10 @@ def test_every_candidate_flies_in_the_last_stages_models_and_each_stage_gets_its
 
     out = tmp_path / "drl"
     cfg = TrainConfig(method="cacda-drl", budget=1600, n_envs=2, checkpoint_every_iter=1, eval_every=1,
-                      max_steps=40, snapshots=True, ppo=PPOConfig(t_max=400, epochs_pi=2, epochs_v=2))
+                      max_steps=40, snapshots=True, stage=StageSettings(t_max=400),
+                      ppo=PPOConfig(epochs_pi=2, epochs_v=2))
     Trainer(cfg, out).run()
-    ring = TrainConfig(**{**cfg.__dict__, "budget": 3200, "motion": "world_lag", "visibility": "ring"})
+    ring = configured(cfg, budget=3200, motion="world_lag", visibility="ring")
     t = Trainer(ring, out)
     t.load(out / "checkpoint.pt")
     t.run()

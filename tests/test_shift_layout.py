@@ -1,24 +1,19 @@
 """A shifted training layout (`python -m cacda_bench.train METHOD --shift-layout D`): every reset moves
 the starts and goals (after the turn of `--rotate-layout`) by one vector within D m, redrawn while a
 start or goal would lie within LAYOUT_CLEARANCE of an obstacle. The move is rigid and fresh per reset,
-keeps the clearance, leaves a turn-only run's draws as they were, resumes exactly, and a resumed run that
-shifts trains on as a new stage."""
+keeps the clearance, leaves a turn-only run's draws as they were and resumes exactly (a resume that shifts
+starts a new stage: test_stage_settings.py)."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.sim2d import LAYOUT_CLEARANCE, Sim2D, Sim2DConfig
-from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
 
 
 def _turn_and_shift(sim: Sim2D, e: int) -> tuple[float, np.ndarray]:
@@ -93,25 +88,3 @@ def test_a_negative_or_infinite_shift_is_refused_by_name(capsys: pytest.CaptureF
             Sim2D(Sim2DConfig(scene="stage2", n_envs=1, shift=bad))
     assert train_main(["cacda-drl", "--budget", "100", "--shift-layout", "-2", "--out", "unused"]) == 2
     assert "--shift-layout -2.0" in capsys.readouterr().err
-
-
-def _cfg(**kw: object) -> TrainConfig:
-    base = TrainConfig(method="cacda-drl", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=1,
-                       max_steps=40, rotate_layout=True, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
-
-
-def test_resume_with_a_shift_trains_the_rest_as_a_new_stage(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    Trainer(_cfg(), out).run()
-    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
-    with pytest.raises(UserInputError, match=r"--shift-layout 5.0 differs from the run's 0.0"):
-        Trainer(_cfg(budget=done, layout_shift=5.0), out).load(out / CHECKPOINT)
-    t = Trainer(_cfg(budget=1600, layout_shift=5.0), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.rotate, s.shift) for s in t.stages] == [
-        ("stage2", True, 0.0), ("stage2_shift5", True, 5.0)]
-    t.run()
-    assert t.sim.config.shift == 5.0
-    ck = read_checkpoint(out / "policy.pt")
-    assert (ck["stage"], ck["shift"]) == ("stage2_shift5", 5.0)

@@ -1,8 +1,7 @@
 """The batch per update (`python -m cacda_bench.train METHOD --t-max N`, T_max of Algorithm 1, Table 2:
 8000 samples): every iteration collects at least N samples; a resume with another N ends the stage where
 it is and trains the rest of the budget as a new stage "<stage>_tmaxN" (before that rule a resume took
-the new N silently, for the whole run's record); stages recorded before the option read as the run's
-recorded --t-max; a T_max below one sample is refused by name."""
+the new N silently, for the whole run's record); a T_max below one sample is refused by name."""
 
 from __future__ import annotations
 
@@ -10,18 +9,16 @@ import json
 from pathlib import Path
 
 import pytest
-import torch
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.trainer import CHECKPOINT, METRICS, Trainer
 from tests.tiny import tiny_config
 
 
 def _tiny(t_max: int, budget: int = 800) -> object:
-    return tiny_config(budget=budget, ppo=PPOConfig(t_max=t_max, epochs_pi=1, epochs_v=1))
+    return tiny_config(budget=budget, t_max=t_max)
 
 
 def _batches(out: Path) -> list[tuple[str, int]]:
@@ -56,19 +53,6 @@ def test_resume_with_another_t_max_trains_the_rest_as_a_new_stage(
     assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
                        "--quiet"]) == 2
     assert "--t-max 8000 differs from the run's 800" in capsys.readouterr().err
-
-
-def test_stages_recorded_before_the_option_read_as_the_runs_t_max(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    Trainer(_tiny(400), out).run()  # type: ignore[arg-type]
-    path = out / CHECKPOINT
-    ck = read_checkpoint(path)
-    for s in ck["config"]["stages"]:
-        del s["t_max"]
-    torch.save(ck, path)
-    t = Trainer(_tiny(400, budget=1600), out)  # type: ignore[arg-type]
-    t.load(path)
-    assert [(s.name, s.t_max) for s in t.stages] == [("stage2", 400)]
 
 
 @pytest.mark.parametrize("t_max", [0, -8000])

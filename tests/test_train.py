@@ -26,9 +26,10 @@ from cacda_bench.train.ppo import (
     kl_penalty_loss,
     update,
 )
+from cacda_bench.train.settings import StageSettings
 from cacda_bench.train.sim2d import Sim2D, Sim2DConfig, _squares, cast
 from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer, evaluate_policy
-from tests.tiny import load_experiment
+from tests.tiny import configured, load_experiment
 
 
 def _gae_loop(r, v, nv, term, cut, gamma, lam):
@@ -177,7 +178,7 @@ def test_mean_action_evaluation_beside_the_stochastic_policy() -> None:
 
 def _cfg(method: str = "cacda-crl", budget: int = 3200) -> TrainConfig:
     return TrainConfig(method=method, budget=budget, n_envs=2, checkpoint_every_iter=1,
-                       ppo=PPOConfig(t_max=400, epochs_pi=3, epochs_v=4))
+                       stage=StageSettings(t_max=400), ppo=PPOConfig(epochs_pi=3, epochs_v=4))
 
 
 def test_smoke_run_writes_its_files_and_the_value_loss_falls(tmp_path: Path) -> None:
@@ -193,7 +194,7 @@ def test_smoke_run_writes_its_files_and_the_value_loss_falls(tmp_path: Path) -> 
     assert len(rows) >= 4
     assert all(r["v_loss"] < r["v_loss_first_epoch"] for r in rows)
     cfg = json.loads((out / "config.json").read_text())
-    assert cfg["ppo"]["t_max"] == 400 and cfg["sim2d"]["tau_v"] > 0
+    assert cfg["stage"]["t_max"] == 400 and cfg["sim2d"]["tau_v"] > 0
     assert cfg["ppo"]["bf16"] is False  # the precision asked for is the one recorded
 
 
@@ -264,7 +265,7 @@ def test_resume_refuses_bad_checkpoints(tmp_path: Path) -> None:
     other = Trainer(_cfg("ppo-nc"), tmp_path / "x")
     with pytest.raises(UserInputError, match="method 'cacda-crl', not 'ppo-nc'"):
         other.load(tmp_path / "x" / CHECKPOINT)
-    lagged = Trainer(dataclasses.replace(_cfg(), motion="world_lag"), tmp_path / "x")
+    lagged = Trainer(configured(_cfg(), motion="world_lag"), tmp_path / "x")
     with pytest.raises(UserInputError, match=r"x/checkpoint.pt: --motion world_lag differs from the run's "
                                              r"unicycle; .*last stage"):  # CRL is in stage 1 of 2
         lagged.load(tmp_path / "x" / CHECKPOINT)
@@ -381,7 +382,7 @@ def test_resume_with_another_motion_model_trains_the_rest_as_a_new_stage(tmp_pat
     first = Trainer(cfg, out)
     first.load(out / CHECKPOINT)
     done = first.samples
-    lag_cfg = dataclasses.replace(cfg, budget=1600, motion="world_lag")
+    lag_cfg = configured(cfg, budget=1600, motion="world_lag")
     with pytest.raises(UserInputError, match=r"--budget above the \d+ samples it has"):
         Trainer(dataclasses.replace(lag_cfg, budget=done), out).load(out / CHECKPOINT)
     t = Trainer(lag_cfg, out)

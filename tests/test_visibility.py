@@ -17,8 +17,10 @@ from cacda_bench.model.builder import uav_prefix
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.sim.world import Sim
 from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.settings import StageSettings
 from cacda_bench.train.sim2d import _RING_FILE, G, RingModel, Sim2D, Sim2DConfig, _squares, cast
 from cacda_bench.train.trainer import CHECKPOINT, TrainConfig, Trainer
+from tests.tiny import configured
 
 POSES = np.array([[3.5, 2.0, 0.3], [4.8, 2.6, -1.0], [-2.0, -3.0, 2.0], [-2.5, -1.6, 0.5],
                   [7.0, -1.0, -2.5], [0.0, 3.2, 1.2], [12.0, 0.0, 0.0], [-12.0, 0.0, 3.0],
@@ -139,8 +141,9 @@ def test_unknown_visibility_model_is_refused_by_name() -> None:
 
 def _cfg(**kw: object) -> TrainConfig:
     # short episodes (60 steps) keep the in-loop model selection cheap
-    return TrainConfig(method="cacda-drl", n_envs=2, checkpoint_every_iter=1, eval_every=2, max_steps=60,
-                       ppo=PPOConfig(t_max=400, epochs_pi=3, epochs_v=4), **kw)  # type: ignore[arg-type]
+    base = TrainConfig(method="cacda-drl", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=2,
+                       max_steps=60, stage=StageSettings(t_max=400), ppo=PPOConfig(epochs_pi=3, epochs_v=4))
+    return configured(base, **kw)
 
 
 def test_a_ring_run_resumes_exactly(tmp_path: Path) -> None:
@@ -167,8 +170,8 @@ def test_resume_with_the_ring_model_trains_the_rest_as_a_new_stage(tmp_path: Pat
     t0.load(out / CHECKPOINT)
     done = t0.samples
     with pytest.raises(UserInputError, match=r"--visibility ring differs from the run's full"):
-        Trainer(dataclasses.replace(cfg, visibility="ring"), out).load(out / CHECKPOINT)
-    both = dataclasses.replace(cfg, budget=1600, visibility="ring", motion="world_lag")
+        Trainer(configured(cfg, visibility="ring"), out).load(out / CHECKPOINT)
+    both = configured(cfg, budget=1600, visibility="ring", motion="world_lag")
     t = Trainer(both, out)
     t.load(out / CHECKPOINT)
     assert [(s.name, s.motion, s.visibility, s.budget) for s in t.stages] == [

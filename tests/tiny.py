@@ -14,6 +14,7 @@ import numpy as np
 
 from cacda_bench.task.reward import RewardConfig
 from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.settings import StageSettings
 from cacda_bench.train.trainer import TrainConfig
 
 
@@ -27,10 +28,19 @@ def load_experiment(rel: str) -> Any:
     return mod
 
 
+STAGE_FIELDS = frozenset(f.name for f in dataclasses.fields(StageSettings))
+
+
+def configured(base: TrainConfig, **kw: object) -> TrainConfig:
+    """`base` with `kw` replaced, a stage setting's name (train/settings.py) replacing it in the stage."""
+    stage = {k: kw.pop(k) for k in list(kw) if k in STAGE_FIELDS}
+    return dataclasses.replace(base, stage=dataclasses.replace(base.stage, **stage), **kw)  # type: ignore[arg-type]
+
+
 def tiny_config(**kw: object) -> TrainConfig:
     base = TrainConfig(method="ppo-nc", budget=800, n_envs=2, checkpoint_every_iter=1, eval_every=0,
-                       max_steps=40, ppo=PPOConfig(t_max=400, epochs_pi=1, epochs_v=1))
-    return dataclasses.replace(base, **kw)  # type: ignore[arg-type]
+                       max_steps=40, stage=StageSettings(t_max=400), ppo=PPOConfig(epochs_pi=1, epochs_v=1))
+    return configured(base, **kw)
 
 
 def bench_collision_terms(reward: RewardConfig, steps: int = 15) -> Iterator[tuple[str, float, float, float]]:

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from cacda_bench.errors import UserInputError
+from cacda_bench.train.settings import add_arguments, from_args
 
 if TYPE_CHECKING:
     from cacda_bench.train.trainer import TrainConfig
@@ -43,15 +44,6 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--stop-at-iteration", type=int, default=None, metavar="N",
                     help="stop after iteration N with a checkpoint, before the budget (to branch a run at "
                          "an iteration: copy the folder, resume the copy with other settings)")
-    ap.add_argument("--t-max", type=int, default=8000, help="T_max of Algorithm 1 (Table 2: 8000)")
-    ap.add_argument("--gae-lambda", type=float, default=0.95,
-                    help="GAE's lambda of the advantages (Table 2: 0.95); smaller trusts the critic more "
-                         "and lowers the policy gradient's noise. Resuming a run with a change of it trains "
-                         "the rest of the budget as a new stage (ours)")
-    ap.add_argument("--critic-lr", type=float, default=1e-3,
-                    help="Adam's step size of the critic's fit, lr_phi (Table 2: 1e-3); smaller fits each "
-                         "batch less closely. Resuming a run with a change of it trains the rest of the "
-                         "budget as a new stage (ours)")
     ap.add_argument("--carry-optimizer", action="store_true",
                     help="with --resume and another setting: the new stage goes on with the stage before's "
                          "KL coefficient beta and Adam moments instead of Table 2's beta0 and fresh moments, "
@@ -62,92 +54,10 @@ def parser() -> argparse.ArgumentParser:
                          "precision, so that a resume on another machine stays exact")
     ap.add_argument("--collisions-continue", action="store_true",
                     help="a collision is penalized but does not end the UAV's episode (as on the bench)")
-    ap.add_argument("--motion", choices=("unicycle", "world_lag"), default="unicycle",
-                    help="the 2-D motion model (train/sim2d/): unicycle (Long et al.'s, the default) or "
-                         "world_lag (the world-frame velocity lags the body setpoint, as PX4's loop does)")
-    ap.add_argument("--visibility", choices=("full", "ring"), default="full",
-                    help="how the LiDAR sees other UAVs (train/sim2d/): full (tall squares, the default) "
-                         "or ring (only where the tilted ring plane cuts their hull at their noisy altitude, "
-                         "as on the bench)")
     ap.add_argument("--stage1-scale", type=float, nargs=2, default=(1.0, 1.0), metavar=("LO", "HI"),
                     help="cacda-crl: fly stage 1's crossing scaled by U(LO, HI) at every reset (ours; "
                          "default 1 1, Table 3's fixed scene, as the paper)")
-    ap.add_argument("--stage2-rehearsal", type=int, default=0, metavar="N",
-                    help="cacda-crl: N of the --envs environments fly stage 1's crossing (scaled as "
-                         "--stage1-scale, with LiDAR) throughout stage 2, so that stage 2 keeps stage 1's "
-                         "skill (ours; default 0, stage 2 on its own scene only, as the paper). Resuming a "
-                         "run with a change of it trains the rest of the budget as a new stage")
-    ap.add_argument("--rehearsal-scale", type=float, nargs=2, default=None, metavar=("LO", "HI"),
-                    help="cacda-crl with --stage2-rehearsal: scale the rehearsed crossing by U(LO, HI) "
-                         "instead of --stage1-scale's range")
-    ap.add_argument("--rehearsal-uavs", type=int, nargs=2, default=None, metavar=("LO", "HI"),
-                    help="cacda-crl with --stage2-rehearsal: every reset of a rehearsed crossing keeps a "
-                         "random LO..HI of its 12 UAVs (the others sit the episode out), so the crossing is "
-                         "also flown sparse (ours; default: all 12)")
-    ap.add_argument("--rotate-layout", action="store_true",
-                    help="stage 2: turn the starts, goals and headings about the obstacle field's centre "
-                         "by a random angle at every reset, so no layout can be learned by heart (ours; "
-                         "default: Table 3's fixed layout, as the paper). Resuming a run with a change of it "
-                         "trains the rest of the budget as a new stage")
-    ap.add_argument("--shift-layout", type=float, default=0.0, metavar="D",
-                    help="stage 2: also move the starts and goals by a random vector within D m at every "
-                         "reset (redrawn while a start or goal is within 1 m of an obstacle), so the paths "
-                         "meet the obstacles off the field's diameters (ours; default 0). Resuming a run "
-                         "with a change of it trains the rest of the budget as a new stage")
-    ap.add_argument("--random-obstacles", action="store_true",
-                    help="stage 2: at every reset leave each obstacle out (1 in 4) or give it a new "
-                         "random shape (disc or convex polygon of 3-6 vertices, walls and triangles among "
-                         "them) and a place jittered within 1 m (ours; default: the scene's fixed field, as "
-                         "the paper). Resuming a run with a change of it trains the rest of the budget as a "
-                         "new stage")
-    ap.add_argument("--moving-obstacles", type=int, default=0, metavar="K",
-                    help="stage 2: at every reset draw K discs (r 0.3-0.7 m, 0.5-1 m/s) that cross the UAVs' "
-                         "field on straight lines, as scenes 2-3's cylinders do (ours; default 0: Table 3's "
-                         "static field, as the paper). Resuming a run with a change of it trains the rest "
-                         "of the budget as a new stage")
-    ap.add_argument("--goal-obstacles", type=int, default=0, metavar="K",
-                    help="stage 2 with --random-obstacles: at every reset also put K random obstacles 2-6 m "
-                         "before random UAVs' goals, as scenes 2-3 have obstacles 1.7-5 m from goals where "
-                         "the random fields have almost none (ours; default 0). Resuming a run with a change "
-                         "of it trains the rest of the budget as a new stage")
-    ap.add_argument("--scatter-obstacles", action="store_true",
-                    help="stage 2 with --random-obstacles: draw the field's obstacles at places uniform "
-                         "over the disc the UAVs cross (to the goals' distance from their centre, after "
-                         "the turn and shift) instead of about the scene's rings, so obstacles stand "
-                         "anywhere along, beside and near the ends of the paths, as in scene 3's spread "
-                         "field (ours; default: about the scene's places). Resuming a run with a change "
-                         "of it trains the rest of the budget as a new stage")
-    ap.add_argument("--goal-starts", type=float, default=0.0, metavar="P",
-                    help="stage 2: at every reset also start each UAV, with probability P, 1-5 m from its "
-                         "goal at a random bearing and heading (kept 1 m from obstacles, 2 m from other "
-                         "starts and goals), so episodes also begin near a goal off the heading, which the "
-                         "shipped actors circle (ours; default 0). Resuming a run with a change of it "
-                         "trains the rest of the budget as a new stage")
-    ap.add_argument("--comm-range", type=float, default=None, metavar="R",
-                    help="observe the nearest neighbour at most R m away: a farther one is reported at R m "
-                         "in its own direction (ours; default: at any distance, as the paper). The policy "
-                         "file records it and the bench's adapter applies it. Resuming a run with a change "
-                         "of it trains the rest of the budget as a new stage")
-    ap.add_argument("--goal-floor", type=float, default=0.0, metavar="F",
-                    help="observe each goal at least F m away: a nearer one is reported at F m in its own "
-                         "direction, so the actor steers on a near goal's bearing as on a far one's (ours; "
-                         "default 0: as it is, as the paper). The policy file records it and the bench's "
-                         "adapter applies it. Resuming a run with a change of it trains the rest of the "
-                         "budget as a new stage")
-    ap.add_argument("--sigma", type=float, default=0.3,  # trainer.SIGMA (imported lazily below)
-                    help="the exploration noise's standard deviation, of both actions (the paper's fixed "
-                         "\"set sigma\"; default 0.3). Resuming a run with a change of it trains the rest "
-                         "of the budget as a new stage (ours)")
-    ap.add_argument("--clearance", type=float, default=0.0, metavar="D",
-                    help="also shape the reward near obstacles as eq. 9 does near neighbours: "
-                         "ln(d_o/D) * (decrease of d_o) while the nearest obstacle is within D m (ours; "
-                         "default 0: off, the paper's reward). Resuming a run with a change of it trains "
-                         "the rest of the budget as a new stage")
-    ap.add_argument("--proximity", type=float, nargs=2, default=(0.0, 0.0), metavar=("K", "D"),
-                    help="also penalise every step near obstacles: K at contact, falling linearly to 0 at "
-                         "D m from the nearest obstacle; not refunded on leaving, so it changes what is "
-                         "optimal (ours; default K 0: off, the paper's reward). Resuming a run with a "
-                         "change of it trains the rest of the budget as a new stage")
+    add_arguments(ap)  # the stage settings (train/settings.py): each a flag
     ap.add_argument("--likelihood", choices=("censored", "gaussian"), default="censored",
                     help="the learner's likelihood (train/ppo.py Learner): censored, of the action the "
                          "simulator executed, the sample clipped to eq. 6's box (default); gaussian, of the "
@@ -187,28 +97,17 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
     from cacda_bench.train.trainer import TrainConfig
 
     return TrainConfig(method=args.method, budget=args.budget, seed=args.seed, n_envs=args.envs,
-                      threads=args.threads, device=args.device,
-                      checkpoint_every_s=60.0 * args.checkpoint_minutes,
-                      checkpoint_every_iter=args.checkpoint_every_iter, backend=args.backend,
-                      ray_workers=args.ray_workers, ray_address=args.address,
-                      collision_terminal=not args.collisions_continue, motion=args.motion,
-                      visibility=args.visibility, stage1_scale=tuple(args.stage1_scale),
-                      stage2_rehearsal=args.stage2_rehearsal,
-                      rehearsal_scale=None if args.rehearsal_scale is None else tuple(args.rehearsal_scale),
-                      rehearsal_uavs=None if args.rehearsal_uavs is None else tuple(args.rehearsal_uavs),
-                      rotate_layout=args.rotate_layout,
-                      layout_shift=args.shift_layout, random_obstacles=args.random_obstacles,
-                      moving_obstacles=args.moving_obstacles, goal_obstacles=args.goal_obstacles,
-                      scatter_obstacles=args.scatter_obstacles, goal_starts=args.goal_starts,
-                      comm_range=args.comm_range, goal_floor=args.goal_floor,
-                      sigma=args.sigma, clearance=args.clearance,
-                      proximity=tuple(args.proximity), eval_every=args.eval_every,
-                      snapshots=args.snapshots, carry_optimizer=args.carry_optimizer,
-                      learner=Learner(likelihood=args.likelihood, kl_check=args.kl_check, fields=args.fields),
-                      ppo=PPOConfig(t_max=args.t_max, lam=args.gae_lambda, lr_v=args.critic_lr,
-                                    bf16=args.precision == "bf16" or (
-                                        args.precision == "auto" and fast_bf16(args.device))))
-
+                       threads=args.threads, device=args.device,
+                       checkpoint_every_s=60.0 * args.checkpoint_minutes,
+                       checkpoint_every_iter=args.checkpoint_every_iter, backend=args.backend,
+                       ray_workers=args.ray_workers, ray_address=args.address,
+                       collision_terminal=not args.collisions_continue, stage=from_args(args),
+                       stage1_scale=tuple(args.stage1_scale), eval_every=args.eval_every,
+                       snapshots=args.snapshots, carry_optimizer=args.carry_optimizer,
+                       learner=Learner(likelihood=args.likelihood, kl_check=args.kl_check,
+                                       fields=args.fields),
+                       ppo=PPOConfig(bf16=args.precision == "bf16" or (
+                           args.precision == "auto" and fast_bf16(args.device))))
 
 def _run(args: argparse.Namespace, out: Path) -> int:
     import torch
@@ -234,7 +133,7 @@ def _run(args: argparse.Namespace, out: Path) -> int:
                 owner = f" (method {json.loads((out / 'config.json').read_text())['method']})"
             raise UserInputError(f"{out}: holds another run's files{owner}: {', '.join(found)}; a new run "
                                  "needs an empty or new --out (nothing was changed)")
-    t_max = cfg.ppo.t_max
+    t_max = cfg.stage.t_max
     if t_max >= 1 and cfg.budget % t_max:  # (a t_max below 1 is refused by the trainer, by name)
         iters = -(-cfg.budget // t_max)
         print(f"note: training goes in whole iterations of at least {t_max} samples (--t-max): --budget "

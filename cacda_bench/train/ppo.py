@@ -85,18 +85,16 @@ class Learner:
 
 @dataclass(frozen=True)
 class PPOConfig:
-    """Table 2, plus our minibatch and precision choices."""
+    """Table 2, plus our minibatch and precision choices (T_max, GAE's lambda and the critic's step are a
+    stage's settings: train/settings.py)."""
 
-    lam: float = 0.95
     gamma: float = 0.99
-    t_max: int = 8000
     epochs_pi: int = 20
     epochs_v: int = 10
     beta0: float = 1.0
     kl_target: float = 15e-4
     xi: float = 50.0
     lr_pi: float = 5e-5
-    lr_v: float = 1e-3
     beta_high: float = 2.0
     beta_low: float = 0.5
     alpha: float = 1.5

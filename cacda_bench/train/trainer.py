@@ -26,7 +26,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numba
 import numpy as np
@@ -37,10 +37,18 @@ from cacda_bench.model.scene import load_scene
 from cacda_bench.policies.files import SELECTED, read_checkpoint, write_compressed
 from cacda_bench.policies.network import ARCH_VERSION, ActorCritic, expand_partial
 from cacda_bench.task.layout import FIXED_LAYOUT, Layout
-from cacda_bench.task.observation import check_comm_range, check_goal_floor
-from cacda_bench.task.reward import RewardConfig, check_clearance, check_proximity
 from cacda_bench.train.ppo import Batch, Learner, PPOConfig, update
 from cacda_bench.train.rollout import Collector, merge, start_workers
+from cacda_bench.train.settings import (
+    SIGMA,
+    StageSettings,
+    changes,
+    check_lam,
+    check_lr,
+    check_sigma,
+    resolve,
+    settings_of,
+)
 from cacda_bench.train.sim2d import (
     ABSENT,
     ACTIVE,
@@ -48,11 +56,6 @@ from cacda_bench.train.sim2d import (
     COLLIDED,
     Sim2D,
     Sim2DConfig,
-    check_goal_obstacles,
-    check_goal_starts,
-    check_moving,
-    check_scatter,
-    check_shift,
     check_uavs,
 )
 
@@ -75,26 +78,17 @@ SNAPSHOTS = "snapshots"  # every evaluated actor, when TrainConfig.snapshots
 ROTATED_EVALS = 4  # mean-action episodes per model-selection evaluation of a stage with a moved layout
 # the exploration noise's standard deviation (the paper's fixed "set sigma"; training_notes.md measured
 # 0.3 as workable for actions in [0, 1] m/s and [-1, 1] rad/s); every older stage flew it
-SIGMA = 0.3
+__all__ = ["SIGMA", "check_lam", "check_lr", "check_sigma"]  # re-exported: train/settings.py declares them
 
 
-def check_sigma(sigma: float, name: str) -> None:
-    """An exploration noise's domain; `name` as the caller's user wrote it."""
-    if not (math.isfinite(sigma) and 0.0 < sigma <= 1.0):
-        raise UserInputError(f"{name} {sigma}: expected a standard deviation in (0, 1] "
-                             "(the actions are speeds of at most 1 m/s and 1 rad/s)")
-
-
-def check_lr(lr: float, name: str) -> None:
-    """An Adam step size (`name` its flag in the message): finite and positive."""
-    if not (math.isfinite(lr) and lr > 0.0):  # also refuses NaN
-        raise UserInputError(f"{name} {lr}: expected an Adam step size > 0")
-
-
-def check_lam(lam: float, name: str) -> None:
-    """A GAE lambda (`name` its flag in the message): in [0, 1]."""
-    if not (math.isfinite(lam) and 0.0 <= lam <= 1.0):
-        raise UserInputError(f"{name} {lam}: expected a GAE lambda in [0, 1]")
+def sim_config(st: StagePlan, cfg: TrainConfig) -> Sim2DConfig:
+    """The 2-D simulator of stage `st`'s own scene (its rehearsed crossing: the same with stage 1's scene,
+    scale and UAVs, in Trainer._build_stage)."""
+    return Sim2DConfig(scene=st.scene, n_envs=cfg.n_envs - st.rehearsal, max_steps=cfg.max_steps,
+                       lidar=st.lidar, comm=st.comm, comm_range=st.comm_range, goal_floor=st.goal_floor,
+                       collision_terminal=cfg.collision_terminal, motion=st.motion, visibility=st.visibility,
+                       seed=cfg.seed, scale=st.scale, reward=st.reward, respawn=cfg.learner.fields == "dense",
+                       **st.layout.fields())
 
 
 def mean_action_envs(layout: Layout, uavs: tuple[int, int] | None = None) -> int:
@@ -105,134 +99,58 @@ def mean_action_envs(layout: Layout, uavs: tuple[int, int] | None = None) -> int
     return ROTATED_EVALS if layout.moved or uavs is not None else 1
 
 
-@dataclass(frozen=True)
-class StagePlan:
-    name: str  # "stage1" | "stage2"
+@dataclass(frozen=True, kw_only=True)
+class StagePlan(StageSettings):
+    """A stage: its identity (name, scene, network, budget, stage 1's scale, whether it carries the stage
+    before's beta and Adam moments) and its settings (train/settings.py), recorded flat in config.json and
+    the checkpoint (a setting missing from an older record reads as its default, the paper's)."""
+
+    name: str  # "stage1" | "stage2", and a resume's new stages "<stage>_<changes>"
     scene: str
     lidar: bool
     comm: bool
     budget: int  # samples
-    motion: str = "unicycle"  # Sim2DConfig.motion (stages recorded before it existed: the unicycle)
-    visibility: str = "full"  # Sim2DConfig.visibility (older stage records: full)
-    scale: tuple[float, float] = (1.0, 1.0)  # Sim2DConfig.scale (older stage records: 1)
-    # ours: this many of the run's environments fly stage 1's crossing (scaled by `rehearsal_scale`)
-    # instead of `scene`, so that a later stage keeps what stage 1 taught (0: none, as the paper)
-    rehearsal: int = 0
-    rehearsal_scale: tuple[float, float] = (1.0, 1.0)
-    # Sim2DConfig.uavs of the rehearsed crossing (ours; None: all 12, as older stages)
-    rehearsal_uavs: tuple[int, int] | None = None
-    rotate: bool = False  # Sim2DConfig.rotate of `scene` (ours; older stage records: no)
-    shift: float = 0.0  # Sim2DConfig.shift of `scene`, m (ours; older stage records: 0)
-    # Sim2DConfig.random_obstacles of `scene` (ours; older stage records: the fixed field)
-    random_obstacles: bool = False
-    # Sim2DConfig.moving_obstacles of `scene` (ours; older stage records: none)
-    moving_obstacles: int = 0
-    # Sim2DConfig.goal_obstacles of `scene` (ours; older stage records: none)
-    goal_obstacles: int = 0
-    # Sim2DConfig.scatter_obstacles of `scene` (ours; older stage records: no)
-    scatter_obstacles: bool = False
-    # Sim2DConfig.goal_starts of `scene` (ours; older stage records: none)
-    goal_starts: float = 0.0
-    sigma: float = SIGMA  # the stage's exploration noise (older stage records: SIGMA)
-    # RewardConfig.d_c of the stage, m: the obstacle clearance shaping's range (ours; 0: off, the paper's
-    # reward, as every older stage record)
-    clearance: float = 0.0
-    # RewardConfig.(k_p, d_p) of the stage: the obstacle proximity penalty per step at contact and its
-    # range, m (ours; k_p 0: off, the paper's reward, as every older stage record)
-    proximity: tuple[float, float] = (0.0, 0.0)
-    # samples per iteration, T_max of Algorithm 1 (Table 2: 8000; older stage records read
-    # as the run's recorded --t-max)
-    t_max: int = 8000
-    # GAE's lambda of the stage's advantages (Table 2: 0.95; ours to change, older stage
-    # records read as the run's recorded ppo.lam)
-    lam: float = 0.95
-    # Adam's step size of the stage's critic fit, lr_φ (Table 2: 1e-3; ours to change, older stage
-    # records read as the run's recorded ppo.lr_v)
-    lr_v: float = 1e-3
-    # the stage begins with the stage before's KL coefficient β and Adam moments (ours, a stage that a
-    # resume with --carry-optimizer starts); else with Table 2's β0 and fresh moments, as every older
-    # stage record
+    scale: tuple[float, float] = (1.0, 1.0)  # Sim2DConfig.scale of stage 1's crossing (ours)
+    # the stage begins with the stage before's KL coefficient beta and Adam moments (ours, a stage that a
+    # resume with --carry-optimizer starts); else with Table 2's beta0 and fresh moments
     carry: bool = False
-    # Sim2DConfig.comm_range of every scene of the stage, m (ours; None: unlimited, the paper's, as every
-    # older stage record)
-    comm_range: float | None = None
-    # Sim2DConfig.goal_floor of every scene of the stage, m (ours; 0: the goal as it is, the paper's, as
-    # every older stage record)
-    goal_floor: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        object.__setattr__(self, "scale", (float(self.scale[0]), float(self.scale[1])))
 
     @property
-    def layout(self) -> Layout:
-        return Layout(self.rotate, self.shift, self.random_obstacles, self.moving_obstacles,
-                      self.goal_obstacles, self.scatter_obstacles, self.goal_starts)
+    def crossing_scale(self) -> tuple[float, float]:
+        """The rehearsed crossing's scale (a stage record always resolves it: train/settings.py resolve)."""
+        return self.rehearsal_scale or (1.0, 1.0)
 
 
-def plan(method: str, budget: int, motion: str = "unicycle", visibility: str = "full",
-         stage1_scale: tuple[float, float] = (1.0, 1.0), stage2_rehearsal: int = 0,
-         layout: Layout = FIXED_LAYOUT,
-         rehearsal_scale: tuple[float, float] | None = None,
-         rehearsal_uavs: tuple[int, int] | None = None, sigma: float = SIGMA,
-         clearance: float = 0.0, proximity: tuple[float, float] = (0.0, 0.0),
-         t_max: int = 8000, lam: float = 0.95, lr_v: float = 1e-3,
-         comm_range: float | None = None, goal_floor: float = 0.0) -> list[StagePlan]:
-    """The stages of a new run; `layout` applies to the obstacle-field stage (stage 2), whose rehearsed
-    crossing is scaled by `rehearsal_scale` (None: as stage 1's) and flown by `rehearsal_uavs` of its
-    UAVs (None: all); every stage explores with `sigma`, rewards with the obstacle `clearance`
-    shaping (0: off) and `proximity` penalty (K, D; K 0: off), collects `t_max` samples per iteration,
-    estimates advantages with GAE's `lam`, fits the critic with Adam's step `lr_v` and observes the
-    nearest neighbour within `comm_range` (None: at any distance) and each goal at least `goal_floor`
-    m away (0: as it is)."""
-    prox = _prox(proximity)
-    moved = {**layout.fields(), "sigma": sigma, "clearance": clearance, "proximity": prox, "t_max": t_max,
-             "lam": lam, "lr_v": lr_v, "comm_range": comm_range,
-             "goal_floor": goal_floor}
+def plan(method: str, budget: int, stage: StageSettings | None = None,
+         stage1_scale: tuple[float, float] = (1.0, 1.0)) -> list[StagePlan]:
+    """The stages of a new run: CRL's stage 1 (no LiDAR, the crossing scaled by `stage1_scale`) and the
+    obstacle-field stage 2 (every method), each with `stage`'s settings (resolved: train/settings.py); the
+    layout and the rehearsal apply to stage 2 only."""
+    stage = stage or StageSettings()
+    moved = dataclasses.asdict(resolve(stage, stage1_scale))
     if method == "cacda-crl":
         half = budget // 2
-        scale = (float(stage1_scale[0]), float(stage1_scale[1]))
-        return [StagePlan("stage1", "stage1", False, True, half, motion, visibility, scale, sigma=sigma,
-                          clearance=clearance, proximity=prox, t_max=t_max, lam=lam, lr_v=lr_v,
-                          comm_range=comm_range, goal_floor=goal_floor),
-                StagePlan("stage2", "stage2", True, True, budget - half, motion, visibility,
-                          rehearsal=stage2_rehearsal,
-                          rehearsal_scale=_rehearsal_scale(stage2_rehearsal, rehearsal_scale, scale),
-                          rehearsal_uavs=rehearsal_uavs if stage2_rehearsal else None, **moved)]
+        first = dataclasses.asdict(resolve(dataclasses.replace(stage, rehearsal=0, **FIXED_LAYOUT.fields()),
+                                           stage1_scale))
+        return [StagePlan(name="stage1", scene="stage1", lidar=False, comm=True, budget=half,
+                          scale=stage1_scale, **first),
+                StagePlan(name="stage2", scene="stage2", lidar=True, comm=True, budget=budget - half,
+                          **moved)]
     if method == "cacda-drl":
-        return [StagePlan("stage2", "stage2", True, True, budget, motion, visibility, **moved)]
+        return [StagePlan(name="stage2", scene="stage2", lidar=True, comm=True, budget=budget, **moved)]
     if method == "ppo-nc":
-        return [StagePlan("stage2", "stage2", True, False, budget, motion, visibility, **moved)]
+        return [StagePlan(name="stage2", scene="stage2", lidar=True, comm=False, budget=budget, **moved)]
     raise UserInputError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
 
 
-def _prox(p: tuple[float, float]) -> tuple[float, float]:
-    """A proximity setting as compared and recorded: off is (0, 0) whatever its range."""
-    return (0.0, 0.0) if float(p[0]) == 0.0 else (float(p[0]), float(p[1]))
-
-
-class Rehearsal(NamedTuple):
-    """A stage's rehearsal of stage 1's crossing: environments, scale and UAVs (as flags in messages)."""
-
-    n: int
-    scale: tuple[float, float]
-    uavs: tuple[int, int] | None = None
-
-    def __str__(self) -> str:
-        if not self.n:
-            return "0"
-        u = f", {self.uavs[0]}-{self.uavs[1]} UAVs" if self.uavs is not None else ""
-        return f"{self.n} (scale {self.scale[0]:g}-{self.scale[1]:g}{u})"
-
-    def name(self) -> str:
-        """Its part of a new stage's name."""
-        if not self.n:
-            return "norehearse"
-        return f"rehearse{self.n}" + (f"u{self.uavs[0]}-{self.uavs[1]}" if self.uavs is not None else "")
-
-
-def _rehearsal_scale(rehearsal: int, requested: tuple[float, float] | None,
-                     stage1_scale: tuple[float, float]) -> tuple[float, float]:
-    if not rehearsal:
-        return (1.0, 1.0)
-    lo, hi = requested if requested is not None else stage1_scale
-    return (float(lo), float(hi))
+def stage_record(s: dict[str, Any]) -> StagePlan:
+    """A stage as config.json and the checkpoint record it (every learner-version-2 record holds every
+    setting; JSON's lists read back as tuples)."""
+    return StagePlan(**s)
 
 
 @dataclass(frozen=True)
@@ -242,66 +160,17 @@ class TrainConfig:
     seed: int = 0
     n_envs: int = 8
     max_steps: int = 1000
-    # the exploration noise (SIGMA); a resume with another value ends the current stage where it is and
-    # trains the rest of the budget in a new stage "<stage>_sigmaS" (ours: the paper keeps one sigma)
-    sigma: float = SIGMA
-    # RewardConfig.d_c, m: eq. 9's shaping for the nearest obstacle within this range (ours; 0: off, the
-    # paper's reward); a resume with another value trains the rest in a new stage "<stage>_clearD"
-    clearance: float = 0.0
-    # RewardConfig.(k_p, d_p): a penalty per step near obstacles, K at contact falling to 0 at D m (ours;
-    # K 0: off, the paper's reward); a resume with another value trains the rest in "<stage>_proxK-D"
-    proximity: tuple[float, float] = (0.0, 0.0)
+    # every stage's settings (train/settings.py): of the stages of a new run; a resume with other ones ends
+    # the current stage where it is and trains the rest of the budget in a new stage named by the changes
+    stage: StageSettings = field(default_factory=StageSettings)
+    # CRL's stage 1 flies Table 3's crossing scaled by U(lo, hi) at every reset (Sim2DConfig.scale;
+    # ours, the paper trains at the fixed scale); fixed for a run
+    stage1_scale: tuple[float, float] = (1.0, 1.0)
     threads: int = 1
     device: str = "cpu"
     checkpoint_every_s: float = 300.0
     checkpoint_every_iter: int = 0  # > 0: also every that many iterations (tests)
     collision_terminal: bool = True  # see Sim2DConfig.collision_terminal
-    # see Sim2DConfig.motion / .visibility: of every stage of a new run; resuming with another motion
-    # or visibility model ends the current stage where it is and trains the rest of the budget in a
-    # new stage with these
-    motion: str = "unicycle"
-    visibility: str = "full"
-    # CRL's stage 1 flies Table 3's crossing scaled by U(lo, hi) at every reset (Sim2DConfig.scale;
-    # ours, the paper trains at the fixed scale); fixed for a run
-    stage1_scale: tuple[float, float] = (1.0, 1.0)
-    # CRL's stage 2 flies this many of its n_envs environments in stage 1's (scaled) crossing, with
-    # LiDAR (StagePlan.rehearsal; ours, the paper's stage 2 is the obstacle field only), that crossing
-    # scaled by U(lo, hi) of `rehearsal_scale` (None: as stage 1's); resuming with another rehearsal
-    # ends the current stage where it is and trains the rest of the budget in a new stage "_rehearseN"
-    stage2_rehearsal: int = 0
-    rehearsal_scale: tuple[float, float] | None = None
-    # the rehearsed crossing keeps LO..HI of its 12 UAVs at every reset (Sim2DConfig.uavs; ours, None:
-    # all); a resume with another value starts a new stage as a rehearsal change does
-    rehearsal_uavs: tuple[int, int] | None = None
-    # stage 2's obstacle field turned by a random angle at every reset (Sim2DConfig.rotate; ours, the
-    # paper trains in the fixed layout); resuming with another value ends the current stage where it
-    # is and trains the rest of the budget in a new stage "<stage>_rotate" (or "_fixed")
-    rotate_layout: bool = False
-    # stage 2's starts and goals moved by a random vector within this radius (m) at every reset
-    # (Sim2DConfig.shift; ours); a resume with another value starts a new stage "<stage>_shiftD"
-    layout_shift: float = 0.0
-    # stage 2's obstacles left out or given new random shapes and jittered places at every reset
-    # (Sim2DConfig.random_obstacles; ours); a resume with another value starts a new stage "<stage>_randobst"
-    random_obstacles: bool = False
-    # stage 2's field crossed by this many random moving discs, drawn at every reset (Sim2DConfig.
-    # moving_obstacles; ours); a resume with another value starts a new stage "<stage>_movingK"
-    moving_obstacles: int = 0
-    # stage 2's random fields given this many more random obstacles near the goals at every reset
-    # (Sim2DConfig.goal_obstacles; ours); a resume with another value starts a new stage "<stage>_goalK"
-    goal_obstacles: int = 0
-    # stage 2's random fields' obstacles placed uniformly over the disc the UAVs cross at every reset
-    # (Sim2DConfig.scatter_obstacles; ours); a resume with another value starts a new stage "<stage>_scatter"
-    scatter_obstacles: bool = False
-    # stage 2's UAVs each started, with this probability, 1-5 m from their goals at a random bearing and
-    # heading at every reset (Sim2DConfig.goal_starts; ours); a resume with another value starts a new
-    # stage "<stage>_gstartP"
-    goal_starts: float = 0.0
-    # every stage's neighbour observation saturates at this range, m (Sim2DConfig.comm_range; ours, None:
-    # unlimited, as the paper); a resume with another value starts a new stage "<stage>_commR"
-    comm_range: float | None = None
-    # every stage's goal observation is floored at this distance, m (Sim2DConfig.goal_floor; ours, 0: off,
-    # as the paper); a resume with another value starts a new stage "<stage>_gfloorF"
-    goal_floor: float = 0.0
     backend: str = "local"  # "ray": rollout workers as Ray actors, the learner here
     ray_workers: int = 2
     ray_address: str | None = None
@@ -313,19 +182,9 @@ class TrainConfig:
     ppo: PPOConfig = field(default_factory=PPOConfig)
     learner: Learner = field(default_factory=Learner)
 
-    @property
-    def layout(self) -> Layout:
-        """Stage 2's layout options as one value (the fields above, named as their flags)."""
-        return Layout(self.rotate_layout, self.layout_shift, self.random_obstacles, self.moving_obstacles,
-                      self.goal_obstacles, self.scatter_obstacles, self.goal_starts)
-
     def to_json(self, stages: list[StagePlan] | None = None) -> dict[str, Any]:
         d = dataclasses.asdict(self)
-        stages = stages or plan(self.method, self.budget, self.motion, self.visibility, self.stage1_scale,
-                                 self.stage2_rehearsal, self.layout, self.rehearsal_scale,
-                                 self.rehearsal_uavs, self.sigma, self.clearance, self.proximity,
-                                 self.ppo.t_max, self.ppo.lam, self.ppo.lr_v, self.comm_range,
-                                 self.goal_floor)
+        stages = stages or plan(self.method, self.budget, self.stage, self.stage1_scale)
         d["stages"] = [dataclasses.asdict(s) for s in stages]
         d["arch_version"] = ARCH_VERSION
         d["learner_version"] = LEARNER_VERSION
@@ -338,10 +197,10 @@ class TrainConfig:
             "minibatch": self.ppo.minibatch,
             "advantages": "normalized over the batch",
             "critic_target": "discounted reward-to-go, bootstrapped with V at time caps and batch ends",
-            "sigma": self.sigma,
-            "obstacle_clearance_shaping_m": self.clearance,
-            "obstacle_proximity_penalty": {"per_step_at_contact": self.proximity[0],
-                                           "range_m": self.proximity[1]},
+            "sigma": self.stage.sigma,
+            "obstacle_clearance_shaping_m": self.stage.clearance,
+            "obstacle_proximity_penalty": {"per_step_at_contact": self.stage.proximity[0],
+                                           "range_m": self.stage.proximity[1]},
             "episode_cap_steps": self.max_steps,
             "input_scale": "goal / 10 m, neighbour / 5 m, velocity as is",
             "model_selection": (f"every {self.eval_every} iterations, the actor is evaluated on the "
@@ -362,7 +221,7 @@ class Trainer:
             raise UserInputError(f"--stage1-scale {lo} {hi}: expected 0 < LO <= HI")
         if (lo, hi) != (1.0, 1.0) and cfg.method != "cacda-crl":
             raise UserInputError(f"--stage1-scale: {cfg.method} has no stage 1 (only cacda-crl has)")
-        r = cfg.stage2_rehearsal
+        r = cfg.stage.rehearsal
         if r and cfg.method != "cacda-crl":
             raise UserInputError(f"--stage2-rehearsal: {cfg.method} has no stage 1 to rehearse "
                                  "(only cacda-crl has)")
@@ -371,34 +230,18 @@ class Trainer:
                                  "some environments fly stage 2's own scene")
         if r and cfg.backend == "ray":
             raise UserInputError("--stage2-rehearsal runs with the local backend only, not --backend ray")
-        if cfg.rehearsal_scale is not None:
-            rlo, rhi = cfg.rehearsal_scale
+        if cfg.stage.rehearsal_scale is not None:
+            rlo, rhi = cfg.stage.rehearsal_scale
             if not r:
                 raise UserInputError("--rehearsal-scale: only with --stage2-rehearsal N > 0")
             if not 0.0 < rlo <= rhi:
                 raise UserInputError(f"--rehearsal-scale {rlo} {rhi}: expected 0 < LO <= HI")
-        if cfg.rehearsal_uavs is not None:
+        if cfg.stage.rehearsal_uavs is not None:
             if not r:
                 raise UserInputError("--rehearsal-uavs: only with --stage2-rehearsal N > 0")
-            check_uavs(cfg.rehearsal_uavs, load_scene("stage1").n_uavs, "--rehearsal-uavs")
-        check_shift(cfg.layout_shift, "--shift-layout")  # before stage 2 is built, by its flag
-        check_moving(cfg.moving_obstacles, "--moving-obstacles")
-        check_goal_obstacles(cfg.goal_obstacles, cfg.random_obstacles, "--goal-obstacles")
-        check_scatter(cfg.scatter_obstacles, cfg.random_obstacles, "--scatter-obstacles")
-        check_goal_starts(cfg.goal_starts, "--goal-starts")
-        check_comm_range(cfg.comm_range, "--comm-range")
-        check_goal_floor(cfg.goal_floor, "--goal-floor")
-        check_sigma(cfg.sigma, "--sigma")
-        check_clearance(cfg.clearance, RewardConfig().R_s, "--clearance")
-        check_proximity(*cfg.proximity, RewardConfig().R_s, "--proximity")
-        if not cfg.ppo.t_max >= 1:
-            raise UserInputError(f"--t-max {cfg.ppo.t_max}: expected at least 1 sample per iteration")
-        check_lam(cfg.ppo.lam, "--gae-lambda")
-        check_lr(cfg.ppo.lr_v, "--critic-lr")
-        self.stages = plan(cfg.method, cfg.budget, cfg.motion, cfg.visibility, cfg.stage1_scale, r,
-                           cfg.layout, cfg.rehearsal_scale, cfg.rehearsal_uavs, cfg.sigma, cfg.clearance,
-                           cfg.proximity, cfg.ppo.t_max, cfg.ppo.lam, cfg.ppo.lr_v, cfg.comm_range,
-                           cfg.goal_floor)
+            check_uavs(cfg.stage.rehearsal_uavs, load_scene("stage1").n_uavs, "--rehearsal-uavs")
+        cfg.stage.check()  # before stage 2 is built, by the flags
+        self.stages = plan(cfg.method, cfg.budget, cfg.stage, cfg.stage1_scale)
         torch.set_num_threads(cfg.threads)
         # the 2-D simulator's parallel loops must not compete with torch's threads
         numba.set_num_threads(max(1, min(cfg.threads, numba.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
@@ -418,20 +261,12 @@ class Trainer:
     # ------------------------------------------------------------------------- setup
     def _build_stage(self, fresh_model: bool, fresh_optimizers: bool = True) -> None:
         st = self.stages[self.stage_idx]
-        sim_cfg = Sim2DConfig(scene=st.scene, n_envs=self.cfg.n_envs - st.rehearsal,
-                              max_steps=self.cfg.max_steps,
-                              lidar=st.lidar, comm=st.comm, comm_range=st.comm_range,
-                              goal_floor=st.goal_floor,
-                              collision_terminal=self.cfg.collision_terminal,
-                              motion=st.motion, visibility=st.visibility, seed=self.cfg.seed,
-                              scale=st.scale,
-                              reward=RewardConfig(d_c=st.clearance, k_p=st.proximity[0], d_p=st.proximity[1]),
-                              respawn=self.cfg.learner.fields == "dense", **st.layout.fields())
+        sim_cfg = sim_config(st, self.cfg)
         self.sim = Sim2D(sim_cfg)
         self.collectors = [Collector(self.sim, self.gen)]
         if st.rehearsal:  # its own noise and scale streams (seed + 1)
             self.collectors.append(Collector(Sim2D(dataclasses.replace(
-                sim_cfg, scene="stage1", n_envs=st.rehearsal, scale=st.rehearsal_scale,
+                sim_cfg, scene="stage1", n_envs=st.rehearsal, scale=st.crossing_scale,
                 uavs=st.rehearsal_uavs, seed=self.cfg.seed + 1, **FIXED_LAYOUT.fields())), self.gen))
         self.workers = start_workers(self.cfg, sim_cfg) if self.cfg.backend == "ray" else []
         if fresh_model:
@@ -591,7 +426,7 @@ class Trainer:
                  + 2 * (smp["success_rate"] - smp["collision_rate"])) / 3
         extra: dict[str, float] = {}
         if st.rehearsal:  # the rehearsed crossing counts as much as the stage's own scene
-            lo, hi = st.rehearsal_scale
+            lo, hi = st.crossing_scale
             reh = [evaluate_policy(self.model, "stage1", lidar=st.lidar, comm=st.comm,
                                    comm_range=st.comm_range, goal_floor=st.goal_floor, n_envs=1,
                                    max_steps=self.cfg.max_steps, deterministic=True, motion=st.motion,
@@ -634,7 +469,7 @@ class Trainer:
                            "goal_floor": st.goal_floor,
                            "motion": st.motion, "visibility": st.visibility,
                            "scale": list(st.scale), "rehearsal": st.rehearsal,
-                           "rehearsal_scale": list(st.rehearsal_scale),
+                           "rehearsal_scale": list(st.crossing_scale),
                            "rehearsal_uavs": None if st.rehearsal_uavs is None else list(st.rehearsal_uavs),
                            **st.layout.fields(),
                            "actor": actor,
@@ -724,55 +559,17 @@ class Trainer:
             raise UserInputError(f"{path}: --budget {self.cfg.budget} is below the checkpoint's "
                                  f"{old_budget}; a resume may only extend a run")
         # the recorded stages stand; a larger budget extends the last stage only
-        self.stages = [StagePlan(**{**s, "scale": tuple(s.get("scale", (1.0, 1.0))),
-                                    "rehearsal_scale": tuple(s.get("rehearsal_scale", (1.0, 1.0))),
-                                    "proximity": tuple(s.get("proximity", (0.0, 0.0))),
-                                    "t_max": int(s.get("t_max", ck["config"]["ppo"]["t_max"])),
-                                    "lam": float(s.get("lam", ck["config"]["ppo"]["lam"])),
-                                    "lr_v": float(s.get("lr_v", ck["config"]["ppo"]["lr_v"])),
-                                    "rehearsal_uavs": (None if s.get("rehearsal_uavs") is None
-                                                       else tuple(s["rehearsal_uavs"]))})
-                       for s in ck["config"]["stages"]]
+        self.stages = [stage_record(s) for s in ck["config"]["stages"]]
         recorded = tuple(ck["config"].get("stage1_scale", (1.0, 1.0)))
         if tuple(self.cfg.stage1_scale) != recorded:
             raise UserInputError(f"{path}: --stage1-scale {' '.join(map(str, self.cfg.stage1_scale))} "
                                  f"differs from the run's {' '.join(map(str, recorded))}")
         stage_idx, stage_samples = int(ck["stage_idx"]), int(ck["stage_samples"])
         last = self.stages[-1]
-        r = self.cfg.stage2_rehearsal
-        rehearsal = Rehearsal(r, _rehearsal_scale(r, self.cfg.rehearsal_scale, self.cfg.stage1_scale),
-                              self.cfg.rehearsal_uavs if r else None)
-        # (flag, requested, the last stage's, its part of a new stage's name)
-        models = (("motion", self.cfg.motion, last.motion, str),
-                  ("visibility", self.cfg.visibility, last.visibility, str),
-                  ("rotate-layout", self.cfg.rotate_layout, last.rotate,
-                   lambda v: "rotate" if v else "fixed"),
-                  ("shift-layout", float(self.cfg.layout_shift), float(last.shift), lambda v: f"shift{v:g}"),
-                  ("random-obstacles", self.cfg.random_obstacles, last.random_obstacles,
-                   lambda v: "randobst" if v else "fixedobst"),
-                  ("moving-obstacles", self.cfg.moving_obstacles, last.moving_obstacles,
-                   lambda v: f"moving{v}"),
-                  ("goal-obstacles", self.cfg.goal_obstacles, last.goal_obstacles, lambda v: f"goal{v}"),
-                  ("goal-starts", float(self.cfg.goal_starts), float(last.goal_starts),
-                   lambda v: f"gstart{v:g}"),
-                  ("scatter-obstacles", self.cfg.scatter_obstacles, last.scatter_obstacles,
-                   lambda v: "scatter" if v else "placed"),
-                  ("sigma", float(self.cfg.sigma), float(last.sigma), lambda v: f"sigma{v:g}"),
-                  ("clearance", float(self.cfg.clearance), float(last.clearance), lambda v: f"clear{v:g}"),
-                  ("proximity", _prox(self.cfg.proximity), _prox(last.proximity),
-                   lambda v: f"prox{v[0]:g}-{v[1]:g}"),
-                  ("t-max", int(self.cfg.ppo.t_max), int(last.t_max), lambda v: f"tmax{v}"),
-                  ("gae-lambda", float(self.cfg.ppo.lam), float(last.lam), lambda v: f"lam{v:g}"),
-                  ("critic-lr", float(self.cfg.ppo.lr_v), float(last.lr_v), lambda v: f"lrv{v:g}"),
-                  ("comm-range", self.cfg.comm_range, last.comm_range,
-                   lambda v: "commall" if v is None else f"comm{v:g}"),
-                  ("goal-floor", float(self.cfg.goal_floor), float(last.goal_floor),
-                   lambda v: f"gfloor{v:g}"),
-                  ("stage2-rehearsal", rehearsal,
-                   Rehearsal(last.rehearsal, last.rehearsal_scale, last.rehearsal_uavs), lambda v: v.name()))
-        changed = [(flag, new, old, name) for flag, new, old, name in models if new != old]
+        requested = resolve(self.cfg.stage, self.cfg.stage1_scale)
+        changed = changes(requested, settings_of(last))
         if changed:
-            # the current stage ends where it is; the rest of the budget is a new stage in these models
+            # the current stage ends where it is; the rest of the budget is a new stage in these settings
             if stage_idx != len(self.stages) - 1 or self.cfg.budget <= int(ck["samples"]):
                 flag, new, was, _ = changed[0]
                 raise UserInputError(
@@ -781,14 +578,9 @@ class Trainer:
                     f"the {int(ck['samples'])} samples it has")
             self.stages[-1] = dataclasses.replace(last, budget=stage_samples)
             self.stages.append(dataclasses.replace(
-                last, name="_".join([last.name, *(name(new) for _, new, _, name in changed)]),
-                budget=self.cfg.budget - int(ck["samples"]), motion=self.cfg.motion,
-                visibility=self.cfg.visibility, **self.cfg.layout.fields(), sigma=float(self.cfg.sigma),
-                clearance=float(self.cfg.clearance), proximity=_prox(self.cfg.proximity),
-                t_max=int(self.cfg.ppo.t_max), lam=float(self.cfg.ppo.lam), lr_v=float(self.cfg.ppo.lr_v),
-                comm_range=self.cfg.comm_range, goal_floor=float(self.cfg.goal_floor), rehearsal=rehearsal.n,
-                rehearsal_scale=rehearsal.scale, rehearsal_uavs=rehearsal.uavs,
-                carry=bool(self.cfg.carry_optimizer)))
+                last, name="_".join([last.name, *(part for _, _, _, part in changed)]),
+                budget=self.cfg.budget - int(ck["samples"]), carry=bool(self.cfg.carry_optimizer),
+                **dataclasses.asdict(requested)))
         elif self.cfg.carry_optimizer and not self.stages[-1].carry:
             raise UserInputError(f"{path}: --carry-optimizer, but this resume starts no new stage (every "
                                  f"setting is the run's stage {self.stages[-1].name}'s); it applies to the "

@@ -33,6 +33,7 @@ import torch
 
 from cacda_bench.policies.network import ActorCritic
 from cacda_bench.train.ppo import Learner
+from cacda_bench.train.settings import StageSettings
 from cacda_bench.train.sim2d import ACTIVE, Sim2D, Sim2DConfig
 from cacda_bench.train.trainer import CHECKPOINT, METRICS, TrainConfig, Trainer, evaluate_policy
 
@@ -53,8 +54,9 @@ ARMS = {
 
 
 def config(learner: Learner) -> TrainConfig:
-    return TrainConfig(method="cacda-crl", budget=2 * START_SAMPLES, seed=0, threads=1, motion="world_lag",
-                       visibility="ring", eval_every=0, checkpoint_every_s=600.0, learner=learner)
+    return TrainConfig(method="cacda-crl", budget=2 * START_SAMPLES, seed=0, threads=1,
+                       stage=StageSettings(motion="world_lag", visibility="ring"), eval_every=0,
+                       checkpoint_every_s=600.0, learner=learner)
 
 
 def start() -> None:

@@ -22,6 +22,7 @@ from pathlib import Path
 import torch
 
 from cacda_bench.train.ppo import PPOConfig
+from cacda_bench.train.settings import StageSettings
 from cacda_bench.train.trainer import TrainConfig, Trainer
 
 
@@ -31,7 +32,8 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(1)
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = TrainConfig(method="cacda-drl", budget=10**9, threads=1, motion="world_lag", visibility="ring",
+        cfg = TrainConfig(method="cacda-drl", budget=10**9, threads=1,
+                          stage=StageSettings(motion="world_lag", visibility="ring"),
                           eval_every=args.iterations, checkpoint_every_s=1e9, ppo=PPOConfig(kl_target=1e9))
         tr = Trainer(cfg, Path(tmp))
         tr.run(max_iterations=1)
