@@ -14,10 +14,10 @@ import pytest
 import torch
 
 from cacda_bench.policies.files import read_checkpoint
-from cacda_bench.train import trainer as trainer_mod
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.ppo import PPOConfig
 from cacda_bench.train.trainer import CHECKPOINT, Trainer
+from cacda_bench.train.trainer import loop as trainer_loop
 from tests.tiny import tiny_config
 
 BETA = 7.0  # the first stage's β as its checkpoint records it (set, so that it differs from β0)
@@ -41,14 +41,14 @@ def _first_update_of_new_stage(out: Path, carry: bool, monkeypatch: pytest.Monke
     t = Trainer(_tiny(0.5, 1600, carry), out)
     t.load(out / CHECKPOINT)
     seen: list[dict[str, Any]] = []
-    real = trainer_mod.update
+    real = trainer_loop.update
 
     def spy(model: Any, opt_pi: torch.optim.Optimizer, opt_v: torch.optim.Optimizer, batch: Any,
             beta: float, *args: Any, **kw: Any) -> Any:
         seen.append(copy.deepcopy({"beta": beta, "opt_pi": opt_pi.state_dict(), "opt_v": opt_v.state_dict()}))
         return real(model, opt_pi, opt_v, batch, beta, *args, **kw)
 
-    monkeypatch.setattr(trainer_mod, "update", spy)
+    monkeypatch.setattr(trainer_loop, "update", spy)
     t.run(max_iterations=1)
     assert t.stages[t.stage_idx].name == "stage2_lam0.5"
     return seen[0]

@@ -14,9 +14,9 @@ import torch
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.policies.files import read_checkpoint
-from cacda_bench.train import trainer as trainer_mod
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.trainer import CHECKPOINT, Trainer
+from cacda_bench.train.trainer import loop as trainer_loop
 from tests.tiny import tiny_config
 
 
@@ -27,14 +27,14 @@ def _tiny(lr_v: float, budget: int = 800, carry: bool = False) -> Any:
 def _spy_updates(monkeypatch: pytest.MonkeyPatch) -> list[dict[str, Any]]:
     """Each update's critic step size and Adam state, as given to it."""
     seen: list[dict[str, Any]] = []
-    real = trainer_mod.update
+    real = trainer_loop.update
 
     def spy(model: Any, opt_pi: Any, opt_v: torch.optim.Optimizer, *args: Any, **kw: Any) -> Any:
         seen.append({"lr": [g["lr"] for g in opt_v.param_groups],
                      "state": copy.deepcopy(opt_v.state_dict()["state"])})
         return real(model, opt_pi, opt_v, *args, **kw)
 
-    monkeypatch.setattr(trainer_mod, "update", spy)
+    monkeypatch.setattr(trainer_loop, "update", spy)
     return seen
 
 

@@ -144,7 +144,7 @@ def load_policy(path: Path, method: str | None = None) -> tuple[dict[str, Any], 
     net = ck["network"]
     if net.get("arch_version") != ARCH_VERSION or not net.get("lidar"):
         raise UserInputError(f"{path}: network {net} is not the full network of version {ARCH_VERSION}")
-    if not str(ck.get("stage")).startswith("stage2"):  # stage2, or stage2_world_lag (train/trainer.py)
+    if not str(ck.get("stage")).startswith("stage2"):  # stage2, or stage2_world_lag (train/trainer/)
         raise UserInputError(f"{path}: a {ck.get('stage')} policy; the bench flies stage-2 policies")
     if int(ck.get("samples", 0)) <= 0:
         raise UserInputError(f"{path}: an untrained network (0 training samples); train it with "

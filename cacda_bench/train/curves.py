@@ -24,7 +24,7 @@ LATER_STYLES = (":", "--", (0, (3, 1, 1, 1)), (0, (1, 3)))  # stages after stage
 def plot_runs(runs: dict[str, Path], out: Path, window: int = 10) -> None:
     """One line per run and stage: mean episode return (moving average) against episodes. One
     colour per run; stage 1 dash-dotted, stage 2 solid, later stages (other 2-D models or layouts,
-    train/trainer.py) dotted and dashed in the order trained; the legend beside the axes."""
+    train/trainer/) dotted and dashed in the order trained; the legend beside the axes."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -3,11 +3,11 @@ models, the layout drawn at each reset, the reward's options, the exploration no
 values, what the UAVs observe, CRL's rehearsal of stage 1).
 
 Each field carries its command-line flag, its argparse form and help, its check and its part of a stage's
-name. From this one declaration come the trainer's flags (`add_arguments`, `from_args`), the stage record
-(`StagePlan` in trainer.py is these settings plus the stage's identity, recorded flat), the simulator's
-and the reward's configuration of a stage (`trainer.sim_config`), and a resume's rule: a resume whose
-settings differ from the last stage's ends that stage where it is and trains the rest of the budget in a
-new stage named by the changes (`changes`), in this declaration's order.
+name. From this one declaration come the trainer's flags (`add_arguments`, `from_args`), the stage
+record (`StagePlan` in trainer/curriculum.py is these settings plus the stage's identity, recorded flat),
+the simulator's and the reward's configuration of a stage (`sim_config` there), and a resume's rule: a
+resume whose settings differ from the last stage's ends that stage where it is and trains the rest of the
+budget in a new stage named by the changes (`changes`), in this declaration's order.
 
 Defaults are the paper's (Table 2, its fixed Table 3 layout, its reward); every other value is ours.
 """
