@@ -409,7 +409,7 @@ def _execute_ray(jobs: list[tuple[TrialSpec, BenchConfig]],
                  args: argparse.Namespace) -> Iterator[TrialOutcome]:
     """_execute on Ray: on a stop, eval sets its stop board; trials flying end at their next policy step
     (their logs closed), trials not started return at once, and every outcome is collected."""
-    from cacda_bench.eval.runner import STOP, StopBoard, _run_for_ray, request_stop
+    from cacda_bench.eval.runner import HOST, STOP, StopBoard, _run_for_ray, request_stop
 
     try:
         import ray
@@ -421,21 +421,18 @@ def _execute_ray(jobs: list[tuple[TrialSpec, BenchConfig]],
     signal.signal(signal.SIGTERM, request_stop)  # ray.init's handler exits at once; eval stops cleanly
     board: Any = ray.remote(StopBoard).remote()  # typed loosely: Ray's stubs, where installed, differ
     remote = ray.remote(_run_for_ray)
-    import socket
-
-    driver = (socket.gethostname(), os.getpid())
+    driver = (HOST, os.getpid())
     refs = [remote.remote(j, board, driver) for j in jobs]
     told = False
     for r in refs:
-        while not ray.wait([r], timeout=0.2)[0]:
+        while True:
             if STOP["flag"] and not told:
                 ray.get(board.set.remote())
                 told = True
+            if ray.wait([r], timeout=0.2)[0]:
+                break
             if args.progress_tick is not None:
                 args.progress_tick()
-        if STOP["flag"] and not told:
-            ray.get(board.set.remote())
-            told = True
         try:
             yield ray.get(r)
         except ray.exceptions.RayError:  # a worker lost while stopping: its trial is not kept

@@ -26,6 +26,7 @@ METHODS = (*ALL_METHODS, "nh-orca-tracking")
 # flying ends at its next policy step with its logs closed, and no further trial starts
 STOP: dict[str, Any] = {"flag": False, "signum": None, "parent": None, "board": None, "polled": 0.0,
                         "driver": None}
+HOST = socket.gethostname()  # this machine, against a Ray driver's
 # a Ray worker asks eval's stop board (a Ray actor, STOP["board"]) at most this often, in wall seconds
 BOARD_POLL_S = 0.25
 
@@ -63,7 +64,7 @@ def _orphaned() -> bool:
     if STOP["parent"] is not None and os.getppid() != STOP["parent"]:
         return True
     driver = STOP["driver"]
-    if driver is None or driver[0] != socket.gethostname():
+    if driver is None or driver[0] != HOST:
         return False
     try:
         os.kill(driver[1], 0)

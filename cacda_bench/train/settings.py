@@ -25,11 +25,17 @@ from cacda_bench.errors import UserInputError
 from cacda_bench.task.layout import Layout
 from cacda_bench.task.observation import check_comm_range, check_goal_floor
 from cacda_bench.task.reward import RewardConfig, check_clearance, check_proximity
-from cacda_bench.train.sim2d import check_goal_starts, check_moving, check_shift
+from cacda_bench.train.sim2d import (
+    MOTIONS,
+    VISIBILITIES,
+    check_goal_obstacles,
+    check_goal_starts,
+    check_moving,
+    check_scatter,
+    check_shift,
+)
 
 SIGMA = 0.3  # the paper's fixed "set sigma" of the exploration noise (ours to choose: it gives none)
-MOTIONS = ("unicycle", "world_lag")
-VISIBILITIES = ("full", "ring")
 NEW_STAGE = ("Resuming a run with a change of it trains the rest of the budget as a new stage")
 
 
@@ -206,8 +212,6 @@ class StageSettings:
         """Refused (UserInputError naming the flag) where a value is out of its domain."""
         check_shift(self.shift, "--shift-layout")
         check_moving(self.moving_obstacles, "--moving-obstacles")
-        from cacda_bench.train.sim2d import check_goal_obstacles, check_scatter
-
         check_goal_obstacles(self.goal_obstacles, self.random_obstacles, "--goal-obstacles")
         check_scatter(self.scatter_obstacles, self.random_obstacles, "--scatter-obstacles")
         check_goal_starts(self.goal_starts, "--goal-starts")
