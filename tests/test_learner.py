@@ -1,6 +1,7 @@
-"""Learner version 2 (train/ppo.py, train/distribution.py, train/rollout.py, Sim2D.respawn): the censored
-likelihood and its KL, micro-batches that leave the update unchanged, the KL check per minibatch, dense
-fields, one critic pass per rollout step, capped evaluations, and runs of another learner refused."""
+"""Learner versions 2-3 (train/ppo.py, train/distribution.py, train/rollout.py, Sim2D.respawn): the censored
+likelihood and its KL, micro-batches that leave the update unchanged, the KL check per minibatch, the
+actor's fresh Adam moments per update, dense fields, one critic pass per rollout step, capped evaluations,
+and runs of another learner refused."""
 
 from __future__ import annotations
 
@@ -157,6 +158,37 @@ def test_the_minibatch_kl_check_stops_before_the_step_that_would_overshoot() -> 
     assert calm["beta"] == pytest.approx(0.01)
 
 
+def _adam_update(model: ActorCritic, batch: Batch, learner: Learner,
+                 past: bool) -> tuple[dict[str, torch.Tensor], torch.optim.Adam, dict[str, float]]:
+    """The model after one update with Adam, whose moments hold a past update's steps if `past`."""
+    m = ActorCritic(lidar=True)
+    m.load_state_dict(model.state_dict())
+    opt = torch.optim.Adam(m.actor.parameters(), lr=5e-5)
+    if past:  # a strong pull, as β·KL's at the end of an update, then the same parameters again
+        for _ in range(3):
+            opt.zero_grad()
+            (100.0 * m.mean(*batch.take(torch.arange(64))).sum()).backward()
+            opt.step()
+        m.load_state_dict(model.state_dict())
+    stats = update(m, opt, torch.optim.SGD(m.critic.parameters(), lr=1e-2), batch, 1.0,
+                   PPOConfig(epochs_pi=2, epochs_v=1, minibatch=256), torch.Generator().manual_seed(3),
+                   learner=learner)
+    return m.state_dict(), opt, stats
+
+
+def test_fresh_actor_moments_make_each_update_independent_of_the_optimizers_past() -> None:
+    model, batch = _batch(512)
+    cold, opt, stats = _adam_update(model, batch, Learner(), past=False)
+    warm, opt_warm, _ = _adam_update(model, batch, Learner(), past=True)
+    assert stats["pi_steps"] == 4.0
+    assert all(torch.equal(cold[k], warm[k]) for k in cold if k.startswith("actor"))
+    assert {float(s["step"]) for s in opt_warm.state.values()} == {4.0}  # the past's 3 steps are gone
+    # versions 1-2 carried the moments: the same update then depends on what came before it
+    cold, _, _ = _adam_update(model, batch, Learner(actor_moments="carry"), past=False)
+    warm, _, _ = _adam_update(model, batch, Learner(actor_moments="carry"), past=True)
+    assert not all(torch.equal(cold[k], warm[k]) for k in cold if k.startswith("actor"))
+
+
 def _idle(respawn: bool) -> tuple[float, Sim2D, Collector, dict]:
     sim = Sim2D(Sim2DConfig(scene="stage1", n_envs=2, lidar=False, max_steps=300, respawn=respawn,
                             scale=(0.3, 0.3)))
@@ -237,6 +269,15 @@ def test_a_run_of_another_learner_is_refused_naming_it(tmp_path: Path) -> None:
     with pytest.raises(UserInputError, match="--likelihood gaussian differs from the run's learner"):
         Trainer(dataclasses.replace(cfg, budget=800, learner=Learner(likelihood="gaussian")),
                 tmp_path).load(tmp_path / CHECKPOINT)
+    # a version-2 run (no actor_moments rule) resumes as the version-3 run it is: moments carried
+    rules = {k: v for k, v in ck["learner"].items() if k != "actor_moments"}
+    v2 = {**ck, "learner_version": 2, "learner": rules}
+    write_compressed(v2, tmp_path / CHECKPOINT)
+    with pytest.raises(UserInputError, match="--actor-moments fresh differs from the run's learner"):
+        Trainer(dataclasses.replace(cfg, budget=800), tmp_path).load(tmp_path / CHECKPOINT)
+    t = Trainer(dataclasses.replace(cfg, budget=800, learner=Learner(actor_moments="carry")), tmp_path)
+    t.load(tmp_path / CHECKPOINT)
+    assert t.iteration == ck["iteration"]
     for key in ("learner_version", "learner"):
         ck.pop(key)
     write_compressed(ck, tmp_path / CHECKPOINT)
@@ -247,3 +288,5 @@ def test_a_run_of_another_learner_is_refused_naming_it(tmp_path: Path) -> None:
 def test_unknown_learner_rules_are_refused_by_flag() -> None:
     with pytest.raises(UserInputError, match="--fields 'sparse'"):
         Learner(fields="sparse")
+    with pytest.raises(UserInputError, match="--actor-moments 'reset'"):
+        Learner(actor_moments="reset")

@@ -70,6 +70,9 @@ def parser() -> argparse.ArgumentParser:
                     help="parked: a UAV that arrives or collides waits until its whole environment resets "
                          "(default, the learner probe's choice); dense: it flies again from its start once "
                          "that is 2 m clear. Fixed for a run")
+    ap.add_argument("--actor-moments", choices=("fresh", "carry"), default="fresh",
+                    help="fresh: each update's actor steps start from zero Adam moments (default, learner "
+                         "version 3); carry: they keep the previous update's (versions 1-2). Fixed for a run")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",
@@ -105,7 +108,7 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
                        stage1_scale=tuple(args.stage1_scale), eval_every=args.eval_every,
                        snapshots=args.snapshots, carry_optimizer=args.carry_optimizer,
                        learner=Learner(likelihood=args.likelihood, kl_check=args.kl_check,
-                                       fields=args.fields),
+                                       fields=args.fields, actor_moments=args.actor_moments),
                        ppo=PPOConfig(bf16=args.precision == "bf16" or (
                            args.precision == "auto" and fast_bf16(args.device))))
 

@@ -23,6 +23,12 @@ Our choices where the paper is silent (saved in every run's config):
   (version 1): the mean of an epoch's minibatch KLs, checked after the epoch, which let single
   epochs overshoot to 46 KL_target;
 - β is kept in [BETA_MIN, BETA_MAX] = [0.01, 100] (version 2; version 1 reached 3.7e7);
+- the actor's Adam moments (`Learner.actor_moments`): "fresh" (learner version 3) starts each update's
+  maximization of L^PPO around its own π_old with zero moments; "carry" (versions 1-2) kept them from
+  the previous update, whose last steps are dominated by β·KL's pull towards the previous π_old: its
+  momentum and scale then carried into the next update's first step, which moved the policy 1.8 KL_target
+  in a calm stage-2 update and 39 KL_target (β at its bound, one step per update) in a stuck one, where
+  fresh moments gave 3.2 and 2.0 (the largest minibatch KL of a whole update; experiments/retrain/README.md);
 - π_old and V_old are the rollout's own means and values (the same weights);
 - advantages normalized over the batch (Long et al.'s code does);
 - the critic's target (line 19) is the discounted reward-to-go within the collected segment,
@@ -47,6 +53,7 @@ BETA_MIN, BETA_MAX = 0.01, 100.0  # β's range (learner version 2)
 LIKELIHOODS = ("censored", "gaussian")
 KL_CHECKS = ("minibatch", "epoch")
 FIELDS = ("dense", "parked")
+ACTOR_MOMENTS = ("fresh", "carry")
 
 
 @dataclass(frozen=True)
@@ -54,19 +61,22 @@ class Learner:
     """The learner's rules where version 1 had defects (the module docstring): `likelihood` of the
     executed or the unclipped action, `kl_check` per minibatch or per epoch, and `fields`: "dense", every
     UAV that arrives or collides flies again from its start once that is clear (Sim2DConfig.respawn),
-    or "parked" (version 1's), it waits until its whole environment resets. The defaults are what the
-    learner probe chose by its rule (experiments/learner_probe/): the censored likelihood, the
+    or "parked" (version 1's), it waits until its whole environment resets; `actor_moments`: "fresh",
+    each update's actor steps start from zero Adam moments, or "carry" (versions 1-2). The defaults: what
+    the learner probe chose by its rule (experiments/learner_probe/): the censored likelihood, the
     minibatch check, and parked fields (dense fields scored 4.4 standard errors below parked ones
-    after 120,000 stage-2 samples)."""
+    after 120,000 stage-2 samples); and fresh moments (version 3, the module docstring)."""
 
     likelihood: str = "censored"
     kl_check: str = "minibatch"
     fields: str = "parked"
+    actor_moments: str = "fresh"
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("likelihood", self.likelihood, LIKELIHOODS),
                                      ("kl-check", self.kl_check, KL_CHECKS),
-                                     ("fields", self.fields, FIELDS)):
+                                     ("fields", self.fields, FIELDS),
+                                     ("actor-moments", self.actor_moments, ACTOR_MOMENTS)):
             if value not in allowed:
                 raise UserInputError(f"--{name} {value!r}: choose one of {', '.join(allowed)}")
 
@@ -247,6 +257,8 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
             return model.mean(*batch.take(idx)).float()
 
     per_minibatch = learner.kl_check == "minibatch"
+    if learner.actor_moments == "fresh":
+        opt_pi.state.clear()  # the optimizer starts each moment at zero (and its step count at 0)
     kl = 0.0
     kl_max = 0.0
     epochs_run = 0

@@ -27,6 +27,12 @@ from cacda_bench.train.trainer.state import TrainerState
 log = logging.getLogger(__name__)
 
 
+def learner_2_to_3(ck: dict[str, Any]) -> dict[str, Any]:
+    """A learner-version-2 run is a version-3 run whose actor carries its Adam moments across updates
+    (Learner.actor_moments "carry", version 3's only change): it resumes under that rule."""
+    return {**ck, "learner_version": 3, "learner": {**ck["learner"], "actor_moments": "carry"}}
+
+
 class Checkpoints(TrainerState):
     def _collector_states(self) -> list[dict[str, Any]]:
         if self.workers:
@@ -136,6 +142,9 @@ class Checkpoints(TrainerState):
         if ck["method"] != self.cfg.method:
             raise UserInputError(f"{path}: checkpoint of method {ck['method']!r}, not {self.cfg.method!r}")
         version = int(ck.get("learner_version", 1))
+        if version == 2:
+            ck = learner_2_to_3(ck)
+            version = 3
         if version != LEARNER_VERSION:
             raise UserInputError(f"{path.parent}: a run of learner version {version}; this code trains "
                                  f"with learner version {LEARNER_VERSION} (train/trainer/config.py "
