@@ -25,10 +25,11 @@ Our choices where the paper is silent (saved in every run's config):
 - β is kept in [BETA_MIN, BETA_MAX] = [0.01, 100] (version 2; version 1 reached 3.7e7);
 - the actor's Adam moments (`Learner.actor_moments`): "fresh" (learner version 3) starts each update's
   maximization of L^PPO around its own π_old with zero moments; "carry" (versions 1-2) kept them from
-  the previous update, whose last steps are dominated by β·KL's pull towards the previous π_old: its
-  momentum and scale then carried into the next update's first step, which moved the policy 1.8 KL_target
-  in a calm stage-2 update and 39 KL_target (β at its bound, one step per update) in a stuck one, where
-  fresh moments gave 3.2 and 2.0 (the largest minibatch KL of a whole update; experiments/retrain/README.md);
+  the previous update, whose last steps are dominated by β·KL's pull towards the previous π_old: in a
+  stuck stage-2 update (β at its bound) that momentum and scale made the first step move the policy 31
+  KL_target, so the update stopped after it, where fresh moments ran all 160 steps; in calm updates fresh
+  moments cost a larger first step (2.3-3.6 KL_target against 0.01-0.04), under the stop
+  (experiments/retrain/README.md);
 - π_old and V_old are the rollout's own means and values (the same weights);
 - advantages normalized over the batch (Long et al.'s code does);
 - the critic's target (line 19) is the discounted reward-to-go within the collected segment,
