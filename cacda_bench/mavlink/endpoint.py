@@ -24,7 +24,6 @@ from cacda_bench.mavlink.commands import Commands
 from cacda_bench.mavlink.modes import nav_from_custom
 from cacda_bench.mavlink.parameters import Parameters
 from cacda_bench.mavlink.transport import GCS_BASE, GCS_REMOTE, OFFBOARD_BASE, OFFBOARD_REMOTE, Link, bind_udp
-from cacda_bench.px4 import layout
 from cacda_bench.sim.commander import Commander
 from cacda_bench.sim.world import Sim
 
@@ -60,7 +59,7 @@ class VehicleEndpoint(Commands, Parameters):
         # the vehicle's local frame, as each PX4 SITL instance has its own: its EKF origin is where it
         # started, so LOCAL_POSITION_NED starts at 0 and LOCAL_NED position setpoints are relative to
         # it; global positions (GLOBAL_POSITION_INT, HOME_POSITION's lat/lon) stay the world's
-        self.origin = self.sim.X[self.index, layout.X_NED_POS:layout.X_NED_POS + 3].copy()
+        self.origin = self.sim.state(self.index).ned_pos.copy()
 
     def close(self) -> None:
         for link in self.links:

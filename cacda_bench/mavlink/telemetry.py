@@ -12,7 +12,6 @@ from pymavlink.dialects.v20 import common as mav
 
 from cacda_bench.mavlink.modes import custom_mode
 from cacda_bench.mavlink.transport import EndpointState
-from cacda_bench.px4 import layout
 from cacda_bench.px4.mathlib import euler_from_quat
 from cacda_bench.sim.commander import yaw_of
 
@@ -59,7 +58,7 @@ class Telemetry(EndpointState):
         return int(self.sim.time * 1000) & 0xFFFFFFFF
 
     def _make(self, name: str) -> Any:
-        i, x, s = self.index, self.sim.X[self.index], self.commander.v[self.index]
+        i, x, s = self.index, self.sim.state(self.index), self.commander.v[self.index]
         if name == "HEARTBEAT":
             base = 1 | (128 if s.armed else 0) | 16 | 8 | (4 if s.nav.startswith("AUTO") else 0)
             status = 4 if s.armed else 3
@@ -71,15 +70,15 @@ class Telemetry(EndpointState):
             return mav.MAVLink_sys_status_message(
                 SENSORS, SENSORS, health, 100, 16000, -1, 100, 0, 0, 0, 0, 0, 0
             )
-        q = x[layout.X_Q : layout.X_Q + 4]
-        rates = x[layout.X_GYRO : layout.X_GYRO + 3]
+        q = x.quat
+        rates = x.gyro
         if name == "ATTITUDE":
             r, p, y = euler_from_quat(q)
             return mav.MAVLink_attitude_message(self._ms(), r, p, y, *rates)
         if name == "ATTITUDE_QUATERNION":
             return mav.MAVLink_attitude_quaternion_message(self._ms(), *q, *rates, [0, 0, 0, 0])
-        p_ned = x[layout.X_NED_POS : layout.X_NED_POS + 3]
-        v_ned = x[layout.X_NED_VEL : layout.X_NED_VEL + 3]
+        p_ned = x.ned_pos
+        v_ned = x.ned_vel
         if name == "LOCAL_POSITION_NED":
             return mav.MAVLink_local_position_ned_message(self._ms(), *(p_ned - self.origin), *v_ned)
         lat, lon = self._geodetic(p_ned)

@@ -1,11 +1,15 @@
 """Named layouts of the compiled cascade's arrays: per-vehicle state `X` and configuration `C`.
 
 Each vehicle's row of `X` holds its autopilot state and its "uORB topics" (the last published
-setpoints), so logs and tests read them by name: `X[i, X_RATE_SP:X_RATE_SP + 3]`.
-`Layout.fields` lists every block for tools that want names (recorders, docs).
+setpoints). The compiled cascade indexes it by these offsets; everything else reads and writes it by
+name through `StateView` (`Sim.state(i)`: e.g. `.quat`, `.setpoint`, `.mode`).
 """
 
 from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
 
 # ---- per-vehicle state X (n, X_SIZE) -------------------------------------------------------
 X_MODE = 0  # MODE_* below
@@ -82,3 +86,57 @@ C_SIZE = 132
 
 # ---- per-vehicle MuJoCo addresses I (n, I_SIZE) -------------------------------------------
 I_QPOS, I_QVEL, I_BODY, I_CTRL, I_SIZE = 0, 1, 2, 3, 4
+
+
+class _Columns:
+    """A named block of X's columns, read and written through a `StateView` (numpy views: writes go
+    into X). `size` None: one column (a number for one vehicle's row, a vector for all rows)."""
+
+    def __init__(self, start: int, size: int | None = None) -> None:
+        self.key: int | slice = start if size is None else slice(start, start + size)
+
+    def __get__(self, view: StateView, owner: type | None = None) -> Any:
+        return view.x[self.key] if view.x.ndim == 1 else view.x[:, self.key]
+
+    def __set__(self, view: StateView, value: Any) -> None:
+        if view.x.ndim == 1:
+            view.x[self.key] = value
+        else:
+            view.x[:, self.key] = value
+
+
+class StateView:
+    """Named views of the flat state: `StateView(X)` for every vehicle (leading axis the vehicle),
+    `StateView(X[i])` for vehicle i. Outside the compiled cascade, code reads and writes X through these
+    names instead of slicing it (`Sim.state`)."""
+
+    __slots__ = ("x",)
+
+    def __init__(self, x: np.ndarray) -> None:
+        self.x = x
+
+    mode = _Columns(X_MODE)  # MODE_*
+    setpoint = _Columns(X_SP, X_VEL_INT - X_SP)  # trajectory_setpoint (11)
+    vel_prev = _Columns(X_VEL_PREV, 3)
+    gyro_delay = _Columns(X_GYRO_DELAY, 6)
+    dgyro_delay = _Columns(X_DGYRO_DELAY, 6)
+    gyro = _Columns(X_GYRO, 3)  # filtered, rad/s FRD
+    hover_thrust = _Columns(X_HTE, X_SAT_POS - X_HTE)  # the estimator's state, hover_thrust.H_*
+    pos_out = _Columns(X_POS_OUT, X_RATE_SP - X_POS_OUT)  # position control's output, position_control.O_*
+    motors = _Columns(X_U, 4)  # actuator_motors, [0, 1]
+    rotor_speeds = _Columns(X_OMEGA, 4)  # rad/s
+    actuation = _Columns(X_U, 8)  # motors and rotor speeds together
+    ned_pos = _Columns(X_NED_POS, 3)  # vehicle_local_position, m NED
+    ned_vel = _Columns(X_NED_VEL, 3)
+    quat = _Columns(X_Q, 4)  # vehicle_attitude
+    hold_pos = _Columns(X_HOLD_POS, 3)
+    hold_yaw = _Columns(X_HOLD_YAW)
+    lim_thr_min = _Columns(X_LIM_THR_MIN)
+    lim_tilt = _Columns(X_LIM_TILT)
+    lim_vz_up = _Columns(X_LIM_VZ_UP)
+    pre_takeoff = _Columns(X_PRE_TAKEOFF)
+    in_air = _Columns(X_IN_AIR)
+
+
+# StateView's names, in the order of their blocks
+STATE_NAMES: tuple[str, ...] = tuple(n for n, f in vars(StateView).items() if isinstance(f, _Columns))

@@ -27,7 +27,6 @@ import rerun.blueprint as rrb
 from numba import njit
 
 from cacda_bench.model.geometry import Circle
-from cacda_bench.px4 import layout
 from cacda_bench.record.viewer import answers
 from cacda_bench.sensors.lidar import DECIMATION, beam_angles
 from cacda_bench.sim.bench import Bench, BenchListener
@@ -224,7 +223,7 @@ class RerunSink(BenchListener):
         self._t.append(t)
         self._qpos.append(sim.data.qpos.copy())
         self._qvel.append(sim.data.qvel.copy())
-        self._motors.append(sim.X[:, layout.X_U : layout.X_U + 4].copy())
+        self._motors.append(sim.state().motors.copy())
         if t - self._sent_to >= self.chunk_s - 1e-9:
             self._flush_columns(bench)
             self._sent_to = t

@@ -32,8 +32,9 @@ import numpy as np
 
 from cacda_bench.model.builder import GRAVITY
 from cacda_bench.px4 import layout
-from cacda_bench.px4.hover_thrust import H_SIZE, H_THR, H_VALID, initial_state
+from cacda_bench.px4.hover_thrust import H_THR, H_VALID, initial_state
 from cacda_bench.px4.mathlib import quat_yaw
+from cacda_bench.px4.position_control import O_THRUST_BODY_Z
 from cacda_bench.sim.world import Event, Sim
 
 MIS_TAKEOFF_ALT = 2.5  # m
@@ -82,7 +83,7 @@ class Commander:
         self.sim = sim
         self.v = [VehicleState() for _ in range(sim.n)]
         for i in range(sim.n):
-            self.v[i].home = tuple(sim.X[i, layout.X_NED_POS:layout.X_NED_POS + 3])
+            self.v[i].home = tuple(sim.state(i).ned_pos)
             if not sim.on_ground:  # airborne reset: armed, flying, in OFFBOARD
                 self.v[i] = VehicleState(armed=True, nav="OFFBOARD", takeoff=TKO_FLIGHT, landed=False,
                                          ground_contact=False, maybe_landed=False, has_flown=True,
@@ -101,7 +102,7 @@ class Commander:
         if not s.landed and not force:
             return False
         s.armed, s.armed_t, s.takeoff, s.spool_t, s.has_flown = True, self.sim.time, TKO_SPOOLUP, 0.0, False
-        s.home = tuple(self.sim.X[i, layout.X_NED_POS:layout.X_NED_POS + 3])
+        s.home = tuple(self.sim.state(i).ned_pos)
         # the mode chosen before arming takes effect (MAVROS's order: stream, OFFBOARD, then arm)
         self._apply_mode(i)
         self.sim.events.append(Event(self.sim.time, i, "arm"))
@@ -114,7 +115,7 @@ class Commander:
         if not s.landed and not force:
             return False  # PX4 refuses to disarm in flight without force
         s.armed, s.takeoff = False, TKO_DISARMED
-        self.sim.X[i, layout.X_MODE] = layout.MODE_DISARMED
+        self.sim.state(i).mode = layout.MODE_DISARMED
         self.sim.events.append(Event(self.sim.time, i, "disarm", reason))
         return True
 
@@ -143,12 +144,13 @@ class Commander:
             s = self.v[i]
             if not s.armed:
                 continue
-            if s.nav == "OFFBOARD" and self.sim.X[i, layout.X_MODE] == layout.MODE_HOLD:
+            x = self.sim.state(i)
+            if s.nav == "OFFBOARD" and x.mode == layout.MODE_HOLD:
                 s.failsafe = True  # Sim enforced COM_OF_LOSS_T (an `offboard_loss` event)
                 s.nav = "AUTO.LOITER"
             self._takeoff_state(i, dt)
             if s.nav == "AUTO.TAKEOFF" and s.takeoff == TKO_FLIGHT and \
-                    abs(self.sim.X[i, layout.X_NED_POS + 2] - s.takeoff_z) < 0.2:
+                    abs(x.ned_pos[2] - s.takeoff_z) < 0.2:
                 self.set_mode(i, "AUTO.LOITER")
             if s.landed and s.has_flown and self.sim.time - s.landed_t >= COM_DISARM_LAND:
                 self.disarm(i, reason="landed")
@@ -158,23 +160,23 @@ class Commander:
     def _land_detector(self, i: int) -> None:
         """MulticopterLandDetector (module docstring): the three stages from this tick's state, each
         condition computed from the stages as they stood, then every stage's hysteresis updated."""
-        s, x, p, now = self.v[i], self.sim.X[i], self.p, self.sim.time
-        vel = x[layout.X_NED_VEL:layout.X_NED_VEL + 3]
-        thrust = -x[layout.X_POS_OUT + 15]  # the collective thrust setpoint, normalized
-        hte_valid = x[layout.X_HTE + H_VALID] > 0.5
-        hover = float(x[layout.X_HTE + H_THR]) if hte_valid else p["MPC_THR_HOVER"]
+        s, x, p, now = self.v[i], self.sim.state(i), self.p, self.sim.time
+        vel = x.ned_vel
+        thrust = -x.pos_out[O_THRUST_BODY_Z]  # the collective thrust setpoint, normalized
+        hte_valid = x.hover_thrust[H_VALID] > 0.5
+        hover = float(x.hover_thrust[H_THR]) if hte_valid else p["MPC_THR_HOVER"]
         thr_min = p["MPC_THR_MIN"]
         z_max = p["LNDMC_Z_VEL_MAX"] * (2.5 if s.landed else 1.0)
         vertical = not abs(vel[2]) < z_max
         horizontal = math.hypot(vel[0], vel[1]) > p["LNDMC_XY_VEL_MAX"]
         low = thrust <= thr_min + (hover - thr_min) * (0.6 if hte_valid else 0.3)
-        sp = x[layout.X_SP:layout.X_SP + 11]
-        vz_sp = sp[5] if x[layout.X_MODE] == layout.MODE_OFFBOARD else (
-            p["MPC_LAND_SPEED"] if x[layout.X_MODE] == layout.MODE_LAND else math.nan)
+        sp = x.setpoint
+        vz_sp = sp[5] if x.mode == layout.MODE_OFFBOARD else (
+            p["MPC_LAND_SPEED"] if x.mode == layout.MODE_LAND else math.nan)
         in_descend = math.isfinite(vz_sp) and vz_sp >= 1.1 * p["LNDMC_Z_VEL_MAX"]
         contact_now = low and (in_descend or s.maybe_landed or s.landed)
         rot_max = math.radians(p["LNDMC_ROT_MAX"]) * (2.5 if s.landed else 1.0)
-        rates = x[layout.X_GYRO:layout.X_GYRO + 3]
+        rates = x.gyro
         minimum = thrust <= thr_min + (hover - thr_min) * 0.1
         gc_now = not s.armed or (contact_now and not horizontal and not vertical)
         ml_now = not s.armed or (minimum and math.hypot(rates[0], rates[1]) <= rot_max
@@ -189,9 +191,9 @@ class Commander:
             self.sim.events.append(Event(now, i, "landed"))
         s.landed = landed
         # the hover-thrust estimate runs only in the air: on the ground, thrust moves nothing
-        x[layout.X_IN_AIR] = 0.0 if landed or s.maybe_landed or not s.armed else 1.0
+        x.in_air = 0.0 if landed or s.maybe_landed or not s.armed else 1.0
         if landed:  # PX4 resets the hover thrust to MPC_THR_HOVER while not flying
-            x[layout.X_HTE:layout.X_HTE + H_SIZE] = initial_state(p["MPC_THR_HOVER"], p["HTE_HT_ERR_INIT"])
+            x.hover_thrust = initial_state(p["MPC_THR_HOVER"], p["HTE_HT_ERR_INIT"])
 
     def _want_takeoff(self, i: int) -> bool:
         s = self.v[i]
@@ -199,14 +201,14 @@ class Commander:
             return True
         if s.nav == "OFFBOARD":
             sp = self.sim.receivers[i].setpoint
-            z = self.sim.X[i, layout.X_NED_POS + 2]
+            z = self.sim.state(i).ned_pos[2]
             return bool((math.isfinite(sp[5]) and sp[5] < 0.0) or (math.isfinite(sp[2]) and sp[2] < z - 0.1)
                         or (math.isfinite(sp[8]) and sp[8] < 0.0))
         return False
 
     def _takeoff_state(self, i: int, dt: float) -> None:
         s = self.v[i]
-        x = self.sim.X[i]
+        x = self.sim.state(i)
         if s.takeoff == TKO_SPOOLUP:
             s.spool_t += dt
             if s.spool_t >= self.p["COM_SPOOLUP_TIME"]:
@@ -224,36 +226,36 @@ class Commander:
         climb = self.p["MPC_TKO_SPEED"] if s.nav == "AUTO.TAKEOFF" else self.p["MPC_Z_VEL_MAX_UP"]
         vz_init = -GRAVITY / self.p["MPC_Z_VEL_P_ACC"]
         if s.takeoff < TKO_RAMPUP:
-            x[layout.X_LIM_VZ_UP] = vz_init
+            x.lim_vz_up = vz_init
         elif s.takeoff == TKO_RAMPUP:
-            x[layout.X_LIM_VZ_UP] = vz_init + (climb - vz_init) * min(s.ramp, 1.0)
+            x.lim_vz_up = vz_init + (climb - vz_init) * min(s.ramp, 1.0)
         else:
-            x[layout.X_LIM_VZ_UP] = climb
+            x.lim_vz_up = climb
         flight = s.takeoff == TKO_FLIGHT
-        x[layout.X_LIM_THR_MIN] = self.p["MPC_THR_MIN"] if flight else 1e-3
+        x.lim_thr_min = self.p["MPC_THR_MIN"] if flight else 1e-3
         tilt = self.p["MPC_TILTMAX_AIR"] if flight else self.p["MPC_TILTMAX_LND"]
-        x[layout.X_LIM_TILT] = math.radians(tilt)
-        x[layout.X_PRE_TAKEOFF] = 1.0 if s.takeoff < TKO_RAMPUP else 0.0
+        x.lim_tilt = math.radians(tilt)
+        x.pre_takeoff = 1.0 if s.takeoff < TKO_RAMPUP else 0.0
 
     def _set_hold(self, i: int) -> None:
-        x = self.sim.X[i]
-        x[layout.X_HOLD_POS:layout.X_HOLD_POS + 3] = x[layout.X_NED_POS:layout.X_NED_POS + 3]
-        x[layout.X_HOLD_YAW] = quat_yaw(x[layout.X_Q:layout.X_Q + 4])
-        x[layout.X_MODE] = layout.MODE_HOLD
+        x = self.sim.state(i)
+        x.hold_pos = x.ned_pos
+        x.hold_yaw = quat_yaw(x.quat)
+        x.mode = layout.MODE_HOLD
 
     def _apply_mode(self, i: int) -> None:
         s = self.v[i]
-        x = self.sim.X[i]
+        x = self.sim.state(i)
         if s.nav == "OFFBOARD":
-            x[layout.X_MODE] = layout.MODE_OFFBOARD
-            x[layout.X_SP:layout.X_SP + 11] = self.sim.receivers[i].setpoint
+            x.mode = layout.MODE_OFFBOARD
+            x.setpoint = self.sim.receivers[i].setpoint
         elif s.nav == "AUTO.LAND":
             self._set_hold(i)
-            x[layout.X_MODE] = layout.MODE_LAND
+            x.mode = layout.MODE_LAND
         elif s.nav == "AUTO.TAKEOFF":
             self._set_hold(i)
-            x[layout.X_HOLD_POS:layout.X_HOLD_POS + 2] = s.home[0:2]
-            x[layout.X_HOLD_POS + 2] = s.takeoff_z
+            x.hold_pos[0:2] = s.home[0:2]
+            x.hold_pos[2] = s.takeoff_z
         else:
             self._set_hold(i)
 
@@ -270,4 +272,4 @@ class Commander:
 
 
 def yaw_of(sim: Sim, i: int) -> float:
-    return float(quat_yaw(np.ascontiguousarray(sim.X[i, layout.X_Q:layout.X_Q + 4])))
+    return float(quat_yaw(np.ascontiguousarray(sim.state(i).quat)))

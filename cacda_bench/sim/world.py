@@ -34,21 +34,7 @@ from cacda_bench.px4 import position_control as pc
 from cacda_bench.px4.cascade import biquad_reset, read_estimates, step
 from cacda_bench.px4.config import build_config
 from cacda_bench.px4.frames import vec_enu_to_ned, yaw_enu_to_ned
-from cacda_bench.px4.layout import (
-    MODE_DISARMED,
-    MODE_HOLD,
-    MODE_OFFBOARD,
-    X_HOLD_POS,
-    X_HOLD_YAW,
-    X_HTE,
-    X_MODE,
-    X_NED_POS,
-    X_OMEGA,
-    X_POS_OUT,
-    X_Q,
-    X_SP,
-    X_U,
-)
+from cacda_bench.px4.layout import MODE_DISARMED, MODE_HOLD, MODE_OFFBOARD, StateView
 from cacda_bench.px4.mathlib import quat_yaw
 from cacda_bench.px4.offboard import OffboardReceiver
 from cacda_bench.px4.params import Px4Params
@@ -167,27 +153,26 @@ class Sim:
             qa = self.I[i, layout.I_QPOS]
             d.qpos[qa:qa + 3] = (uav.start[0], uav.start[1], self.scene.altitude)
             d.qpos[qa + 3:qa + 7] = (math.cos(uav.yaw / 2), 0.0, 0.0, math.sin(uav.yaw / 2))
-            x = self.X[i]
-            x[X_MODE] = MODE_OFFBOARD
+            x = self.state(i)
+            x.mode = MODE_OFFBOARD
             ned = np.empty(3)
             vec_enu_to_ned(d.qpos[qa:qa + 3], ned)
-            x[X_SP:X_SP + 11] = np.nan
-            x[X_SP:X_SP + 3] = ned
-            x[X_SP + 9] = yaw_enu_to_ned(uav.yaw)
-            x[X_HTE:X_HTE + hover_thrust.H_SIZE] = hover_thrust.initial_state(u_hover, 0.0)
-            x[X_HTE + hover_thrust.H_VAR] = 1e-6
-            x[X_HTE + hover_thrust.H_VALID] = 1.0
-            x[X_U:X_U + 4] = u_hover
-            x[X_OMEGA:X_OMEGA + 4] = w_hover
-            x[layout.X_LIM_THR_MIN] = self.params["MPC_THR_MIN"]
-            x[layout.X_LIM_TILT] = math.radians(self.params["MPC_TILTMAX_AIR"])
-            x[layout.X_LIM_VZ_UP] = self.params["MPC_Z_VEL_MAX_UP"]
-            x[layout.X_IN_AIR] = 1.0
-            out = x[X_POS_OUT:X_POS_OUT + pc.O_SIZE]
-            out[pc.O_QD:pc.O_QD + 4] = (1.0, 0.0, 0.0, 0.0)
-            out[pc.O_THRUST_BODY_Z] = -u_hover
+            x.setpoint = np.nan
+            x.setpoint[0:3] = ned
+            x.setpoint[9] = yaw_enu_to_ned(uav.yaw)
+            x.hover_thrust = hover_thrust.initial_state(u_hover, 0.0)
+            x.hover_thrust[hover_thrust.H_VAR] = 1e-6
+            x.hover_thrust[hover_thrust.H_VALID] = 1.0
+            x.motors = u_hover
+            x.rotor_speeds = w_hover
+            x.lim_thr_min = self.params["MPC_THR_MIN"]
+            x.lim_tilt = math.radians(self.params["MPC_TILTMAX_AIR"])
+            x.lim_vz_up = self.params["MPC_Z_VEL_MAX_UP"]
+            x.in_air = 1.0
+            x.pos_out[pc.O_QD:pc.O_QD + 4] = (1.0, 0.0, 0.0, 0.0)
+            x.pos_out[pc.O_THRUST_BODY_Z] = -u_hover
             rec = self.receivers[i]
-            rec.setpoint = x[X_SP:X_SP + 11].copy()
+            rec.setpoint = x.setpoint.copy()
             rec.last_time = 0.0
             rec.rejected.clear()
             rec.accepted = 0
@@ -202,14 +187,12 @@ class Sim:
         # filters and attitude setpoint start from the reset state, not from zero
         gyro = np.zeros(3)
         for i in range(self.n):
-            x = self.X[i]
-            read_estimates(x, d.qpos, d.qvel, self.I[i, 0], self.I[i, 1], gyro)
-            x[X_POS_OUT + pc.O_QD:X_POS_OUT + pc.O_QD + 4] = x[X_Q:X_Q + 4]
-            x[layout.X_VEL_PREV:layout.X_VEL_PREV + 3] = x[layout.X_NED_VEL:layout.X_NED_VEL + 3]
-            biquad_reset(x[layout.X_GYRO_DELAY:layout.X_GYRO_DELAY + 6], gyro,
-                         self.C[layout.C_GYRO_LPF:layout.C_GYRO_LPF + 5])
-            biquad_reset(x[layout.X_DGYRO_DELAY:layout.X_DGYRO_DELAY + 6], np.zeros(3),
-                         self.C[layout.C_DGYRO_LPF:layout.C_DGYRO_LPF + 5])
+            x = self.state(i)
+            read_estimates(self.X[i], d.qpos, d.qvel, self.I[i, 0], self.I[i, 1], gyro)  # the cascade's own
+            x.pos_out[pc.O_QD:pc.O_QD + 4] = x.quat
+            x.vel_prev = x.ned_vel
+            biquad_reset(x.gyro_delay, gyro, self.C[layout.C_GYRO_LPF:layout.C_GYRO_LPF + 5])
+            biquad_reset(x.dgyro_delay, np.zeros(3), self.C[layout.C_DGYRO_LPF:layout.C_DGYRO_LPF + 5])
         self._warnings = self._warning_counts()
 
     def _ground_state(self) -> None:
@@ -221,18 +204,18 @@ class Sim:
             bottom = min(d.geom_xpos[g, 2] - _half_height(m, d, int(g)) for g in geoms)
             qa = self.I[i, layout.I_QPOS]
             d.qpos[qa + 2] += 0.001 - bottom
-            x = self.X[i]
-            x[X_MODE] = MODE_DISARMED
-            x[X_U:X_U + 4] = 0.0
-            x[X_OMEGA:X_OMEGA + 4] = 0.0
-            x[X_HTE:X_HTE + hover_thrust.H_SIZE] = hover_thrust.initial_state(
-                self.params["MPC_THR_HOVER"], self.params["HTE_HT_ERR_INIT"])
-            x[X_POS_OUT + pc.O_THRUST_BODY_Z] = 0.0
-            x[layout.X_LIM_THR_MIN] = 1e-3
-            x[layout.X_LIM_TILT] = math.radians(self.params["MPC_TILTMAX_LND"])
-            x[layout.X_LIM_VZ_UP] = -GRAVITY / self.params["MPC_Z_VEL_P_ACC"]
-            x[layout.X_PRE_TAKEOFF] = 1.0
-            x[layout.X_IN_AIR] = 0.0
+            x = self.state(i)
+            x.mode = MODE_DISARMED
+            x.motors = 0.0
+            x.rotor_speeds = 0.0
+            x.hover_thrust = hover_thrust.initial_state(self.params["MPC_THR_HOVER"],
+                                                        self.params["HTE_HT_ERR_INIT"])
+            x.pos_out[pc.O_THRUST_BODY_Z] = 0.0
+            x.lim_thr_min = 1e-3
+            x.lim_tilt = math.radians(self.params["MPC_TILTMAX_LND"])
+            x.lim_vz_up = -GRAVITY / self.params["MPC_Z_VEL_P_ACC"]
+            x.pre_takeoff = 1.0
+            x.in_air = 0.0
             self.receivers[i].last_time = -math.inf
         mujoco.mj_forward(m, d)
 
@@ -244,26 +227,25 @@ class Sim:
 
     def send(self, uav: int, msg: Any) -> bool:
         """Deliver a MAVLink SET_POSITION_TARGET_LOCAL_NED to UAV `uav`'s receiver."""
-        rec = self.receivers[uav]
-        ok = rec.handle(msg, self.time, self.X[uav, X_Q:X_Q + 4])
-        if ok and self.X[uav, X_MODE] == MODE_OFFBOARD:
-            self.X[uav, X_SP:X_SP + 11] = rec.setpoint  # trajectory_setpoint only in OFFBOARD
+        rec, x = self.receivers[uav], self.state(uav)
+        ok = rec.handle(msg, self.time, x.quat)
+        if ok and x.mode == MODE_OFFBOARD:
+            x.setpoint = rec.setpoint  # trajectory_setpoint only in OFFBOARD
         return ok
 
     def disarm(self, uav: int) -> None:
         """Disarm at once (motors to zero), as PX4's kill/force-disarm does. Arming, modes and
         takeoff go through `sim.commander.Commander`."""
-        self.X[uav, X_MODE] = MODE_DISARMED
+        self.state(uav).mode = MODE_DISARMED
         self.events.append(Event(self.time, uav, "disarm"))
 
     def set_offboard(self, uav: int) -> bool:
         """Switch to OFFBOARD; refused (False) without a setpoint younger than COM_OF_LOSS_T."""
-        rec = self.receivers[uav]
-        if self.X[uav, X_MODE] == MODE_DISARMED or \
-                self.time - rec.last_time > self.params["COM_OF_LOSS_T"]:
+        rec, x = self.receivers[uav], self.state(uav)
+        if x.mode == MODE_DISARMED or self.time - rec.last_time > self.params["COM_OF_LOSS_T"]:
             return False
-        self.X[uav, X_MODE] = MODE_OFFBOARD
-        self.X[uav, X_SP:X_SP + 11] = rec.setpoint
+        x.mode = MODE_OFFBOARD
+        x.setpoint = rec.setpoint
         self.events.append(Event(self.time, uav, "mode", "OFFBOARD"))
         return True
 
@@ -280,22 +262,23 @@ class Sim:
 
     def mode(self, uav: int) -> str:
         return {MODE_DISARMED: "DISARMED", MODE_OFFBOARD: "OFFBOARD", MODE_HOLD: "HOLD",
-                layout.MODE_LAND: "LAND"}[float(self.X[uav, X_MODE])]
+                layout.MODE_LAND: "LAND"}[float(self.state(uav).mode)]
 
     def _hold_here(self, uav: int) -> None:
-        x = self.X[uav]
-        x[X_HOLD_POS:X_HOLD_POS + 3] = x[X_NED_POS:X_NED_POS + 3]
-        x[X_HOLD_YAW] = quat_yaw(x[X_Q:X_Q + 4])
+        x = self.state(uav)
+        x.hold_pos = x.ned_pos
+        x.hold_yaw = quat_yaw(x.quat)
 
     # --------------------------------------------------------------------------- stepping
     def advance(self, n_steps: int) -> None:
         """Run n physics steps, enforcing COM_OF_LOSS_T at step resolution."""
         loss_t = self.params["COM_OF_LOSS_T"]
         dt = self.timing.physics_dt
+        mode = self.state().mode
         while n_steps > 0:
             chunk = n_steps
             for i in range(self.n):
-                if self.X[i, X_MODE] == MODE_OFFBOARD:
+                if mode[i] == MODE_OFFBOARD:
                     deadline = self.receivers[i].last_time + loss_t
                     steps_left = math.floor((deadline - self.time) / dt + 1e-9) + 1
                     chunk = max(1, min(chunk, steps_left))
@@ -311,10 +294,9 @@ class Sim:
                     self.data.qpos[qa:qa + 2] = (dyn.end[0] - dyn.start[0], dyn.end[1] - dyn.start[1])
                     self.data.qvel[va:va + 2] = 0.0
             for i in range(self.n):
-                if (self.X[i, X_MODE] == MODE_OFFBOARD
-                        and self.time - self.receivers[i].last_time > loss_t):
+                if mode[i] == MODE_OFFBOARD and self.time - self.receivers[i].last_time > loss_t:
                     self._hold_here(i)
-                    self.X[i, X_MODE] = MODE_HOLD
+                    mode[i] = MODE_HOLD
                     self.events.append(Event(self.time, i, "offboard_loss",
                                              f"no setpoint for {loss_t:g} s: hold"))
                     log.info("uav%d: offboard loss at t=%.3f s, holding", i, self.time)
@@ -344,18 +326,18 @@ class Sim:
         # fast path: no new warning and a finite state (a sum is finite iff every term is, short
         # of an overflow, which the slow path below tells apart)
         if not np.any(d.warning.number > self._warnings) and np.isfinite(
-                d.qpos.sum() + d.qvel.sum() + self.X[:, X_U:X_U + 8].sum()):  # commands, rotor speeds
+                d.qpos.sum() + d.qvel.sum() + self.state().actuation.sum()):  # commands, rotor speeds
             return
         counts = self._warning_counts()
         new = np.flatnonzero(counts > self._warnings)
         if new.size == 0 and np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all() \
-                and np.isfinite(self.X[:, X_U:X_U + 8]).all():
+                and np.isfinite(self.state().actuation).all():
             return
         bad_uav = -1
         for i in range(self.n):
             qa, va = self.I[i, 0], self.I[i, 1]
             if not (np.all(np.isfinite(d.qpos[qa:qa + 7])) and np.all(np.isfinite(d.qvel[va:va + 6]))
-                    and np.all(np.isfinite(self.X[i, X_U:X_U + 8]))):
+                    and np.all(np.isfinite(self.state(i).actuation))):
                 bad_uav = i
                 break
         t = self._k * self.timing.physics_dt
@@ -380,6 +362,10 @@ class Sim:
             f"unstable physics at t={t:.3f} s in {who}: {', '.join(names) or 'non-finite state'}")
 
     # ------------------------------------------------------------------------- read-outs
+    def state(self, uav: int | None = None) -> StateView:
+        """Named views of the PX4 state X (px4/layout.py): of UAV `uav`, or of every UAV (None)."""
+        return StateView(self.X if uav is None else self.X[uav])
+
     @property
     def physics_steps(self) -> int:
         """Physics steps since the last reset (the bench's clock of scans and caches)."""
