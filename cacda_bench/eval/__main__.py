@@ -373,6 +373,12 @@ def _execute(specs: list[TrialSpec], cfg: BenchConfig,
     import os
     import signal
 
+    from cacda_bench.eval.compiled import compile_kernels
+
+    # the large kernels once, side by side, not in every worker
+    compile_kernels({s.method for s in specs}, lambda: bool(STOP["flag"]))
+    if STOP["flag"]:
+        return
     pool = mp.get_context("fork").Pool(args.workers, initializer=worker_init, initargs=(os.getpid(),))
     try:
         pending = [pool.apply_async(_run_for_pool, (j,)) for j in jobs]
