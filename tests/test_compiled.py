@@ -47,7 +47,7 @@ def _slow() -> None:
 
 
 def test_a_stop_ends_the_compiling_processes_at_once(monkeypatch: pytest.MonkeyPatch) -> None:
-    slow = compiled.Kernel("nh-orca", _slow, lambda m: True)
+    slow = compiled.Kernel("nh-orca", _slow)
     monkeypatch.setattr(compiled, "KERNELS", (slow, slow))
     monkeypatch.setattr(compiled, "_cached", lambda d: False)
     t0 = time.monotonic()

@@ -58,13 +58,12 @@ def _dispatchers() -> dict[str, Any]:
 class Kernel:
     name: str  # its key in _dispatchers()
     compile: Callable[[], None]
-    needed: Callable[[set[str]], bool]  # by a run of these methods
+    only_for: str | None = None  # the method that needs it; None: every run
 
 
 # the longest to compile first
-KERNELS: tuple[Kernel, ...] = (Kernel("caster", _caster, lambda methods: True),
-                               Kernel("cascade", _cascade, lambda methods: True),
-                               Kernel("nh-orca", _nh_orca, lambda methods: "nh-orca" in methods))
+KERNELS: tuple[Kernel, ...] = (Kernel("caster", _caster), Kernel("cascade", _cascade),
+                               Kernel("nh-orca", _nh_orca, only_for="nh-orca"))
 
 
 def _cached(dispatcher: Any) -> bool:
@@ -88,7 +87,7 @@ def compile_kernels(methods: Iterable[str], stopping: Callable[[], bool]) -> Non
     ctx = mp.get_context("fork")
     wanted, dispatchers = set(methods), _dispatchers()
     procs = [ctx.Process(target=_compile, args=(k.compile,), daemon=True) for k in KERNELS
-             if k.needed(wanted) and not _cached(dispatchers[k.name])]
+             if (k.only_for is None or k.only_for in wanted) and not _cached(dispatchers[k.name])]
     for p in procs:
         p.start()
     while any(p.is_alive() for p in procs):

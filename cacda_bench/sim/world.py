@@ -102,6 +102,7 @@ class Sim:
         self._index_model()
         self.C = build_config(px4, self.vehicle, self._rate_hz())
         self.X = np.zeros((self.n, layout.X_SIZE))
+        self._all_state = StateView(self.X)  # X is only ever written in place
         self.receivers = [OffboardReceiver(system_id=i + 1) for i in range(self.n)]
         self.events: list[Event] = []
         self._k = 0
@@ -364,7 +365,7 @@ class Sim:
     # ------------------------------------------------------------------------- read-outs
     def state(self, uav: int | None = None) -> StateView:
         """Named views of the PX4 state X (px4/layout.py): of UAV `uav`, or of every UAV (None)."""
-        return StateView(self.X if uav is None else self.X[uav])
+        return self._all_state if uav is None else StateView(self.X[uav])
 
     @property
     def physics_steps(self) -> int:
