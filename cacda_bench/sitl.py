@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def serve(args: argparse.Namespace) -> int:
     from cacda_bench.mavlink.endpoint import VehicleEndpoint
-    from cacda_bench.sim.commander import Commander
+    from cacda_bench.px4.commander import Commander
     from cacda_bench.sim.world import Sim
 
     def stop(signum: int, frame: object) -> None:

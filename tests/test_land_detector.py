@@ -1,4 +1,4 @@
-"""The land detector as PX4 v1.14's MulticopterLandDetector runs it (sim/commander.py), in process: never
+"""The land detector as PX4 v1.14's MulticopterLandDetector runs it (px4/commander.py), in process: never
 "landed" while hovering or climbing, after a landing its three stages (ground contact, maybe landed,
 landed) pass in order, landed comes after touchdown within LNDMC_TRIG_TIME plus the thrust's wind-down,
 and COM_DISARM_LAND later the vehicle disarms."""
@@ -6,7 +6,7 @@ and COM_DISARM_LAND later the vehicle disarms."""
 from __future__ import annotations
 
 from cacda_bench.offboard.mavros import body_velocity_setpoint
-from cacda_bench.sim.commander import COM_DISARM_LAND, Commander
+from cacda_bench.px4.commander import COM_DISARM_LAND, Commander
 from cacda_bench.sim.world import Sim
 
 TICK = 0.02

@@ -14,7 +14,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from cacda_bench.mavlink.endpoint import HANDLED, OFFBOARD_BASE, VehicleEndpoint
-from cacda_bench.sim.commander import Commander
+from cacda_bench.px4.commander import Commander
 from cacda_bench.sim.world import Sim
 from tests.test_sitl import _free_offset
 

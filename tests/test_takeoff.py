@@ -9,8 +9,8 @@ import numpy as np
 
 from cacda_bench.offboard.mavros import body_velocity_setpoint
 from cacda_bench.px4 import layout
+from cacda_bench.px4.commander import Commander
 from cacda_bench.px4.hover_thrust import H_VALID
-from cacda_bench.sim.commander import Commander
 from cacda_bench.sim.world import Sim
 
 TICK = 0.02

@@ -24,7 +24,7 @@ from cacda_bench.mavlink.commands import Commands
 from cacda_bench.mavlink.modes import nav_from_custom
 from cacda_bench.mavlink.parameters import Parameters
 from cacda_bench.mavlink.transport import GCS_BASE, GCS_REMOTE, OFFBOARD_BASE, OFFBOARD_REMOTE, Link, bind_udp
-from cacda_bench.sim.commander import Commander
+from cacda_bench.px4.commander import Commander
 from cacda_bench.sim.world import Sim
 
 __all__ = ["HANDLED", "OFFBOARD_BASE", "VehicleEndpoint"]

@@ -12,8 +12,8 @@ from pymavlink.dialects.v20 import common as mav
 
 from cacda_bench.mavlink.modes import custom_mode
 from cacda_bench.mavlink.transport import EndpointState
+from cacda_bench.px4.commander import yaw_of
 from cacda_bench.px4.mathlib import euler_from_quat
-from cacda_bench.sim.commander import yaw_of
 
 HOME_LAT, HOME_LON, HOME_ALT = 47.397742, 8.545594, 488.0  # PX4 SITL's default home (Zurich)
 EARTH_R = 6371000.0

@@ -13,7 +13,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mav
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.sim.commander import Commander
+from cacda_bench.px4.commander import Commander
 from cacda_bench.sim.world import Sim
 
 # PX4 SITL instance i's ports: onboard link bound at OFFBOARD_BASE + i, sending to OFFBOARD_REMOTE + i;

@@ -43,7 +43,7 @@ from numba import njit
 
 from cacda_bench.errors import UserInputError
 from cacda_bench.model.scene import SceneSpec
-from cacda_bench.policies.rvo import _neighbors, obstacle_lines, orca_line, polygons, solve
+from cacda_bench.policies.rvo import neighbors_of, obstacle_lines, orca_line, polygons, solve
 
 ORCA_METHODS = ("nh-orca", "nh-orca-tracking")
 BIAS_RULES = ("off", "near", "course")
@@ -184,7 +184,7 @@ def nh_orca_effective(pos: np.ndarray, heading: np.ndarray, vel: np.ndarray, yaw
         m = obstacle_lines(pe[i], ve[i], R, tau_o, v_max, point, nxt, prv, direc, convex, lines, 0)
         m = _circle_lines(pe[i], ve[i], R, circ, tau_o, v_max, dt, lines, m)
         n_obst = m
-        nb = _neighbors(pe, i, nd, max_neighbors)
+        nb = neighbors_of(pe, i, nd, max_neighbors)
         for k in range(nb.shape[0]):
             j = nb[k]
             orca_line(pe[i], ve[i], R, pe[j], ve[j], R, tau, dt, 0.5 if active[j] else 1.0, lines[m])
@@ -289,7 +289,7 @@ def nh_orca_tracking(pos: np.ndarray, heading: np.ndarray, vel: np.ndarray, goal
         m = obstacle_lines(pos[i], vel[i], r_eff, tau_o, v_max, point, nxt, prv, direc, convex, lines, m)
         m = _circle_lines(pos[i], vel[i], r_eff, circ, tau_o, v_max, dt, lines, m)
         n_obst = m
-        nb = _neighbors(pos, i, nd, max_neighbors)
+        nb = neighbors_of(pos, i, nd, max_neighbors)
         for k in range(nb.shape[0]):
             orca_line(pos[i], vel[i], r_eff, pos[nb[k]], vel[nb[k]], r_eff, tau, dt, 0.5, lines[m])
             m += 1

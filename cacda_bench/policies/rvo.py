@@ -179,7 +179,7 @@ def solve(lines: np.ndarray, n: int, n_obst: int, radius: float, pref: np.ndarra
 
 
 @njit(cache=True)
-def _neighbors(pos: np.ndarray, i: int, neighbor_dist: float, max_neighbors: int) -> np.ndarray:
+def neighbors_of(pos: np.ndarray, i: int, neighbor_dist: float, max_neighbors: int) -> np.ndarray:
     """Indices of the nearest `max_neighbors` agents with distance² < neighbor_dist², ascending."""
     n = pos.shape[0]
     d = np.empty(n)
@@ -432,7 +432,7 @@ def holonomic_step(pos: np.ndarray, vel: np.ndarray, pref: np.ndarray, radius: f
         m = obstacle_lines(pos[i], vel[i], radius, tau_obst, v_max, point, nxt, prv, direc, convex,
                            lines, 0)
         n_obst = m
-        nb = _neighbors(pos, i, neighbor_dist, max_neighbors)
+        nb = neighbors_of(pos, i, neighbor_dist, max_neighbors)
         for k in range(nb.shape[0]):
             orca_line(pos[i], vel[i], radius, pos[nb[k]], vel[nb[k]], radius, tau, dt, 0.5, lines[m])
             m += 1

@@ -38,7 +38,7 @@ X_NED_VEL = 95  # (3), m/s NED
 X_Q = 98  # vehicle_attitude (4), FRD -> NED
 X_HOLD_POS = 102  # failsafe hold position (3), m NED
 X_HOLD_YAW = 105  # failsafe hold heading, rad
-# takeoff state machine's limits, written by the commander (sim/commander.py), read by the
+# takeoff state machine's limits, written by the commander (px4/commander.py), read by the
 # position loop: MPC_THR_MIN (0 until "flight"), the tilt limit (MPC_TILTMAX_LND until
 # "flight"), the upward velocity limit (the takeoff ramp), and 1.0 while the takeoff state is
 # before rampup (zero thrust setpoint, integrators reset: motors idle)

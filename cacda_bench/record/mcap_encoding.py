@@ -16,7 +16,7 @@ from foxglove.messages import (
 )
 
 
-def _ts(t: float) -> Timestamp:
+def timestamp(t: float) -> Timestamp:
     """The header stamp of time t: the log time's integer nanoseconds split (no float rounding of the
     fraction, which put 4.9999999 s at 4 s + 1e9 ns -> 4 s)."""
     sec, nsec = divmod(_ns(t), 1_000_000_000)
@@ -47,7 +47,7 @@ _BYTE = [bytes((i,)) for i in range(256)]
 
 def _ts_field(t: float) -> bytes:
     """Field 1 (timestamp) of FrameTransform and LaserScan: Timestamp {sec = 1, nsec = 2}."""
-    ts = _ts(t)
+    ts = timestamp(t)
     body = (b"\x08" + _varint(ts.sec) if ts.sec else b"") + (b"\x10" + _varint(ts.nsec) if ts.nsec else b"")
     return b"\x0a" + _varint(len(body)) + body
 

@@ -22,8 +22,8 @@ _PX4_COLUMNS = {  # cascade-state columns of each topic's fields (local_position
     "rates_setpoint": np.arange(layout.X_RATE_SP, layout.X_RATE_SP + 3),
     "actuator_motors": np.arange(layout.X_U, layout.X_U + 4),
 }
-_PX4_ALL = np.concatenate([*_PX4_COLUMNS.values(), np.arange(layout.X_Q, layout.X_Q + 4)])
-_PX4_AT: dict[str, np.ndarray] = {}  # each topic's columns within X[:, _PX4_ALL]
+PX4_COLUMNS_ALL = np.concatenate([*_PX4_COLUMNS.values(), np.arange(layout.X_Q, layout.X_Q + 4)])
+_PX4_AT: dict[str, np.ndarray] = {}  # each topic's columns within X[:, PX4_COLUMNS_ALL]
 _k = 0
 for _name, _cols in _PX4_COLUMNS.items():
     _PX4_AT[_name] = np.arange(_k, _k + len(_cols))
@@ -50,7 +50,7 @@ def _px4_dtype(name: str) -> np.dtype:
 
 
 def px4_structs(xs: np.ndarray, times: np.ndarray, name: str) -> tuple[bytes, int]:
-    """Packed messages of every tick and vehicle from X[..., _PX4_ALL] of shape (T, n, ...):
+    """Packed messages of every tick and vehicle from X[..., PX4_COLUMNS_ALL] of shape (T, n, ...):
     one buffer (tick-major) and the size of one message."""
     cols = xs[:, :, _PX4_AT[name]]
     if name == "local_position":

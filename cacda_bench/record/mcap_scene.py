@@ -21,7 +21,7 @@ from foxglove.messages import (
 )
 
 from cacda_bench.model.geometry import Circle
-from cacda_bench.record.mcap_encoding import _ts
+from cacda_bench.record.mcap_encoding import timestamp
 from cacda_bench.sim.bench import Bench
 
 
@@ -39,7 +39,7 @@ def scene_update(bench: Bench) -> SceneUpdate:
             SceneEntity(
                 id=f"obstacle{k}",
                 frame_id="world",
-                timestamp=_ts(0.0),
+                timestamp=timestamp(0.0),
                 **_footprint_primitives(o.shape, o.height, grey, ident),
             )
         )
@@ -49,30 +49,30 @@ def scene_update(bench: Bench) -> SceneUpdate:
                 id=f"dynamic{k}",
                 frame_id=f"dynamic{k}",
                 frame_locked=True,  # it moves with its frame's transforms
-                timestamp=_ts(0.0),
+                timestamp=timestamp(0.0),
                 **_footprint_primitives(d.shape, d.height, white, ident),
             )
         )
     for i in range(bench.n):  # the UAVs' bodies: a frame and rotors, the R_s disc, a label
-        arm, r_s, c = 0.25, bench.config.r_s, _uav_color(i)
-        rotors = [CylinderPrimitive(pose=_pose(sx * arm, sy * arm, 0.05),
+        arm, r_s, c = 0.25, bench.config.r_s, uav_color(i)
+        rotors = [CylinderPrimitive(pose=pose(sx * arm, sy * arm, 0.05),
                                     size=Vector3(x=0.24, y=0.24, z=0.02), bottom_scale=1.0, top_scale=1.0,
                                     color=c)
                   for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
-        disc = CylinderPrimitive(pose=_pose(0, 0, 0), size=Vector3(x=2 * r_s, y=2 * r_s, z=0.01),
+        disc = CylinderPrimitive(pose=pose(0, 0, 0), size=Vector3(x=2 * r_s, y=2 * r_s, z=0.01),
                                  bottom_scale=1.0, top_scale=1.0, color=Color(r=0.5, g=0.5, b=0.5, a=0.25))
         ents.append(SceneEntity(
-            id=f"uav{i}", frame_id=f"uav{i}", frame_locked=True, timestamp=_ts(0.0),
-            cubes=[CubePrimitive(pose=_pose(0, 0, 0), size=Vector3(x=0.2, y=0.2, z=0.08), color=c)],
+            id=f"uav{i}", frame_id=f"uav{i}", frame_locked=True, timestamp=timestamp(0.0),
+            cubes=[CubePrimitive(pose=pose(0, 0, 0), size=Vector3(x=0.2, y=0.2, z=0.08), color=c)],
             cylinders=[*rotors, disc],
-            texts=[TextPrimitive(pose=_pose(0, 0, 0.4), billboard=True, font_size=14, scale_invariant=True,
+            texts=[TextPrimitive(pose=pose(0, 0, 0.4), billboard=True, font_size=14, scale_invariant=True,
                                  color=white, text=f"uav{i}")]))
     for i, g in enumerate(bench.goals):
         ents.append(
             SceneEntity(
                 id=f"goal{i}",
                 frame_id="world",
-                timestamp=_ts(0.0),
+                timestamp=timestamp(0.0),
                 spheres=[
                     SpherePrimitive(
                         pose=Pose(
@@ -87,12 +87,12 @@ def scene_update(bench: Bench) -> SceneUpdate:
     return SceneUpdate(entities=ents)
 
 
-def _pose(x: float, y: float, z: float) -> Pose:
+def pose(x: float, y: float, z: float) -> Pose:
     return Pose(position=Vector3(x=float(x), y=float(y), z=float(z)),
                 orientation=Quaternion(x=0, y=0, z=0, w=1))
 
 
-def _uav_color(i: int) -> Color:
+def uav_color(i: int) -> Color:
     """UAV i's colour (matplotlib's tab10), the same on its body and its path."""
     tab10 = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16), (0.58, 0.4, 0.74),
              (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.5, 0.5, 0.5), (0.74, 0.74, 0.13), (0.09, 0.75, 0.81))

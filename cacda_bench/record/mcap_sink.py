@@ -48,12 +48,12 @@ from cacda_bench.record.mcap_encoding import (
     _json_schema,
     _ns,
     _scan_head,
-    _ts,
     _ts_field,
     _varint,
+    timestamp,
 )
-from cacda_bench.record.mcap_px4 import _PX4_ALL, PX4_FIELDS, px4_msg_definition, px4_structs
-from cacda_bench.record.mcap_scene import _pose, _uav_color, scene_update
+from cacda_bench.record.mcap_px4 import PX4_COLUMNS_ALL, PX4_FIELDS, px4_msg_definition, px4_structs
+from cacda_bench.record.mcap_scene import pose, scene_update, uav_color
 from cacda_bench.sensors.lidar import FOV_DEG
 from cacda_bench.sim.bench import Bench, BenchListener
 
@@ -206,7 +206,7 @@ class McapSink(BenchListener):
         pos, quat = Q[:, sim.pos_idx].tolist(), Q[:, sim.quat_idx].tolist()
         starts = np.array([d.start for d in sim.scene.dynamic_obstacles], dtype=float).reshape(-1, 2)
         dyn = (starts[None] + Q[:, sim.dyn_qadr[:, None] + np.arange(2)]).tolist()
-        xs = np.array([k[2] for k in self._ticks])[:, :, _PX4_ALL]  # (T, n, ...)
+        xs = np.array([k[2] for k in self._ticks])[:, :, PX4_COLUMNS_ALL]  # (T, n, ...)
         due: dict[str, list[int]] = {name: [] for name in topics.ULOG_RATES_HZ}
         for j, t in enumerate(times):  # PX4's logger intervals
             for name, rate in topics.ULOG_RATES_HZ.items():
@@ -253,10 +253,10 @@ class McapSink(BenchListener):
                 x, y, z = self._path_last[i]
                 line.insert(0, Point3(x=x, y=y, z=z))
             ents.append(SceneEntity(
-                id=f"path{i}/{self._path_k}", frame_id="world", timestamp=_ts(t_end),
-                lines=[LinePrimitive(type=LinePrimitiveLineType.LineStrip, pose=_pose(0, 0, 0),
+                id=f"path{i}/{self._path_k}", frame_id="world", timestamp=timestamp(t_end),
+                lines=[LinePrimitive(type=LinePrimitiveLineType.LineStrip, pose=pose(0, 0, 0),
                                      thickness=0.04, scale_invariant=False, points=line,
-                                     color=_uav_color(i))]))
+                                     color=uav_color(i))]))
         self._path_last = [(float(p[0]), float(p[1]), float(p[2])) for p in pts[-1]]
         self._path_k += 1
         self.paths.log(SceneUpdate(entities=ents), log_time=_ns(t_end))
@@ -302,10 +302,10 @@ class McapSink(BenchListener):
                 colour = Color(r=1.0, g=0.5, b=0.0, a=0.6) if e.kind == "uav_uav" else \
                     Color(r=0.9, g=0.1, b=0.1, a=0.6)
                 ent = SceneEntity(
-                    id=f"collision{self._n_collisions}", frame_id="world", timestamp=_ts(e.time),
-                    spheres=[SpherePrimitive(pose=_pose(x, y, z), size=Vector3(x=1.2, y=1.2, z=1.2),
+                    id=f"collision{self._n_collisions}", frame_id="world", timestamp=timestamp(e.time),
+                    spheres=[SpherePrimitive(pose=pose(x, y, z), size=Vector3(x=1.2, y=1.2, z=1.2),
                                              color=colour)],
-                    texts=[TextPrimitive(pose=_pose(x, y, z + 0.8), billboard=True, font_size=14,
+                    texts=[TextPrimitive(pose=pose(x, y, z + 0.8), billboard=True, font_size=14,
                                          scale_invariant=True, color=colour,
                                          text=f"{e.kind} uav{e.uav}-{e.other} t={e.time:.2f}s")])
                 self._guard(lambda ent=ent, t=e.time: self.collisions.log(SceneUpdate(entities=[ent]),

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +31,7 @@ from cacda_bench.model.vehicle import load_vehicle
 from cacda_bench.px4 import hover_thrust, layout
 from cacda_bench.px4 import position_control as pc
 from cacda_bench.px4.cascade import biquad_reset, read_estimates, step
+from cacda_bench.px4.commander import Event
 from cacda_bench.px4.config import build_config
 from cacda_bench.px4.frames import vec_enu_to_ned, yaw_enu_to_ned
 from cacda_bench.px4.layout import MODE_DISARMED, MODE_HOLD, MODE_OFFBOARD, StateView
@@ -53,16 +53,6 @@ def _half_height(m: mujoco.MjModel, d: mujoco.MjData, g: int) -> float:
     if t == mujoco.mjtGeom.mjGEOM_CYLINDER:
         return float(size[0] * math.hypot(R[2, 0], R[2, 1]) + size[1] * abs(R[2, 2]))
     return float(m.geom_rbound[g])
-
-
-@dataclass(frozen=True)
-class Event:
-    """Something that happened to a UAV: `offboard_loss`, `mode`, `arm`, `disarm`, ..."""
-
-    time: float  # s, sim time
-    uav: int
-    kind: str
-    detail: str = ""
 
 
 class Sim:
@@ -236,7 +226,7 @@ class Sim:
 
     def disarm(self, uav: int) -> None:
         """Disarm at once (motors to zero), as PX4's kill/force-disarm does. Arming, modes and
-        takeoff go through `sim.commander.Commander`."""
+        takeoff go through `px4.commander.Commander`."""
         self.state(uav).mode = MODE_DISARMED
         self.events.append(Event(self.time, uav, "disarm"))
 

@@ -25,8 +25,9 @@ MPC_TKO_SPEED and then holds.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Protocol
 
 import numpy as np
 
@@ -34,13 +35,42 @@ from cacda_bench.model.builder import GRAVITY
 from cacda_bench.px4 import layout
 from cacda_bench.px4.hover_thrust import H_THR, H_VALID, initial_state
 from cacda_bench.px4.mathlib import quat_yaw
+from cacda_bench.px4.offboard import OffboardReceiver
 from cacda_bench.px4.position_control import O_THRUST_BODY_Z
-from cacda_bench.sim.world import Event, Sim
 
 MIS_TAKEOFF_ALT = 2.5  # m
 COM_DISARM_LAND = 2.0  # s
 NAV_STATES = ("AUTO.LOITER", "POSCTL", "OFFBOARD", "AUTO.TAKEOFF", "AUTO.LAND")
 TKO_DISARMED, TKO_SPOOLUP, TKO_READY, TKO_RAMPUP, TKO_FLIGHT = range(5)
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened to a UAV: `offboard_loss`, `mode`, `arm`, `disarm`, ..."""
+
+    time: float  # s, sim time
+    uav: int
+    kind: str
+    detail: str = ""
+
+
+class Vehicles(Protocol):
+    """What the commander drives: the simulator (`sim.world.Sim`) as PX4's modules see it."""
+
+    @property
+    def n(self) -> int: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def on_ground(self) -> bool: ...
+    @property
+    def params(self) -> Mapping[str, float]: ...
+    @property
+    def receivers(self) -> Sequence[OffboardReceiver]: ...
+    @property
+    def events(self) -> list[Event]: ...
+
+    def state(self, uav: int | None = None) -> layout.StateView: ...
 
 
 @dataclass
@@ -77,9 +107,9 @@ def _hysteresis(state: bool, since: float | None, want: bool, now: float,
 
 
 class Commander:
-    """Drives `Sim` vehicles through PX4's modes; call `tick(dt)` between `sim.advance` calls."""
+    """Drives the vehicles through PX4's modes; call `tick(dt)` between `sim.advance` calls."""
 
-    def __init__(self, sim: Sim):
+    def __init__(self, sim: Vehicles):
         self.sim = sim
         self.v = [VehicleState() for _ in range(sim.n)]
         for i in range(sim.n):
@@ -90,7 +120,7 @@ class Commander:
                                          home=self.v[i].home)
 
     @property
-    def p(self) -> Any:
+    def p(self) -> Mapping[str, float]:
         """The parameters in force (Sim.set_params replaces them in flight)."""
         return self.sim.params
 
@@ -271,5 +301,5 @@ class Commander:
         return 2
 
 
-def yaw_of(sim: Sim, i: int) -> float:
+def yaw_of(sim: Vehicles, i: int) -> float:
     return float(quat_yaw(np.ascontiguousarray(sim.state(i).quat)))
