@@ -178,8 +178,8 @@ def _adam_update(model: ActorCritic, batch: Batch, learner: Learner,
 
 def test_fresh_actor_moments_make_each_update_independent_of_the_optimizers_past() -> None:
     model, batch = _batch(512)
-    cold, opt, stats = _adam_update(model, batch, Learner(), past=False)
-    warm, opt_warm, _ = _adam_update(model, batch, Learner(), past=True)
+    cold, opt, stats = _adam_update(model, batch, Learner(actor_moments="fresh"), past=False)
+    warm, opt_warm, _ = _adam_update(model, batch, Learner(actor_moments="fresh"), past=True)
     assert stats["pi_steps"] == 4.0
     assert all(torch.equal(cold[k], warm[k]) for k in cold if k.startswith("actor"))
     assert {float(s["step"]) for s in opt_warm.state.values()} == {4.0}  # the past's 3 steps are gone
@@ -187,6 +187,43 @@ def test_fresh_actor_moments_make_each_update_independent_of_the_optimizers_past
     cold, _, _ = _adam_update(model, batch, Learner(actor_moments="carry"), past=False)
     warm, _, _ = _adam_update(model, batch, Learner(actor_moments="carry"), past=True)
     assert not all(torch.equal(cold[k], warm[k]) for k in cold if k.startswith("actor"))
+
+
+class _RecordingAdam(torch.optim.Adam):
+    """Adam that records the step size of each of its steps."""
+
+    def __init__(self, params: object, lr: float) -> None:
+        super().__init__(params, lr=lr)  # type: ignore[arg-type]
+        self.lrs: list[float] = []
+
+    def step(self, closure: object = None) -> None:  # type: ignore[override]
+        self.lrs.append(self.param_groups[0]["lr"])
+        super().step()
+
+
+def test_warmup_grows_the_fresh_step_over_the_first_epoch_and_restores_it() -> None:
+    model, batch = _batch(1024)
+    cfg = PPOConfig(epochs_pi=2, epochs_v=1, minibatch=256)
+    runs = []
+    for past in (False, True):
+        m = ActorCritic(lidar=True)
+        m.load_state_dict(model.state_dict())
+        opt = _RecordingAdam(m.actor.parameters(), lr=5e-5)
+        if past:  # steps before the update: warm-up starts from fresh moments all the same
+            for _ in range(3):
+                opt.zero_grad()
+                (100.0 * m.mean(*batch.take(torch.arange(64))).sum()).backward()
+                opt.step()
+            m.load_state_dict(model.state_dict())
+            opt.lrs.clear()
+        stats = update(m, opt, torch.optim.SGD(m.critic.parameters(), lr=1e-2), batch, 1.0, cfg,
+                       torch.Generator().manual_seed(3), learner=Learner(actor_moments="warmup"))
+        assert stats["pi_steps"] == 8.0
+        # four minibatches an epoch: 1/4, 2/4, 3/4 of lr_θ, then lr_θ; the optimizer keeps lr_θ after
+        assert opt.lrs == pytest.approx([1.25e-5, 2.5e-5, 3.75e-5, 5e-5, 5e-5, 5e-5, 5e-5, 5e-5])
+        assert opt.param_groups[0]["lr"] == 5e-5
+        runs.append(m.state_dict())
+    assert all(torch.equal(runs[0][k], runs[1][k]) for k in runs[0] if k.startswith("actor"))
 
 
 def _idle(respawn: bool) -> tuple[float, Sim2D, Collector, dict]:
@@ -269,15 +306,16 @@ def test_a_run_of_another_learner_is_refused_naming_it(tmp_path: Path) -> None:
     with pytest.raises(UserInputError, match="--likelihood gaussian differs from the run's learner"):
         Trainer(dataclasses.replace(cfg, budget=800, learner=Learner(likelihood="gaussian")),
                 tmp_path).load(tmp_path / CHECKPOINT)
-    # a version-2 run (no actor_moments rule) resumes as the version-3 run it is: moments carried
+    # older versions resume as the version-4 runs they are: a version-2 run (no actor_moments rule)
+    # carried its moments, a version-3 run names its fresh ones
     rules = {k: v for k, v in ck["learner"].items() if k != "actor_moments"}
-    v2 = {**ck, "learner_version": 2, "learner": rules}
-    write_compressed(v2, tmp_path / CHECKPOINT)
-    with pytest.raises(UserInputError, match="--actor-moments fresh differs from the run's learner"):
-        Trainer(dataclasses.replace(cfg, budget=800), tmp_path).load(tmp_path / CHECKPOINT)
-    t = Trainer(dataclasses.replace(cfg, budget=800, learner=Learner(actor_moments="carry")), tmp_path)
-    t.load(tmp_path / CHECKPOINT)
-    assert t.iteration == ck["iteration"]
+    for version, learner, moments in ((2, rules, "carry"), (3, {**rules, "actor_moments": "fresh"}, "fresh")):
+        write_compressed({**ck, "learner_version": version, "learner": learner}, tmp_path / CHECKPOINT)
+        with pytest.raises(UserInputError, match="--actor-moments warmup differs from the run's learner"):
+            Trainer(dataclasses.replace(cfg, budget=800), tmp_path).load(tmp_path / CHECKPOINT)
+        t = Trainer(dataclasses.replace(cfg, budget=800, learner=Learner(actor_moments=moments)), tmp_path)
+        t.load(tmp_path / CHECKPOINT)
+        assert t.iteration == ck["iteration"]
     for key in ("learner_version", "learner"):
         ck.pop(key)
     write_compressed(ck, tmp_path / CHECKPOINT)

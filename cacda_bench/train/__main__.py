@@ -70,9 +70,11 @@ def parser() -> argparse.ArgumentParser:
                     help="parked: a UAV that arrives or collides waits until its whole environment resets "
                          "(default, the learner probe's choice); dense: it flies again from its start once "
                          "that is 2 m clear. Fixed for a run")
-    ap.add_argument("--actor-moments", choices=("fresh", "carry"), default="fresh",
-                    help="fresh: each update's actor steps start from zero Adam moments (default, learner "
-                         "version 3); carry: they keep the previous update's (versions 1-2). Fixed for a run")
+    ap.add_argument("--actor-moments", choices=("warmup", "fresh", "carry"), default="warmup",
+                    help="warmup: each update's actor steps start from zero Adam moments, the step growing "
+                         "linearly to lr_θ over the first epoch (default, learner version 4); fresh: zero "
+                         "moments at the full step (version 3); carry: the previous update's moments "
+                         "(versions 1-2). Fixed for a run")
     ap.add_argument("--eval-every", type=int, default=5,
                     help="iterations between model-selection evaluations on the training scene (0: off)")
     ap.add_argument("--snapshots", action="store_true",

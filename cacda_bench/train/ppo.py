@@ -23,13 +23,17 @@ Our choices where the paper is silent (saved in every run's config):
   (version 1): the mean of an epoch's minibatch KLs, checked after the epoch, which let single
   epochs overshoot to 46 KL_target;
 - β is kept in [BETA_MIN, BETA_MAX] = [0.01, 100] (version 2; version 1 reached 3.7e7);
-- the actor's Adam moments (`Learner.actor_moments`): "fresh" (learner version 3) starts each update's
-  maximization of L^PPO around its own π_old with zero moments; "carry" (versions 1-2) kept them from
-  the previous update, whose last steps are dominated by β·KL's pull towards the previous π_old: in a
-  stuck stage-2 update (β at its bound) that momentum and scale made the first step move the policy 31
-  KL_target, so the update stopped after it, where fresh moments ran all 160 steps; in calm updates fresh
-  moments cost a larger first step (2.3-3.6 KL_target against 0.01-0.04), under the stop
-  (experiments/retrain/README.md);
+- the actor's Adam moments (`Learner.actor_moments`): "warmup" (learner version 4) starts each update's
+  maximization of L^PPO around its own π_old with zero moments and grows the step linearly from
+  lr_θ/W to lr_θ over the update's first W minibatch steps (W: one epoch's, 8 with Table 2's T_max);
+  "fresh" (version 3) starts from zero moments at the full step; "carry" (versions 1-2) kept them from
+  the previous update. Carried moments made a stuck stage-2 update's first step move the policy 31
+  KL_target (the previous update's last steps, dominated by β·KL's pull towards its π_old, set their
+  momentum and scale), so the update stopped after it. Fresh moments cure that, but Adam's first step
+  from zero moments is lr_θ·sign(g) on every weight whatever the gradient's size, so β cannot control
+  it: 0.6-7.0 KL_target, and in 3 of 9 updates measured on the version-3 runs' batches the update
+  stopped after that one step. The warm-up's first step is 1/W as large (KL ~1/W²: 0.01-0.11
+  KL_target on the same batches, no update stopped) (experiments/retrain/README.md);
 - π_old and V_old are the rollout's own means and values (the same weights);
 - advantages normalized over the batch (Long et al.'s code does);
 - the critic's target (line 19) is the discounted reward-to-go within the collected segment,
@@ -54,7 +58,7 @@ BETA_MIN, BETA_MAX = 0.01, 100.0  # β's range (learner version 2)
 LIKELIHOODS = ("censored", "gaussian")
 KL_CHECKS = ("minibatch", "epoch")
 FIELDS = ("dense", "parked")
-ACTOR_MOMENTS = ("fresh", "carry")
+ACTOR_MOMENTS = ("warmup", "fresh", "carry")
 
 
 @dataclass(frozen=True)
@@ -62,16 +66,17 @@ class Learner:
     """The learner's rules where version 1 had defects (the module docstring): `likelihood` of the
     executed or the unclipped action, `kl_check` per minibatch or per epoch, and `fields`: "dense", every
     UAV that arrives or collides flies again from its start once that is clear (Sim2DConfig.respawn),
-    or "parked" (version 1's), it waits until its whole environment resets; `actor_moments`: "fresh",
-    each update's actor steps start from zero Adam moments, or "carry" (versions 1-2). The defaults: what
+    or "parked" (version 1's), it waits until its whole environment resets; `actor_moments`: "warmup",
+    each update's actor steps start from zero Adam moments with the step grown to lr_θ over the first
+    epoch, "fresh" (version 3), the same at the full step, or "carry" (versions 1-2). The defaults: what
     the learner probe chose by its rule (experiments/learner_probe/): the censored likelihood, the
     minibatch check, and parked fields (dense fields scored 4.4 standard errors below parked ones
-    after 120,000 stage-2 samples); and fresh moments (version 3, the module docstring)."""
+    after 120,000 stage-2 samples); and fresh moments with the warm-up (version 4, the module docstring)."""
 
     likelihood: str = "censored"
     kl_check: str = "minibatch"
     fields: str = "parked"
-    actor_moments: str = "fresh"
+    actor_moments: str = "warmup"
 
     def __post_init__(self) -> None:
         for name, value, allowed in (("likelihood", self.likelihood, LIKELIHOODS),
@@ -258,8 +263,10 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
             return model.mean(*batch.take(idx)).float()
 
     per_minibatch = learner.kl_check == "minibatch"
-    if learner.actor_moments == "fresh":
+    if learner.actor_moments in ("fresh", "warmup"):
         opt_pi.state.clear()  # the optimizer starts each moment at zero (and its step count at 0)
+    warmup = -(-n // cfg.minibatch) if learner.actor_moments == "warmup" else 0  # one epoch's steps
+    lr_pi = [g["lr"] for g in opt_pi.param_groups]
     kl = 0.0
     kl_max = 0.0
     epochs_run = 0
@@ -283,6 +290,9 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
             loss = kl_penalty_loss(ratio, adv[idx], kl_mb, beta, cfg.xi, cfg.kl_target)
             opt_pi.zero_grad(set_to_none=True)
             loss.backward()
+            if steps < warmup:  # the step grows linearly to lr_θ over the first epoch
+                for g, lr in zip(opt_pi.param_groups, lr_pi, strict=True):
+                    g["lr"] = lr * (steps + 1) / warmup
             opt_pi.step()
             steps += 1
             kls.append(kl_now)
@@ -294,6 +304,8 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
         if not per_minibatch and kl > 4.0 * cfg.kl_target:
             stopped = True
             break
+    for g, lr in zip(opt_pi.param_groups, lr_pi, strict=True):
+        g["lr"] = lr
     v_first, v_loss = fit_critic(model, opt_v, batch, cfg.epochs_v, cfg.minibatch, gen, bf16, device,
                                  cfg.micro_batch)
     new_beta = adapt_beta(kl, beta, cfg, bounded=per_minibatch)

@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 BUDGET=10000000
 METHODS=${*:-cacda-crl cacda-drl ppo-nc}
-COMMON="--actor-moments fresh --motion world_lag --visibility ring --rotate-layout --shift-layout 5 --random-obstacles \
+COMMON="--actor-moments warmup --motion world_lag --visibility ring --rotate-layout --shift-layout 5 --random-obstacles \
 --goal-obstacles 3 --moving-obstacles 1 --goal-starts 0.25 --likelihood censored --kl-check minibatch \
 --fields parked --snapshots --threads 1 --precision fp32 --quiet"
 export OMP_WAIT_POLICY=PASSIVE  # idle OpenMP threads sleep when runs share the cores

@@ -33,6 +33,12 @@ def learner_2_to_3(ck: dict[str, Any]) -> dict[str, Any]:
     return {**ck, "learner_version": 3, "learner": {**ck["learner"], "actor_moments": "carry"}}
 
 
+def learner_3_to_4(ck: dict[str, Any]) -> dict[str, Any]:
+    """A learner-version-3 run is a version-4 run under Learner.actor_moments "fresh" (version 4's only
+    change is the "warmup" rule and its default), which its record already names: it resumes so."""
+    return {**ck, "learner_version": 4}
+
+
 class Checkpoints(TrainerState):
     def _collector_states(self) -> list[dict[str, Any]]:
         if self.workers:
@@ -142,9 +148,10 @@ class Checkpoints(TrainerState):
         if ck["method"] != self.cfg.method:
             raise UserInputError(f"{path}: checkpoint of method {ck['method']!r}, not {self.cfg.method!r}")
         version = int(ck.get("learner_version", 1))
-        if version == 2:
-            ck = learner_2_to_3(ck)
-            version = 3
+        for old, migrate in ((2, learner_2_to_3), (3, learner_3_to_4)):
+            if version == old:
+                ck = migrate(ck)
+                version = old + 1
         if version != LEARNER_VERSION:
             raise UserInputError(f"{path.parent}: a run of learner version {version}; this code trains "
                                  f"with learner version {LEARNER_VERSION} (train/trainer/config.py "

@@ -21,8 +21,9 @@ from cacda_bench.train.trainer.curriculum import StagePlan, plan
 # epoch with β unbounded and parked finished UAVs; 2 has Learner's options (defaults: the fixed rules),
 # one critic pass per rollout step, π_old and V_old from the rollout, micro-batches, capped evaluations
 # and parked UAVs out of everyone's neighbour observation; 3 adds the actor's fresh Adam moments at each
-# update (Learner.actor_moments). A run resumes only under its own version.
-LEARNER_VERSION = 3
+# update (Learner.actor_moments); 4 grows each update's first epoch of actor steps to lr_θ from fresh
+# moments ("warmup"). A run resumes only under its own version (older ones by their migrations).
+LEARNER_VERSION = 4
 # the layout of checkpoint.pt and of policy files (their keys; the stages as flat StagePlan records): a
 # change of layout increments it and adds one migration from the version before to `load`
 CHECKPOINT_SCHEMA = 1
