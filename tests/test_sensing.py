@@ -166,6 +166,24 @@ def test_comm_latency_drop_and_range() -> None:
     assert not far.observe(0, xy[0], 0.0)[1]
 
 
+def test_comm_drops_by_one_draw_per_message_in_range_in_sender_receiver_order() -> None:
+    # four UAVs on a line 1.5 m apart, range 2 m: each hears only its neighbours on the line
+    xy = np.array([[0.0, 0.0], [1.5, 0.0], [3.0, 0.0], [4.5, 0.0]])
+    c = NeighborComm(4, CommConfig(range_m=2.0, drop_prob=0.5, latency_s=0.1))
+    c.broadcast(0.0, xy, xy, np.random.default_rng(7))
+    in_range = [(s, r) for s in range(4) for r in range(4) if s != r and abs(s - r) == 1]
+    draws = np.random.default_rng(7).random(len(in_range))
+    kept = {sr for sr, u in zip(in_range, draws, strict=True) if u >= 0.5}
+    assert 0 < len(kept) < len(in_range)  # this seed keeps some and loses some
+    assert (c.sent, c.dropped) == (12, 12 - len(kept))
+    c.deliver(0.05)  # in flight
+    assert np.isnan(c.latest).all()
+    c.deliver(0.1)
+    heard = {(s, r) for r in range(4) for s in range(4) if not np.isnan(c.latest[r, s, 0])}
+    assert heard == kept
+    assert all(np.array_equal(c.latest[r, s], xy[s]) for s, r in kept)
+
+
 def test_bench_neighbor_observation_matches_true_positions() -> None:
     b = Bench("scene1")
     act = np.stack([np.linspace(0.4, 1.0, 6), np.linspace(-0.3, 0.3, 6)], axis=1)  # break symmetry

@@ -46,31 +46,33 @@ class NeighborComm:
 
     def reset(self) -> None:
         self.latest = np.full((self.n, self.n, 2), np.nan)  # [receiver, sender] -> xy
-        self._queue: deque[tuple[float, int, int, np.ndarray]] = deque()
+        # broadcasts in flight, oldest first: (arrival time, received[receiver, sender], positions sent)
+        self._queue: deque[tuple[float, np.ndarray, np.ndarray]] = deque()
         self.next_broadcast = 0.0
         self.sent = 0
         self.dropped = 0
 
     def broadcast(self, t: float, measured_xy: np.ndarray, true_xy: np.ndarray,
                   rng: np.random.Generator) -> None:
-        """Every UAV sends its measured position (n, 2) at time t; range uses true positions."""
+        """Every UAV sends its measured position (n, 2) at time t; range uses true positions. A message
+        in range is lost with probability drop_prob, one draw of `rng` per such message in (sender,
+        receiver) order."""
         cfg = self.config
-        for s in range(self.n):
-            for r in range(self.n):
-                if r == s:
-                    continue
-                self.sent += 1
-                if math.dist(true_xy[s], true_xy[r]) > cfg.range_m or (
-                        cfg.drop_prob > 0.0 and rng.random() < cfg.drop_prob):
-                    self.dropped += 1
-                    continue
-                self._queue.append((t + cfg.latency_s, r, s, measured_xy[s].copy()))
+        xy = np.asarray(true_xy, dtype=float)
+        d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])  # [sender, receiver]
+        ok = ~np.eye(self.n, dtype=bool) & ~(d > cfg.range_m)
+        if cfg.drop_prob > 0.0:
+            draws = rng.random(int(ok.sum()))
+            ok[ok] = ~(draws < cfg.drop_prob)
+        self.sent += self.n * (self.n - 1)
+        self.dropped += self.n * (self.n - 1) - int(ok.sum())
+        self._queue.append((t + cfg.latency_s, ok.T.copy(), np.array(measured_xy, dtype=float)))
         self.next_broadcast = t + 1.0 / cfg.rate_hz
 
     def deliver(self, t: float) -> None:
         while self._queue and self._queue[0][0] <= t + 1e-12:
-            _, r, s, xy = self._queue.popleft()
-            self.latest[r, s] = xy
+            _, received, xy = self._queue.popleft()
+            self.latest[received] = np.broadcast_to(xy, self.latest.shape)[received]
 
     def observe(self, i: int, own_xy: np.ndarray, yaw: float) -> tuple[np.ndarray, bool]:
         """Nearest received neighbour of UAV i, body frame (x forward, y left), and validity."""
