@@ -3,12 +3,14 @@ arrivals, then shortest time), and a figure of collisions against density (UAVs,
 polygons) a reader grasps at a glance.
 
     python experiments/generalization/leaderboard.py [--runs experiments/generalization/runs]
-    -> experiments/generalization/leaderboard.md, density.png
+    -> experiments/generalization/leaderboard.md, density.png, and results/POINT/ (each grid point's
+       results.json, results.md and config.json, copied from the ignored runs/ folder for git)
 """
 
 from __future__ import annotations
 
 import argparse
+import shutil
 from pathlib import Path
 
 from cacda_bench.eval.report import read_results
@@ -59,8 +61,26 @@ def main() -> int:
                   "| rank | method | scenes | ANC | arrived | time (s) |", "|---|---|---|---|---|---|"]
         lines += [f"| {k + 1} | {m} | {total[m][3]} | {total[m][0]:.2f} | {100 * total[m][1]:.0f} % | "
                   f"{total[m][2]:.2f} |" for k, m in enumerate(order)]
+        lines += ["", f"Per {DENSITY[fam][1][:-1] if DENSITY[fam][1].endswith('s') else DENSITY[fam][1]} "
+                  "count: ANC (UAV-UAV + UAV-obstacle), arrival rate, median of the scenes' minimum "
+                  "separation (m).", "",
+                  "| " + DENSITY[fam][1] + " | " + " | ".join(order) + " |",
+                  "|---|" + "---|" * len(order)]
+        for d, folder, agg in rows:
+            cells = [f"{agg[m]['anc']:.2f} ({agg[m]['uav_uav']:.2f} + {agg[m]['uav_obstacle']:.2f}), "
+                     f"{100 * agg[m]['arrival_rate']:.0f} %, {agg[m]['min_separation']['median']:.2f}"
+                     if m in agg else "-" for m in order]
+            lines.append(f"| {d:g} (`{folder}`) | " + " | ".join(cells) + " |")
         lines.append("")
+    lines += ["Each grid point's results (every scene's trial, the worst seeds with the command that flies "
+              "each again): `results/POINT/results.json`, `results.md`.", ""]
     (HERE / "leaderboard.md").write_text("\n".join(lines) + "\n")
+    for f in sorted(args.runs.glob("*/results.json")):
+        dst = HERE / "results" / f.parent.name
+        dst.mkdir(parents=True, exist_ok=True)
+        for name in ("results.json", "results.md", "config.json"):
+            if (f.parent / name).is_file():
+                shutil.copy2(f.parent / name, dst / name)
     import matplotlib
 
     matplotlib.use("Agg")
