@@ -98,7 +98,7 @@ class Client:
         p = list(params) + [0.0] * (7 - len(params))
         self.last.pop("COMMAND_ACK", None)
         self.m.mav.command_long_send(self.tgt, 1, cmd, 0, *p)
-        for _ in range(100):
+        for _ in range(500):  # up to 10 s of wall time: a loaded machine runs the SITL slower
             self.pump(0.02)
             ack = self.last.get("COMMAND_ACK")
             if ack is not None and ack.command == cmd:  # type: ignore[attr-defined]
