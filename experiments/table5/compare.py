@@ -2,10 +2,14 @@
 `bash experiments/table5/run.sh`) beside the paper's Table 5, and the issue's targets checked.
 
     python experiments/table5/compare.py          -> experiments/table5/table5.md, targets.json
+    python experiments/table5/compare.py --previous experiments/table5/v1 "version 1"
+        ... with the learned rows of an earlier set of actors (that folder's scene*/results.json, e.g. the
+        previous shipped actors' folders moved there before the new ones are flown) beside each scene's
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from pathlib import Path
@@ -99,12 +103,27 @@ def orca_table(targets: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
-def main() -> int:
+def _row(name: str, r: dict, pc: list[str]) -> str:
+    """One method's bench cells (`r`: its results.json entry) beside the paper's (`pc`)."""
+    n = max(1, len(r["trials"]))
+    uu = sum(t["uav_uav"] for t in r["trials"]) / n
+    uo = sum(t["uav_obstacle"] for t in r["trials"]) / n
+    us = sum(t.get("uav_static_obstacle", math.nan) for t in r["trials"]) / n
+    b = [cell(r[k]["mean"], r[k]["std"]) for k in ("anc", "time", "jerk", "jerk_3d", "jerk_xy")]
+    return (f"| {name} | {b[0]} | {pc[0]} | {b[1]} | {pc[1]} | {b[2]} | {pc[2]} "
+            f"| {100 * r['success_rate']:.0f} % | {uu:.2f} | {uo:.2f} ({us:.2f}) | {b[3]} | {b[4]} |")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--previous", nargs=2, metavar=("DIR", "LABEL"),
+                    help="a folder of scene*/results.json from earlier actors, and their label")
+    args = ap.parse_args(argv)
     lines = ["# Table 5: the bench beside the paper", "",
              "Regenerate: `bash experiments/table5/run.sh` (runs eval, then this script). Bench cells are",
              "mean (std) over the trials; Time is the mean arrival time of the UAVs that arrived, so read it",
              "with the arrival rate beside it. Paper cells are its Table 5 (Gazebo + PX4 SITL).", ""]
-    targets: dict[str, object] = {}
+    targets: dict[str, dict[str, Any]] = {}
     policies: dict[str, dict] = {}
     for scene, paper in PAPER.items():
         path = HERE / scene / "results.json"
@@ -124,13 +143,16 @@ def main() -> int:
             if r is None:
                 lines.append(f"| {NAMES[m]} | – | {pc[0]} | – | {pc[1]} | – | {pc[2]} | – | – | – | – | – |")
                 continue
-            uu = sum(t["uav_uav"] for t in r["trials"]) / max(1, len(r["trials"]))
-            uo = sum(t["uav_obstacle"] for t in r["trials"]) / max(1, len(r["trials"]))
-            us = sum(t.get("uav_static_obstacle", math.nan) for t in r["trials"]) / max(1, len(r["trials"]))
-            b = [cell(r[k]["mean"], r[k]["std"]) for k in ("anc", "time", "jerk", "jerk_3d", "jerk_xy")]
-            lines.append(f"| {NAMES[m]} | {b[0]} | {pc[0]} | {b[1]} | {pc[1]} | {b[2]} | {pc[2]} "
-                         f"| {100 * r['success_rate']:.0f} % | {uu:.2f} | {uo:.2f} ({us:.2f}) "
-                         f"| {b[3]} | {b[4]} |")
+            lines.append(_row(NAMES[m], r, pc))
+        if args.previous:
+            prev_path = Path(args.previous[0]) / scene / "results.json"
+            if not prev_path.exists():
+                raise SystemExit(f"--previous {args.previous[0]}: no {prev_path}")
+            prev = read_results(prev_path)
+            for m in METHODS[1:]:  # the learned methods
+                if m in prev["methods"]:
+                    pc = [cell(*v) for v in paper[m]]
+                    lines.append(_row(f"{NAMES[m]} ({args.previous[1]})", prev["methods"][m], pc))
         lines.append("")
         crl = res["methods"].get("cacda-crl")
         learned = {m: res["methods"][m]["anc"]["mean"] for m in ("ppo-nc", "cacda-drl", "cacda-crl")
