@@ -83,6 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     cut = argv.index("--") if "--" in argv else len(argv)
     args, rest = ap.parse_args(argv[:cut]), argv[cut + 1:]
+    if args.batches < 1:
+        ap.error(f"--batches {args.batches}: at least 1")
     torch.set_num_threads(1)
     try:
         with resumed_copy(args.run, rest) as (t, ck):
