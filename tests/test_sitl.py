@@ -94,15 +94,27 @@ class Client:
                 self.last[msg.get_type()] = msg
                 msg = self.m.recv_match(blocking=False)
 
+    def drain(self) -> None:
+        """Read everything the socket holds now."""
+        msg = self.m.recv_match(blocking=False)
+        while msg is not None:
+            self.last[msg.get_type()] = msg
+            msg = self.m.recv_match(blocking=False)
+
     def command(self, cmd: int, *params: float) -> int:
+        """COMMAND_LONG until its COMMAND_ACK, resent each second as MAVSDK resends (confirmation counting
+        the resends) for up to 10 s of wall time: a client whose socket buffer filled while it read nothing
+        loses datagrams, the ACK among them, as with PX4."""
         p = list(params) + [0.0] * (7 - len(params))
         self.last.pop("COMMAND_ACK", None)
-        self.m.mav.command_long_send(self.tgt, 1, cmd, 0, *p)
-        for _ in range(500):  # up to 10 s of wall time: a loaded machine runs the SITL slower
-            self.pump(0.02)
-            ack = self.last.get("COMMAND_ACK")
-            if ack is not None and ack.command == cmd:  # type: ignore[attr-defined]
-                return int(ack.result)  # type: ignore[attr-defined]
+        for attempt in range(10):
+            self.drain()
+            self.m.mav.command_long_send(self.tgt, 1, cmd, attempt, *p)
+            for _ in range(50):
+                self.pump(0.02)
+                ack = self.last.get("COMMAND_ACK")
+                if ack is not None and ack.command == cmd:  # type: ignore[attr-defined]
+                    return int(ack.result)  # type: ignore[attr-defined]
         raise AssertionError(f"no COMMAND_ACK for {cmd}")
 
 
