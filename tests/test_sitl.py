@@ -90,9 +90,9 @@ class Client:
                 )
                 next_sp = time.monotonic() + 0.05 / SPEED  # 20 Hz of sim time
             msg = self.m.recv_match(blocking=True, timeout=0.01)
-            while msg is not None:
+            if msg is not None:
                 self.last[msg.get_type()] = msg
-                msg = self.m.recv_match(blocking=False)
+                self.drain()
 
     def drain(self) -> None:
         """Read everything the socket holds now."""

@@ -245,6 +245,12 @@ def fit_critic(model: ActorCritic, opt_v: torch.optim.Optimizer, batch: Batch, e
     return (means[0], means[-1]) if means else (0.0, 0.0)
 
 
+def _scale_lr(opt: torch.optim.Optimizer, base: list[float], factor: float) -> None:
+    """Each parameter group's step size set to `factor` times its `base`."""
+    for g, lr in zip(opt.param_groups, base, strict=True):
+        g["lr"] = lr * factor
+
+
 def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim.Optimizer,
            batch: Batch, beta: float, cfg: PPOConfig, gen: torch.Generator,
            device: str = "cpu", learner: Learner | None = None) -> dict[str, float]:
@@ -291,8 +297,7 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
             opt_pi.zero_grad(set_to_none=True)
             loss.backward()
             if steps < warmup:  # the step grows linearly to lr_θ over the first epoch
-                for g, lr in zip(opt_pi.param_groups, lr_pi, strict=True):
-                    g["lr"] = lr * (steps + 1) / warmup
+                _scale_lr(opt_pi, lr_pi, (steps + 1) / warmup)
             opt_pi.step()
             steps += 1
             kls.append(kl_now)
@@ -304,8 +309,7 @@ def update(model: ActorCritic, opt_pi: torch.optim.Optimizer, opt_v: torch.optim
         if not per_minibatch and kl > 4.0 * cfg.kl_target:
             stopped = True
             break
-    for g, lr in zip(opt_pi.param_groups, lr_pi, strict=True):
-        g["lr"] = lr
+    _scale_lr(opt_pi, lr_pi, 1.0)
     v_first, v_loss = fit_critic(model, opt_v, batch, cfg.epochs_v, cfg.minibatch, gen, bf16, device,
                                  cfg.micro_batch)
     new_beta = adapt_beta(kl, beta, cfg, bounded=per_minibatch)
