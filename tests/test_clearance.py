@@ -1,10 +1,10 @@
 """The obstacle clearance shaping (`python -m cacda_bench.train METHOD --clearance D`, ours): eq. 9's
 neighbour shaping ln(d/d_e)·Δd applied to the nearest obstacle within D; off (the paper's reward) by
 default. Invariants: off, eq. 9 is unchanged for any obstacle distance; on, closing in is penalised,
-leaving is rewarded, nothing changes beyond D, a contact is R_c exactly, and a round trip nets to zero
-as the steps shrink (a potential's difference); the 2-D trainer adds exactly that term for the distances
-its UAVs fly, and so does the bench's env; a resume with another D trains the rest as a new stage; a bad
-D is refused by name."""
+leaving is rewarded, nothing changes beyond D, a contact is R_c exactly, and a round trip nets to zero as
+the steps shrink (a potential's difference); the 2-D trainer adds exactly that term for the distances its
+UAVs fly, and so does the bench's env; a resume with another D trains the rest as a new stage with it (the
+table of test_stage_settings.py); a bad D is refused by name."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import pytest
 from cacda_bench.errors import UserInputError
 from cacda_bench.task.reward import RewardConfig, collision_term
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.trainer import CHECKPOINT, StagePlan, Trainer
+from cacda_bench.train.trainer import StagePlan, Trainer
 from tests.tiny import bench_collision_terms, sim2d_collision_terms, tiny_config
 
 ON = RewardConfig(d_c=2.0)
@@ -70,22 +70,6 @@ def test_the_trainer_adds_the_term_for_the_distances_it_flies() -> None:
         shaped += want != 0.0
         prev[key] = d
     assert shaped > 0
-
-
-def test_resume_with_a_clearance_trains_the_rest_as_a_new_stage(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = tmp_path / "run"
-    Trainer(tiny_config(), out).run()
-    t = Trainer(tiny_config(budget=1600, clearance=2.0), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.clearance) for s in t.stages] == [("stage2", 0.0), ("stage2_clear2", 2.0)]
-    assert t.sim.rew_cfg[8] == 0.0  # d_c of the old stage's rest, as it was
-    t.run()
-    assert t.sim.rew_cfg[8] == 2.0
-    done = int(t.samples)
-    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
-                       "--quiet"]) == 2
-    assert "--clearance 0.0 differs from the run's 2.0" in capsys.readouterr().err
 
 
 def test_stages_recorded_before_the_option_read_as_off() -> None:

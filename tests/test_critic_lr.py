@@ -1,7 +1,7 @@
 """The critic's Adam step as a stage setting (`python -m cacda_bench.train METHOD --critic-lr LR`, Table 2's
-lr_φ 1e-3): a resume with another LR ends the stage where it is and trains the rest of the budget as a new
-stage "<stage>_lrvLR" whose critic fits take that step (with fresh or, with --carry-optimizer, the stage
-before's moments); a step that is not positive is refused by name."""
+lr_φ 1e-3): a resume with another LR trains the rest as a new stage whose critic fits take that step (the
+table of test_stage_settings.py), with, under --carry-optimizer, the stage before's moments (here); a step
+that is not positive is refused by name."""
 
 from __future__ import annotations
 
@@ -36,33 +36,6 @@ def _spy_updates(monkeypatch: pytest.MonkeyPatch) -> list[dict[str, Any]]:
 
     monkeypatch.setattr(trainer_loop, "update", spy)
     return seen
-
-
-def test_resume_with_another_critic_step_trains_the_rest_as_a_new_stage_with_it(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    out = tmp_path / "run"
-    seen = _spy_updates(monkeypatch)
-    Trainer(_tiny(1e-3), out).run()
-    first = len(seen)
-    t = Trainer(_tiny(1e-4, budget=1600), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.lr_v) for s in t.stages] == [("stage2", 1e-3), ("stage2_lrv0.0001", 1e-4)]
-    t.run()
-    assert first and {x for u in seen[:first] for x in u["lr"]} == {1e-3}
-    assert len(seen) > first and {x for u in seen[first:] for x in u["lr"]} == {1e-4}
-    assert not seen[first]["state"]  # without --carry-optimizer: fresh moments
-    stages = read_checkpoint(out / CHECKPOINT)["config"]["stages"]
-    assert [(s["name"], s["lr_v"]) for s in stages] == [("stage2", 1e-3), ("stage2_lrv0.0001", 1e-4)]
-    # the stage resumed goes on with its own step
-    before = len(seen)
-    t2 = Trainer(_tiny(1e-4, budget=2400), out)
-    t2.load(out / CHECKPOINT)
-    t2.run()
-    assert len(seen) > before and {x for u in seen[before:] for x in u["lr"]} == {1e-4}
-    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
-    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--t-max", "400", "--out", str(out),
-                       "--resume", "--quiet"]) == 2
-    assert "--critic-lr 0.001 differs from the run's 0.0001" in capsys.readouterr().err
 
 
 def test_a_carried_stage_takes_its_own_step_over_the_moments_before(

@@ -1,6 +1,7 @@
 """GAE's lambda as a stage setting (`python -m cacda_bench.train METHOD --gae-lambda L`, Table 2: 0.95):
-a resume with another L ends the stage where it is and trains the rest of the budget as a new stage
-"<stage>_lamL" whose rollouts estimate advantages with L; a lambda outside [0, 1] is refused by name."""
+lambda 0 is the one-step TD error and 1 the return minus the value (a resume with another L trains the rest
+as a new stage whose rollouts use L: the table of test_stage_settings.py); a lambda outside [0, 1] is
+refused by name."""
 
 from __future__ import annotations
 
@@ -11,41 +12,14 @@ import numpy as np
 import pytest
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.ppo import gae
-from cacda_bench.train.rollout import Collector
-from cacda_bench.train.trainer import CHECKPOINT, Trainer
+from cacda_bench.train.trainer import Trainer
 from tests.tiny import tiny_config
 
 
 def _tiny(lam: float, budget: int = 800) -> Any:
     return tiny_config(budget=budget, lam=lam)
-
-
-def test_resume_with_another_lambda_trains_the_rest_as_a_new_stage_with_it(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
-    out = tmp_path / "run"
-    Trainer(_tiny(0.95), out).run()
-    t = Trainer(_tiny(0.5, budget=1600), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.lam) for s in t.stages] == [("stage2", 0.95), ("stage2_lam0.5", 0.5)]
-    seen: list[float] = []
-    collect = Collector.collect
-
-    def spy(self: Collector, model: Any, n: int, gamma: float, lam: float) -> Any:
-        seen.append(lam)
-        return collect(self, model, n, gamma, lam)
-
-    monkeypatch.setattr(Collector, "collect", spy)
-    t.run()
-    assert seen and set(seen) == {0.5}  # every rollout of the new stage, not the run's first lambda
-    stages = read_checkpoint(out / CHECKPOINT)["config"]["stages"]
-    assert [(s["name"], s["lam"]) for s in stages] == [("stage2", 0.95), ("stage2_lam0.5", 0.5)]
-    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
-    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--t-max", "400", "--out", str(out),
-                       "--resume", "--quiet"]) == 2
-    assert "--gae-lambda 0.95 differs from the run's 0.5" in capsys.readouterr().err
 
 
 def test_lambda_zero_is_the_one_step_td_error_and_one_the_return_minus_value() -> None:

@@ -1,10 +1,10 @@
-"""The obstacle proximity penalty (`python -m cacda_bench.train METHOD --proximity K D`, ours): −K at
-contact falling linearly to 0 at D m from the nearest obstacle, every step; off (the paper's reward) by
-default. Invariants: off, eq. 9 is unchanged for any obstacle distance; on, the penalty grows as the
-obstacle nears and is never positive, nothing beyond D, a contact is R_c exactly, and a round trip costs
-twice the way in (not refunded, unlike --clearance); the 2-D trainer and the bench's env each add exactly
-that term for the distances they fly; a resume with another setting trains the rest as a new stage; bad
-settings are refused by name."""
+"""The obstacle proximity penalty (`python -m cacda_bench.train METHOD --proximity K D`, ours): −K at contact
+falling linearly to 0 at D m from the nearest obstacle, every step; off (the paper's reward) by default.
+Invariants: off, eq. 9 is unchanged for any obstacle distance; on, the penalty grows as the obstacle nears
+and is never positive, nothing beyond D, a contact is R_c exactly, and a round trip costs twice the way in
+(not refunded, unlike --clearance); the 2-D trainer and the bench's env each add exactly that term for the
+distances they fly; a resume with another setting trains the rest as a new stage with it (the table of
+test_stage_settings.py); bad settings are refused by name."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import pytest
 from cacda_bench.errors import UserInputError
 from cacda_bench.task.reward import RewardConfig, collision_term
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.trainer import CHECKPOINT, StagePlan, Trainer
+from cacda_bench.train.trainer import StagePlan, Trainer
 from tests.tiny import bench_collision_terms, sim2d_collision_terms, tiny_config
 
 ON = RewardConfig(k_p=0.2, d_p=1.5)
@@ -70,23 +70,6 @@ def test_the_trainer_adds_the_term_for_the_distances_it_flies() -> None:
         assert diff == pytest.approx(_penalty(d, wide), abs=1e-9)
         penalised += diff < 0.0
     assert penalised > 0
-
-
-def test_resume_with_a_proximity_penalty_trains_the_rest_as_a_new_stage(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = tmp_path / "run"
-    Trainer(tiny_config(), out).run()
-    t = Trainer(tiny_config(budget=1600, proximity=(0.1, 1.5)), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.proximity) for s in t.stages] == [("stage2", (0.0, 0.0)),
-                                                         ("stage2_prox0.1-1.5", (0.1, 1.5))]
-    assert list(t.sim.rew_cfg[-2:]) == [0.0, 0.0]  # the old stage's rest, as it was
-    t.run()
-    assert list(t.sim.rew_cfg[-2:]) == [0.1, 1.5]
-    done = int(t.samples)
-    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
-                       "--quiet"]) == 2
-    assert "--proximity (0.0, 0.0) differs from the run's (0.1, 1.5)" in capsys.readouterr().err
 
 
 def test_stages_recorded_before_the_option_read_as_off() -> None:

@@ -1,8 +1,7 @@
 """The exploration noise (`python -m cacda_bench.train METHOD --sigma S`): the paper's fixed "set sigma"
-(0.3 by default) is the spread of the sampled actions about the actor's mean; a resume with another S
-ends the stage where it is and trains the rest of the budget as a new stage "<stage>_sigmaS" whose
-rollouts spread by S and whose shipped network records it; stages recorded before the option read as
-0.3; a sigma outside (0, 1] is refused by name."""
+(0.3 by default) is the spread of the sampled actions about the actor's mean (a resume with another S trains
+the rest as a new stage sampling with S: the table of test_stage_settings.py); stages recorded before the
+option read as 0.3; a sigma outside (0, 1] is refused by name."""
 
 from __future__ import annotations
 
@@ -12,9 +11,8 @@ import pytest
 import torch
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.trainer import CHECKPOINT, StagePlan, Trainer
+from cacda_bench.train.trainer import StagePlan, Trainer
 from tests.tiny import tiny_config
 
 
@@ -31,30 +29,6 @@ def test_the_rollouts_spread_by_sigma(tmp_path: Path) -> None:
         t = Trainer(tiny_config(sigma=sigma), tmp_path / f"s{sigma}")
         assert t.model.sigma == sigma
         assert _spread(t) == pytest.approx(sigma, rel=0.1)
-
-
-def test_resume_with_another_sigma_trains_the_rest_as_a_new_stage(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = tmp_path / "run"
-    Trainer(tiny_config(), out).run()
-    t = Trainer(tiny_config(budget=1600, sigma=0.15), out)
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.sigma) for s in t.stages] == [("stage2", 0.3), ("stage2_sigma0.15", 0.15)]
-    t.run()
-    assert t.model.sigma == 0.15
-    assert _spread(t) == pytest.approx(0.15, rel=0.1)
-    ck = read_checkpoint(out / "policy.pt")
-    assert (ck["stage"], ck["network"]["sigma"]) == ("stage2_sigma0.15", 0.15)
-    stages = read_checkpoint(out / CHECKPOINT)["config"]["stages"]
-    assert [s["sigma"] for s in stages] == [0.3, 0.15]
-    # a resume that goes on with the new sigma extends that stage; the old one is named when refused
-    t2 = Trainer(tiny_config(budget=2000, sigma=0.15), out)
-    t2.load(out / CHECKPOINT)
-    assert [s.name for s in t2.stages] == ["stage2", "stage2_sigma0.15"]
-    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
-    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
-                       "--quiet"]) == 2
-    assert "--sigma 0.3 differs from the run's 0.15" in capsys.readouterr().err
 
 
 def test_stages_recorded_before_the_option_read_as_0_3() -> None:

@@ -9,16 +9,21 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
+import torch
 
 from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
 from cacda_bench.train.__main__ import parser, train_config
+from cacda_bench.train.rollout import Collector
 from cacda_bench.train.settings import REHEARSAL_FIELDS, StageSettings, changes, resolve
 from cacda_bench.train.trainer import CHECKPOINT, METRICS, Trainer
+from cacda_bench.train.trainer import loop as trainer_loop
 from tests.tiny import configured, tiny_config
 
 # field: (a value other than the default, its part of the new stage's name, settings the run needs first)
@@ -42,6 +47,31 @@ CHANGED: dict[str, tuple[Any, str, dict[str, Any]]] = {
     "goal_floor": (3.0, "gfloor3", {}),
 }
 FIELDS = list(dataclasses.fields(StageSettings))
+
+
+@dataclasses.dataclass
+class Used:
+    """What the new stage's rollouts and updates were given, spied on while it trains."""
+    t_max: set[int] = dataclasses.field(default_factory=set)
+    lam: set[float] = dataclasses.field(default_factory=set)
+    lr_v: set[float] = dataclasses.field(default_factory=set)
+
+
+def _one(values: set[Any]) -> Any:
+    """The one value given every time, or all of them when they differ."""
+    return next(iter(values)) if len(values) == 1 else values
+
+
+# where a setting acts, read back once the new stage has trained (the simulator's config, the policy file
+# and the stage record are checked for every setting)
+IN_USE: dict[str, Callable[[Trainer, Used], Any]] = {
+    "sigma": lambda t, used: t.model.sigma,
+    "clearance": lambda t, used: float(t.sim.rew_cfg[8]),
+    "proximity": lambda t, used: tuple(float(x) for x in t.sim.rew_cfg[-2:]),
+    "t_max": lambda t, used: _one(used.t_max),
+    "lam": lambda t, used: _one(used.lam),
+    "lr_v": lambda t, used: _one(used.lr_v),
+}
 
 
 def test_the_table_covers_every_setting_but_the_rehearsal() -> None:
@@ -77,14 +107,30 @@ def test_a_change_is_named_by_its_flag_and_part(field: str) -> None:
     assert (flag, got, was, name) == (setting.flag, getattr(new, field), getattr(old, field), part)
 
 
+@pytest.fixture(scope="module")
+def base_runs(tmp_path_factory: pytest.TempPathFactory) -> Callable[[dict[str, Any]], Path]:
+    """The finished tiny run of each base setting the table needs, trained once: each test resumes its
+    own copy."""
+    runs: dict[str, Path] = {}
+
+    def run(base: dict[str, Any]) -> Path:
+        key = ",".join(f"{k}={v}" for k, v in sorted(base.items()))
+        if key not in runs:
+            runs[key] = tmp_path_factory.mktemp("base") / "run"
+            Trainer(configured(tiny_config(method="cacda-drl", eval_every=1), **base), runs[key]).run()
+        return runs[key]
+    return run
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("field", sorted(CHANGED))
 def test_a_resume_with_a_setting_changed_trains_the_rest_as_a_new_stage(
-        field: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+        field: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch,
+        base_runs: Callable[[dict[str, Any]], Path]) -> None:
     value, part, base = CHANGED[field]
     cfg = configured(tiny_config(method="cacda-drl", eval_every=1), **base)
     out = tmp_path / "run"
-    Trainer(cfg, out).run()
+    shutil.copytree(base_runs(base), out)
     done = int(read_checkpoint(out / CHECKPOINT)["samples"])
     default = getattr(cfg.stage, field)
     t = Trainer(configured(cfg, budget=1600, **{field: value}), out)
@@ -92,9 +138,30 @@ def test_a_resume_with_a_setting_changed_trains_the_rest_as_a_new_stage(
     new = getattr(dataclasses.replace(t.cfg.stage, **{field: value}), field)  # as normalised
     assert [(s.name, getattr(s, field), s.budget) for s in t.stages] == [
         ("stage2", default, done), (f"stage2_{part}", new, 1600 - done)]
+    used = Used()
+    collect, update = Collector.collect, trainer_loop.update
+
+    def spy_collect(self: Collector, model: Any, t_max: int, gamma: float, lam: float) -> Any:
+        used.t_max.add(t_max)
+        used.lam.add(lam)
+        return collect(self, model, t_max, gamma, lam)
+
+    def spy_update(model: Any, opt_pi: Any, opt_v: torch.optim.Optimizer, *args: Any, **kw: Any) -> Any:
+        used.lr_v.update(g["lr"] for g in opt_v.param_groups)
+        return update(model, opt_pi, opt_v, *args, **kw)
+
+    monkeypatch.setattr(Collector, "collect", spy_collect)
+    monkeypatch.setattr(trainer_loop, "update", spy_update)
     t.run()
+    monkeypatch.undo()
     rows = [json.loads(r) for r in (out / METRICS).read_text().splitlines()]
     assert {r["stage"] for r in rows if r["samples_total"] > done} == {f"stage2_{part}"}
+    if field in IN_USE:
+        assert IN_USE[field](t, used) == new
+    # a resume that goes on with the new value extends that stage
+    more = Trainer(configured(cfg, budget=2000, **{field: value}), out)
+    more.load(out / CHECKPOINT)
+    assert [s.name for s in more.stages] == ["stage2", f"stage2_{part}"]
     recorded = [s[field] for s in json.loads((out / "config.json").read_text())["stages"]]
     assert [tuple(v) if isinstance(v, list) else v for v in recorded] == [default, new]
     if hasattr(t.sim.config, field):

@@ -1,7 +1,6 @@
 """The batch per update (`python -m cacda_bench.train METHOD --t-max N`, T_max of Algorithm 1, Table 2:
-8000 samples): every iteration collects at least N samples; a resume with another N ends the stage where
-it is and trains the rest of the budget as a new stage "<stage>_tmaxN" (before that rule a resume took
-the new N silently, for the whole run's record); a T_max below one sample is refused by name."""
+8000 samples): every iteration collects at least N samples (a resume with another N trains the rest as a new
+stage collecting N: the table of test_stage_settings.py); a T_max below one sample is refused by name."""
 
 from __future__ import annotations
 
@@ -11,9 +10,8 @@ from pathlib import Path
 import pytest
 
 from cacda_bench.errors import UserInputError
-from cacda_bench.policies.files import read_checkpoint
 from cacda_bench.train.__main__ import main as train_main
-from cacda_bench.train.trainer import CHECKPOINT, METRICS, Trainer
+from cacda_bench.train.trainer import METRICS, Trainer
 from tests.tiny import tiny_config
 
 
@@ -28,31 +26,14 @@ def _batches(out: Path) -> list[tuple[str, int]]:
     return [(r["stage"], b - a) for r, a, b in zip(rows, totals[:-1], totals[1:], strict=True)]
 
 
-def test_resume_with_another_t_max_trains_the_rest_as_a_new_stage(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = tmp_path / "run"
-    Trainer(_tiny(400), out).run()  # type: ignore[arg-type]
-    t = Trainer(_tiny(800, budget=2400), out)  # type: ignore[arg-type]
-    t.load(out / CHECKPOINT)
-    assert [(s.name, s.t_max) for s in t.stages] == [("stage2", 400), ("stage2_tmax800", 800)]
+@pytest.mark.parametrize("t_max", [300, 500])
+def test_every_iteration_collects_at_least_t_max_samples(t_max: int, tmp_path: Path) -> None:
+    t = Trainer(_tiny(t_max, budget=1500), tmp_path / "run")  # type: ignore[arg-type]
     t.run()
-    batches = _batches(out)
-    first = [n for st, n in batches if st == "stage2"]
-    second = [n for st, n in batches if st == "stage2_tmax800"]
-    assert first and second
-    assert all(400 <= n < 800 for n in first)  # at least T_max: the last step of all UAVs completes it
-    assert all(n >= 800 for n in second)
-    assert sum(first) + sum(second) == int(read_checkpoint(out / CHECKPOINT)["samples"]) >= 2400
-    stages = read_checkpoint(out / CHECKPOINT)["config"]["stages"]
-    assert [s["t_max"] for s in stages] == [400, 800]
-    # a resume that goes on with the new T_max extends that stage; the old one is named when refused
-    t2 = Trainer(_tiny(800, budget=3200), out)  # type: ignore[arg-type]
-    t2.load(out / CHECKPOINT)
-    assert [s.name for s in t2.stages] == ["stage2", "stage2_tmax800"]
-    done = int(read_checkpoint(out / CHECKPOINT)["samples"])
-    assert train_main(["ppo-nc", "--budget", str(done), "--envs", "2", "--out", str(out), "--resume",
-                       "--quiet"]) == 2
-    assert "--t-max 8000 differs from the run's 800" in capsys.readouterr().err
+    batches = [n for _, n in _batches(tmp_path / "run")]
+    assert len(batches) >= 2 and sum(batches) == t.samples >= 1500
+    # the last step of every UAV completes the batch: never a whole step more than T_max
+    assert all(t_max <= n < t_max + t.sim.E * t.sim.N for n in batches)
 
 
 @pytest.mark.parametrize("t_max", [0, -8000])
