@@ -55,7 +55,7 @@ SLOW_WORDS = ("resume", "stop_signal", "ctrl_c", "killed", "main_job", "interrup
               "records_which_network", "precision", "new_stage", "long_trial", "closed_loop", "step_response",
               "offboard_flight", "before_arming", "in_flight", "per_link", "several_vehicles",
               "non_finite_command", "viewer", "progress_counts", "eval_over_a_family", "every_collision_gets",
-              "foxglove_layout", "cold_cache")
+              "foxglove_layout")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
