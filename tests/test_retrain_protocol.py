@@ -1,7 +1,7 @@
 """experiments/retrain/run.sh trains what its protocol (experiments/retrain/README.md) declares: the
-current learner version's rules, Table 2's values, one budget for the three methods, fp32 on one thread.
-A change of the trainer's defaults or flags that would make the runs resume or restart under other
-rules fails here, before a run does."""
+current learner version's rules, Table 2's values, one budget for the three methods, fp32 on one thread;
+and when a run reaches its budget it selects by the declared rule. A change of the trainer's defaults or
+flags that would make the runs resume or restart under other rules fails here, before a run does."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from cacda_bench.train.ppo import Learner, PPOConfig
 from cacda_bench.train.trainer.curriculum import plan
 
 RUN_SH = Path(__file__).resolve().parents[1] / "experiments" / "retrain" / "run.sh"
+README = RUN_SH.with_name("README.md")
 
 
 def _args(method: str) -> list[str]:
@@ -48,3 +49,12 @@ def test_the_retraining_runs_train_under_the_declared_protocol(method: str, tmp_
                                                     if method == "cacda-crl" else [("stage2", 10_000_000)])
     last = cfg.stage
     assert (last.t_max, last.lam, last.lr_v, last.sigma) == (8000, 0.95, 1e-3, 0.3)
+
+
+def test_a_finished_run_is_selected_by_the_declared_rule() -> None:
+    text = RUN_SH.read_text()
+    select = re.search(r'^SELECT="(.*)"$', text, re.M)
+    assert select is not None, f"{RUN_SH}: SELECT not found"
+    rule = " ".join(README.read_text().split())  # the README's lines joined
+    assert f"python -m cacda_bench.train.select runs/retrain/METHOD {select.group(1)}`" in rule
+    assert "python -m cacda_bench.train.select $out $SELECT" in text

@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # The retraining runs (README.md): starts each method, or resumes it exactly from its checkpoint, in the
 # background at low priority, one torch thread each, in runs/retrain/METHOD (ignored: checkpoints and
-# snapshots never enter git). Re-running it is safe: a run already going is left alone.
+# snapshots never enter git). When a run reaches its budget, the same background job applies the
+# declared selection rule (SELECT below) and writes runs/retrain/METHOD/selected.pt and selection.json; a
+# run whose selection was interrupted is selected again from the start. Re-running it is safe: a run or
+# selection already going is left alone, a finished selection is not repeated.
 #   bash experiments/retrain/run.sh [METHOD ...]     (default: all three)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -10,11 +13,16 @@ METHODS=${*:-cacda-crl cacda-drl ppo-nc}
 COMMON="--actor-moments warmup --motion world_lag --visibility ring --rotate-layout --shift-layout 5 --random-obstacles \
 --goal-obstacles 3 --moving-obstacles 1 --goal-starts 0.25 --likelihood censored --kl-check minibatch \
 --fields parked --snapshots --threads 1 --precision fp32 --quiet"
+SELECT="--top 4 --crossing-scales 0.5 0.75 1 --repeats 4 --finalists 4 --threads 1"
 export OMP_WAIT_POLICY=PASSIVE  # idle OpenMP threads sleep when runs share the cores
 for m in $METHODS; do
   out=runs/retrain/$m
-  if pgrep -f -- "cacda_bench.train $m .*--out $out( |$)" > /dev/null; then
+  if pgrep -f -- "cacda_bench.train $m .*--out $out( |$)" > /dev/null \
+      || pgrep -f -- "cacda_bench.train.select $out( |$)" > /dev/null; then
     echo "$m: running"; continue
+  fi
+  if [ -f "$out/selection.json" ]; then
+    echo "$m: trained and selected ($out/selected.pt)"; continue
   fi
   extra=""
   if [ "$m" = cacda-crl ]; then
@@ -23,8 +31,12 @@ for m in $METHODS; do
   resume=""
   [ -f "$out/checkpoint.pt" ] && resume="--resume"
   mkdir -p "$out"
+  # the selection only once the last iteration has reached the budget (a SIGTERM stop also exits 0)
   # shellcheck disable=SC2086
-  nohup nice -n 10 python -m cacda_bench.train "$m" --budget $BUDGET --out "$out" $resume $COMMON $extra \
-    >> "$out/train.log" 2>&1 &
+  nohup nice -n 10 bash -c "
+    python -m cacda_bench.train $m --budget $BUDGET --out $out $resume $COMMON $extra || exit
+    python -c 'import json, sys; r = open(\"$out/metrics.jsonl\").read().splitlines(); \
+sys.exit(0 if r and json.loads(r[-1])[\"samples_total\"] >= $BUDGET else 1)' || exit 0
+    python -m cacda_bench.train.select $out $SELECT" >> "$out/train.log" 2>&1 &
   echo "$m: started ${resume:-new} (pid $!)"
 done
