@@ -20,6 +20,8 @@ from cacda_bench.offboard.height_pid import HeightPid
 from cacda_bench.offboard.mavros import body_velocity_setpoint
 from cacda_bench.sim.world import Sim
 
+TRANSIENT_S = 1.5  # the speed and yaw-rate errors are measured after this much of each leg and turn
+
 
 def box_profile(leg_m: float, speed: float, turn_rate: float) -> list[tuple[float, float, float]]:
     """[(duration s, vx m/s, wz rad/s)] for a counter-clockwise box."""
@@ -33,6 +35,10 @@ def box_profile(leg_m: float, speed: float, turn_rate: float) -> list[tuple[floa
 def run_box(scene: str = "hover", vehicle: str | None = None, leg_m: float = 5.0,
             speed: float = 1.0, turn_rate: float = 0.5, noise_std: float = 0.1,
             seed: int = 0) -> dict[str, float]:
+    if not leg_m / speed > TRANSIENT_S:
+        raise UserInputError(f"a {leg_m:g} m leg at {speed:g} m/s lasts {leg_m / speed:g} s, not longer than "
+                             f"the {TRANSIENT_S:g} s transient after which its speed is measured: give a leg "
+                             f"over {TRANSIENT_S * speed:g} m")
     sim = Sim(scene, vehicle=vehicle)
     rng = np.random.default_rng(seed)
     pid = HeightPid()
@@ -48,7 +54,7 @@ def run_box(scene: str = "hover", vehicle: str | None = None, leg_m: float = 5.0
             sim.send(0, body_velocity_setpoint(vx, 0.0, vz, wz, target_system=1))
             sim.advance(sim.timing.offboard_steps)
             alt_err.append(sim.positions()[0, 2] - alt_sp)
-            if k * dt_off > 1.5:  # after the transient
+            if k * dt_off > TRANSIENT_S:
                 if vx > 0:
                     speed_err.append(float(np.linalg.norm(sim.velocities()[0, :2])) - vx)
                 else:
@@ -84,6 +90,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if not args.leg > 0.0:
         print(f"error: --leg {args.leg} must be > 0 m", file=sys.stderr)
+        return 2
+    if not args.leg / args.speed > TRANSIENT_S:
+        print(f"error: --leg {args.leg:g} at --speed {args.speed:g} lasts {args.leg / args.speed:g} s, not "
+              f"longer than the {TRANSIENT_S:g} s transient after which the speed is measured: give a --leg "
+              f"over {TRANSIENT_S * args.speed:g} m", file=sys.stderr)
         return 2
     try:
         r = run_box(args.scene, args.vehicle, args.leg, args.speed, seed=args.seed)
