@@ -32,6 +32,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.speed > 0:
         print(f"error: --speed {args.speed} must be > 0", file=sys.stderr)
         return 2
+    if not args.duration >= 0:
+        print(f"error: --duration {args.duration} must be >= 0 s (0: never stop)", file=sys.stderr)
+        return 2
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     try:
         return serve(args)
@@ -42,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def serve(args: argparse.Namespace) -> int:
     from cacda_bench.mavlink.endpoint import VehicleEndpoint
+    from cacda_bench.mavlink.transport import check_port_offset
     from cacda_bench.px4.commander import Commander
     from cacda_bench.sim.world import Sim
 
@@ -50,6 +54,7 @@ def serve(args: argparse.Namespace) -> int:
 
     signal.signal(signal.SIGTERM, stop)
     sim = Sim(args.scene, vehicle=args.vehicle, on_ground=True)
+    check_port_offset(args.port_offset, sim.n)
     cmd = Commander(sim)
     eps: list[VehicleEndpoint] = []
     try:

@@ -57,6 +57,9 @@ def test_failed_check_names_what_fell_outside(tmp_path: Path, capsys: pytest.Cap
     (["scene2", "--methods", "nh-orca,nh-orca"], "--methods: nh-orca given more than once"),
     (["scene2", "--methods", "nh-orca", "nh-orca,cacda-crl"], "--methods: nh-orca given more than once"),
     (["scene2", "--methods", "nh-orca,magic"], "unknown method 'magic'"),
+    (["scene2", "--rerun", "serve", "--rerun-web-port", "70000"],
+     "--rerun-web-port 70000: expected a TCP port"),
+    (["scene2", "--rerun", "connect", "--rerun-port", "0"], "--rerun-port 0: expected a TCP port in 1-65535"),
     (["scene2", "--methods", "cacda-crl", "--check", "experiments/ci/nh_orca_scene2.yaml"],
      "bands for nh-orca, which this run does not fly"),
 ])

@@ -209,6 +209,32 @@ def test_several_vehicles_at_once_each_in_its_own_local_frame(sitl: tuple[int, s
     assert a.command(400, 1.0) == 0
 
 
+@pytest.mark.parametrize(("args", "message"), [
+    (["hover", "--port-offset", "46966"],
+     "--port-offset 46966: 1 vehicle(s) would use UDP ports 61506 to 65536"),
+    (["hover6", "--port-offset", "46961"],
+     "6 vehicle(s) would use UDP ports 61501 to 65536, outside 1-65535"),
+    (["hover", "--port-offset", "-14540"], "UDP ports 0 to 4030, outside 1-65535 (the offset must lie in "
+                                           "-14539..46965)"),
+    (["hover", "--duration", "-1"], "--duration -1.0 must be >= 0 s"),
+    (["hover", "--speed", "0"], "--speed 0.0 must be > 0"),
+])
+def test_bad_flags_are_refused_by_name(args: list[str], message: str,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    from cacda_bench.sitl import main
+
+    assert main(args) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_the_largest_port_offsets_are_served() -> None:
+    from cacda_bench.mavlink.transport import check_port_offset
+
+    check_port_offset(46965, 1)  # GCS 18570 + 46965 = 65535
+    check_port_offset(46960, 6)
+    check_port_offset(-14539, 6)  # the GCS remote 14550 and the offboard remote 14540 + offset >= 1
+
+
 def test_port_in_use_is_a_clear_error() -> None:
     off = _free_offset()
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

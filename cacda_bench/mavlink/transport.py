@@ -32,6 +32,17 @@ STREAMS = {
     "SYS_STATUS": 5.0,
     "HOME_POSITION": 0.5,
 }
+def check_port_offset(offset: int, n: int) -> None:
+    """`n` vehicles' ports shifted by `offset` (sitl's --port-offset) must all be UDP ports."""
+    lo = min(OFFBOARD_BASE, OFFBOARD_REMOTE, GCS_BASE, GCS_REMOTE) + offset
+    hi = max(OFFBOARD_BASE + n - 1, OFFBOARD_REMOTE + n - 1, GCS_BASE + n - 1, GCS_REMOTE) + offset
+    if lo < 1 or hi > 65535:
+        raise UserInputError(
+            f"--port-offset {offset}: {n} vehicle(s) would use UDP ports {lo} to {hi}, outside 1-65535 "
+            f"(the offset must lie in {1 - min(OFFBOARD_REMOTE, GCS_REMOTE)}.."
+            f"{65535 - (GCS_BASE + n - 1)})")
+
+
 def bind_udp(port: int) -> socket.socket:
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
