@@ -421,3 +421,37 @@ def test_a_new_run_refuses_a_folder_with_another_runs_files_and_says_how_its_bud
     assert main(["ppo-nc", "--budget", "500", "--out", str(tmp_path / "new"), "--stop-at-iteration", "1",
                  *args]) == 0
     assert "--budget 500 ends after 2 iteration(s), at least 800 samples" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--budget", "0"], "--budget must be > 0 samples, got 0"),
+    (["--seed", "-1"], "--seed -1: expected an integer >= 0"),
+    (["--envs", "0"], "--envs 0: expected an integer >= 1"),
+    (["--threads", "0"], "--threads 0: expected an integer >= 1"),
+    (["--ray-workers", "0"], "--ray-workers 0: expected an integer >= 1"),
+    (["--eval-every", "-1"], "--eval-every -1: expected an integer >= 0"),
+    (["--checkpoint-every-iter", "-2"], "--checkpoint-every-iter -2: expected an integer >= 0"),
+    (["--checkpoint-minutes", "0"], "--checkpoint-minutes 0.0: expected minutes > 0"),
+])
+def test_bad_counts_are_refused_by_name_before_anything_is_written(
+        args: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from cacda_bench.train.__main__ import main as train_main
+
+    out = tmp_path / "run"
+    assert train_main(["ppo-nc", "--out", str(out), *args]) == 2
+    assert message in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_an_out_folder_that_cannot_be_made_and_a_resume_of_nothing_are_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from cacda_bench.train.__main__ import main as train_main
+
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert train_main(["ppo-nc", "--out", str(blocker / "run")]) == 2
+    assert f"--out {blocker / 'run'}: cannot create the run's folder" in capsys.readouterr().err
+    missing = tmp_path / "none"
+    assert train_main(["ppo-nc", "--out", str(missing), "--resume"]) == 2
+    assert f"{missing / 'checkpoint.pt'}: no checkpoint to resume from" in capsys.readouterr().err
+    assert not missing.exists()  # a refused resume makes no folder

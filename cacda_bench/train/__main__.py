@@ -88,6 +88,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.budget <= 0:
         print(f"error: --budget must be > 0 samples, got {args.budget}", file=sys.stderr)
         return 2
+    counts = (("--seed", args.seed, 0), ("--envs", args.envs, 1), ("--threads", args.threads, 1),
+              ("--ray-workers", args.ray_workers, 1), ("--eval-every", args.eval_every, 0),
+              ("--checkpoint-every-iter", args.checkpoint_every_iter, 0))
+    for flag, value, least in counts:
+        if value < least:
+            print(f"error: {flag} {value}: expected an integer >= {least}", file=sys.stderr)
+            return 2
+    if not args.checkpoint_minutes > 0:
+        print(f"error: --checkpoint-minutes {args.checkpoint_minutes}: expected minutes > 0", file=sys.stderr)
+        return 2
     out = args.out or Path("runs") / "train" / args.method
     try:
         return _run(args, out)
@@ -127,6 +137,11 @@ def _run(args: argparse.Namespace, out: Path) -> int:
         recorded = json.loads((out / "config.json").read_text()).get("ppo", {}).get("bf16")
         if isinstance(recorded, bool) and recorded != cfg.ppo.bf16:  # as the run computed until now
             cfg = dataclasses.replace(cfg, ppo=dataclasses.replace(cfg.ppo, bf16=recorded))
+    if not args.resume:  # a resume reads the folder it names (its checkpoint's absence is named below)
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UserInputError(f"--out {out}: cannot create the run's folder ({exc.strerror})") from None
     if not args.resume and (out / CHECKPOINT).exists():
         raise UserInputError(f"{out / CHECKPOINT} exists: pass --resume to continue it, or choose "
                              "another --out")
