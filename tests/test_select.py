@@ -157,6 +157,12 @@ def test_selection_refuses_evaluation_scenes_and_missing_runs(run: Path, tmp_pat
     (tmp_path / "empty").mkdir()
     assert main([str(tmp_path / "empty")]) == 2
     assert "no snapshots and no policy.pt" in capsys.readouterr().err
+    selected = run / SELECTED
+    before = selected.read_bytes() if selected.exists() else None
+    for flag in ("--max-steps", "--threads"):
+        assert main([str(run), flag, "0"]) == 2
+        assert f"{flag} 0: expected an integer >= 1" in capsys.readouterr().err
+    assert (selected.read_bytes() if selected.exists() else None) == before  # nothing written
 
 
 def test_selection_refuses_a_mismatched_snapshot_by_name(run: Path, tmp_path: Path,

@@ -319,12 +319,15 @@ def main(argv: list[str] | None = None) -> int:
                          "flies every repeat)")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
-    torch.set_num_threads(args.threads)
     try:
         if not args.run.is_dir():
             raise UserInputError(f"{args.run}: no such run folder")
         if args.sampled < 0 or args.top < 0:
             raise UserInputError(f"--sampled and --top must be >= 0, got {args.sampled}, {args.top}")
+        for flag, value in (("--max-steps", args.max_steps), ("--threads", args.threads)):
+            if value < 1:  # episodes of no step would score every candidate 0 and still write a selection
+                raise UserInputError(f"{flag} {value}: expected an integer >= 1")
+        torch.set_num_threads(args.threads)
         r = select(args.run, tuple(args.scenes), args.sampled, args.top, args.max_steps,
                    crossing_scales=tuple(args.crossing_scales),
                    crossing_uavs=None if args.crossing_uavs is None else tuple(args.crossing_uavs),

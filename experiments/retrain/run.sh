@@ -4,7 +4,8 @@
 # snapshots never enter git). When a run reaches its budget, the same background job applies the
 # declared selection rule (SELECT below) and writes runs/retrain/METHOD/selected.pt and selection.json; a
 # run whose selection was interrupted is selected again from the start. Re-running it is safe: a run or
-# selection already going is left alone, a finished selection is not repeated.
+# selection already going is left alone, and so is a run that has reached its budget and been selected
+# (a selection.json in a run short of its budget does not stop its training).
 #   bash experiments/retrain/run.sh [METHOD ...]     (default: all three)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -15,13 +16,16 @@ COMMON="--actor-moments warmup --motion world_lag --visibility ring --rotate-lay
 --fields parked --snapshots --threads 1 --precision fp32 --quiet"
 SELECT="--top 4 --crossing-scales 0.5 0.75 1 --repeats 4 --finalists 4 --threads 1"
 export OMP_WAIT_POLICY=PASSIVE  # idle OpenMP threads sleep when runs share the cores
+# whether run folder $1's last iteration has reached the budget
+finished="import json, sys; r = open(sys.argv[1] + '/metrics.jsonl').read().splitlines(); \
+sys.exit(0 if r and json.loads(r[-1])['samples_total'] >= $BUDGET else 1)"
 for m in $METHODS; do
   out=runs/retrain/$m
   if pgrep -f -- "cacda_bench.train $m .*--out $out( |$)" > /dev/null \
       || pgrep -f -- "cacda_bench.train.select $out( |$)" > /dev/null; then
     echo "$m: running"; continue
   fi
-  if [ -f "$out/selection.json" ]; then
+  if [ -f "$out/selection.json" ] && python -c "$finished" "$out" 2> /dev/null; then
     echo "$m: trained and selected ($out/selected.pt)"; continue
   fi
   extra=""
@@ -35,8 +39,7 @@ for m in $METHODS; do
   # shellcheck disable=SC2086
   nohup nice -n 10 bash -c "
     python -m cacda_bench.train $m --budget $BUDGET --out $out $resume $COMMON $extra || exit
-    python -c 'import json, sys; r = open(\"$out/metrics.jsonl\").read().splitlines(); \
-sys.exit(0 if r and json.loads(r[-1])[\"samples_total\"] >= $BUDGET else 1)' || exit 0
-    python -m cacda_bench.train.select $out $SELECT" >> "$out/train.log" 2>&1 &
+    python -c \"\$0\" $out || exit 0
+    python -m cacda_bench.train.select $out $SELECT" "$finished" >> "$out/train.log" 2>&1 &
   echo "$m: started ${resume:-new} (pid $!)"
 done
