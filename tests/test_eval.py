@@ -60,6 +60,8 @@ def test_failed_check_names_what_fell_outside(tmp_path: Path, capsys: pytest.Cap
     (["scene2", "--rerun", "serve", "--rerun-web-port", "70000"],
      "--rerun-web-port 70000: expected a TCP port"),
     (["scene2", "--rerun", "connect", "--rerun-port", "0"], "--rerun-port 0: expected a TCP port in 1-65535"),
+    (["family:swap", "--seeds", "0-4", "--trials", "5"],
+     "--trials 5: a family flies one trial of each method per seed of --seeds (5 here)"),
     (["scene2", "--methods", "cacda-crl", "--check", "experiments/ci/nh_orca_scene2.yaml"],
      "bands for nh-orca, which this run does not fly"),
 ])

@@ -32,7 +32,8 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("scene", nargs="?", default=None,
                     help="a scene name (scene2), id (scene2_v1) or file; or a family: "
                          "family:NAME[:key=value,...] with --seeds (--families lists them)")
-    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--trials", type=int, default=None,
+                    help="seeded trials per method of a scene (default 20); a family flies one per seed")
     ap.add_argument("--seeds", default=None, metavar="A-B",
                     help="a family's seeds, one trial of each method per generated scene "
                          "(e.g. 0-99, 3,7,10-12)")
@@ -91,7 +92,7 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
     from cacda_bench.model.scene import load_scene
     from cacda_bench.policies.learned import LearnedPolicy, policy_files
 
-    if args.trials <= 0:
+    if args.trials is not None and args.trials <= 0:
         raise UserInputError(f"--trials must be >= 1, got {args.trials}")
     if args.workers <= 0:
         raise UserInputError(f"--workers must be >= 1, got {args.workers}")
@@ -109,10 +110,15 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         seeds = parse_seeds(args.seeds)
         args.family = {"name": name, "params": params, "label": label(name, params), "seeds": seeds,
                        "scenes": [generate(name, params, s) for s in seeds]}
+        if args.trials is not None:
+            raise UserInputError(f"--trials {args.trials}: a family flies one trial of each method per seed "
+                                 f"of --seeds ({len(seeds)} here); leave --trials out")
         args.trials = len(seeds)
     elif args.seeds is not None:
         raise UserInputError(f"--seeds {args.seeds}: seeds are for a family's scenes (family:NAME); a scene "
                              "file flies --trials trials from --seed")
+    elif args.trials is None:
+        args.trials = 20
     methods = [m for item in args.methods for m in item.split(",") if m]
     for m in methods:
         if m not in METHODS:
