@@ -174,6 +174,8 @@ def _policy(tmp: Path, name: str, **over) -> Path:
     ({"stage": "stage1"}, "a stage1 policy"),
     ({"samples": 0}, "untrained network"),
     ({"network": {"arch_version": 1, "lidar": True, "sigma": 0.3}}, "is not the full network of version"),
+    ({"model": {}, "opt_pi": {}}, "a training checkpoint (the trainer's state), not a policy: fly its "
+                                  "run's selected.pt or policy.pt"),
 ])
 def test_a_mismatched_policy_file_is_refused_naming_it(tmp_path: Path, over: dict, message: str,
                                                        capsys: pytest.CaptureFixture) -> None:

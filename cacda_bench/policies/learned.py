@@ -137,6 +137,9 @@ def load_policy(path: Path, method: str | None = None) -> tuple[dict[str, Any], 
         ck = read_checkpoint(path)
     except Exception as exc:
         raise UserInputError(f"{path}: not a readable policy checkpoint ({exc})") from None
+    if isinstance(ck, dict) and "opt_pi" in ck and "model" in ck:
+        raise UserInputError(f"{path}: a training checkpoint (the trainer's state), not a policy: fly its "
+                             f"run's selected.pt or policy.pt ({path.parent})")
     if not isinstance(ck, dict) or "actor" not in ck or "network" not in ck:
         raise UserInputError(f"{path}: not a cacda_bench policy checkpoint")
     if method is not None and ck.get("method") != method:
