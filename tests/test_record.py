@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import signal
 import subprocess
 import sys
@@ -246,6 +247,29 @@ def test_replay_refuses_other_files(tmp_path: Path) -> None:
         w.finish()
     with pytest.raises(UserInputError, match="not a cacda_bench recording"):
         replay(other, tmp_path / "o.rrd")
+
+
+def test_replay_never_overwrites_its_input_and_keeps_an_earlier_recording_when_it_fails(
+        logged, tmp_path: Path) -> None:
+    _, mcap, _ = logged
+    copy = tmp_path / "t.mcap"
+    shutil.copy(mcap, copy)
+    kept = copy.read_bytes()
+    for out, message in ((copy, "is the MCAP being replayed"), (tmp_path, "is a folder"),
+                         (tmp_path / "none" / "r.rrd", "cannot write")):
+        with pytest.raises(UserInputError, match=message):
+            replay(copy, out)
+    assert copy.read_bytes() == kept
+    earlier = tmp_path / "earlier.rrd"
+    earlier.write_bytes(b"an earlier recording")
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(kept[:2000])  # a recording cut short: unreadable past its header
+    with pytest.raises(UserInputError, match="unreadable MCAP"):
+        replay(cut, earlier)
+    assert earlier.read_bytes() == b"an earlier recording"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["cut.mcap", "earlier.rrd", "t.mcap"]  # no part file
+    replay(copy, earlier)  # a complete replay takes the name
+    assert earlier.read_bytes()[:4] != b"an e" and earlier.stat().st_size > 1000
 
 
 def test_a_full_disk_stops_logging_and_keeps_the_trial(tmp_path: Path, caplog) -> None:

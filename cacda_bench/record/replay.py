@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -36,17 +38,44 @@ def _messages(path: Path) -> Any:
 
 
 def replay(mcap_path: Path, rrd_path: Path) -> dict[str, int]:
-    """Write `rrd_path` from `mcap_path`; returns message counts per topic."""
+    """Write `rrd_path` from `mcap_path`; returns message counts per topic. The recording is written
+    beside `rrd_path` and takes its name only once complete: a refused or failed replay leaves whatever
+    was there, and the MCAP itself is never the output."""
     try:
         head = mcap_path.read_bytes()[:8]
     except OSError as exc:
         raise UserInputError(f"{mcap_path}: cannot read ({exc.strerror})") from None
     if head != MCAP_MAGIC:
         raise UserInputError(f"{mcap_path}: not an MCAP file (no MCAP magic bytes)")
+    if rrd_path.resolve() == mcap_path.resolve():
+        raise UserInputError(f"{rrd_path}: is the MCAP being replayed; give the recording another name "
+                             "(--out)")
+    if rrd_path.is_dir():
+        raise UserInputError(f"{rrd_path}: is a folder; give the recording a file name (--out)")
+    try:
+        fd, part = tempfile.mkstemp(prefix=f".{rrd_path.name}.", suffix=".part", dir=rrd_path.parent)
+    except OSError as exc:
+        raise UserInputError(f"{rrd_path}: cannot write ({exc.strerror})") from None
+    os.close(fd)
     rec = rr.RecordingStream("cacda_bench", recording_id=f"replay:{mcap_path.name}")
+    try:
+        counts = _replay(rec, mcap_path, part)
+        rec.flush()
+        rec.disconnect()
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(part, 0o666 & ~umask)  # as an ordinary new file (mkstemp's is private)
+        os.replace(part, rrd_path)
+    finally:
+        rec.disconnect()
+        Path(part).unlink(missing_ok=True)
+    return counts
+
+
+def _replay(rec: rr.RecordingStream, mcap_path: Path, rrd_path: str) -> dict[str, int]:
     rec.set_log_time_enabled(False)  # sim_time is the one timeline, as in the sink's recordings
     hits: list[Any] = []
-    rec.save(str(rrd_path))
+    rec.save(rrd_path)
     counts: dict[str, int] = {}
     poses: dict[str, tuple[np.ndarray, float]] = {}
     uavs: set[int] = set()
@@ -113,8 +142,6 @@ def replay(mcap_path: Path, rrd_path: Path) -> dict[str, int]:
             log_stretch(rec, int(child[3:]), k, part[:, 0], part[:, 1:], before, max(float(a[-1, 0]), 1e-9))
             before = part[-1:, 1:]
     rec.send_blueprint(blueprint(max(len(uavs), 1)))
-    rec.flush()
-    rec.disconnect()
     return counts
 
 
