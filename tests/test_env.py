@@ -64,6 +64,22 @@ def test_step_before_reset_after_the_end_and_for_others_is_refused_clearly() -> 
         env.step({})
 
 
+@pytest.mark.parametrize("seed", [-1, 1.5, "0", True])
+def test_a_reset_seed_that_is_not_a_non_negative_integer_is_refused_by_value(seed: object) -> None:
+    env = parallel_env("hover")
+    with pytest.raises(UserInputError, match=r"seed .*: expected a non-negative integer"):
+        env.reset(seed=seed)  # type: ignore[arg-type]
+    env.reset(seed=np.int64(3))  # numpy's integers are integers
+
+
+def test_the_spaces_of_an_agent_not_in_the_scene_are_refused_naming_the_agents() -> None:
+    env = parallel_env("hover6")
+    assert env.action_space("uav5").shape == (2,) and "lidar" in env.observation_space("uav5").spaces
+    for space in (env.observation_space, env.action_space):
+        with pytest.raises(UserInputError, match=r"agent 'uav6' is not one of this scene's: uav0, .*uav5"):
+            space("uav6")
+
+
 def test_unknown_scene_lists_known_ones() -> None:
     with pytest.raises(UserInputError, match=r"unknown scene 'nowhere'.*scene2"):
         parallel_env("nowhere")

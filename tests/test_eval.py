@@ -52,6 +52,7 @@ def test_failed_check_names_what_fell_outside(tmp_path: Path, capsys: pytest.Cap
 @pytest.mark.parametrize(("args", "message"), [
     (["nowhere"], "unknown scene 'nowhere'"),
     (["scene2", "--trials", "0"], "--trials must be >= 1"),
+    (["scene2", "--seed", "-1"], "--seed must be >= 0 (trial i flies seed S + i), got -1"),
     (["scene2", "--methods", "magic"], "unknown method 'magic'"),
     (["scene2", "--methods", "nh-orca", "--out", "/proc/forbidden"], "not writable"),
     (["scene2", "--methods", "nh-orca,nh-orca"], "--methods: nh-orca given more than once"),

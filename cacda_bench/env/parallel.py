@@ -72,10 +72,17 @@ class CacdaParallelEnv(ParallelEnv):
         return self.bench.sim
 
     def observation_space(self, agent: str) -> gymnasium.spaces.Dict:
+        self._check_agent(agent)
         return self._obs_space
 
     def action_space(self, agent: str) -> gymnasium.spaces.Box:
+        self._check_agent(agent)
         return self._act_space
+
+    def _check_agent(self, agent: str) -> None:
+        if agent not in self.possible_agents:
+            raise UserInputError(f"agent {agent!r} is not one of this scene's: "
+                                 f"{', '.join(self.possible_agents)}")
 
     # ----------------------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: dict | None = None

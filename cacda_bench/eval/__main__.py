@@ -96,6 +96,8 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         raise UserInputError(f"--trials must be >= 1, got {args.trials}")
     if args.workers <= 0:
         raise UserInputError(f"--workers must be >= 1, got {args.workers}")
+    if args.seed < 0:
+        raise UserInputError(f"--seed must be >= 0 (trial i flies seed S + i), got {args.seed}")
     for flag, port in (("--rerun-port", args.rerun_port), ("--rerun-web-port", args.rerun_web_port)):
         if not 1 <= port <= 65535:
             raise UserInputError(f"{flag} {port}: expected a TCP port in 1-65535")

@@ -25,6 +25,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from cacda_bench.errors import UserInputError
 from cacda_bench.model.scene import SceneSpec
 from cacda_bench.offboard.height_pid import HeightPid, HeightPidGains
 from cacda_bench.offboard.mavros import body_velocity_setpoint
@@ -99,6 +100,9 @@ class Bench:
 
     # ------------------------------------------------------------------------------ episode
     def reset(self, seed: int) -> None:
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise UserInputError(f"seed {seed!r}: expected a non-negative integer")
+        seed = int(seed)  # numpy's integers too, as Python's (the scans' noise keys are taken mod 2**64)
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.sim.reset()
