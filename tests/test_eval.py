@@ -53,6 +53,8 @@ def test_failed_check_names_what_fell_outside(tmp_path: Path, capsys: pytest.Cap
     (["nowhere"], "unknown scene 'nowhere'"),
     (["scene2", "--trials", "0"], "--trials must be >= 1"),
     (["scene2", "--seed", "-1"], "--seed must be >= 0 (trial i flies seed S + i), got -1"),
+    (["scene2", "--address", "10.0.0.1:6379"],
+     "--address 10.0.0.1:6379: a Ray cluster's address, for --backend ray"),
     (["scene2", "--methods", "magic"], "unknown method 'magic'"),
     (["scene2", "--methods", "nh-orca", "--out", "/proc/forbidden"], "not writable"),
     (["scene2", "--methods", "nh-orca,nh-orca"], "--methods: nh-orca given more than once"),
@@ -457,3 +459,16 @@ def test_progress_counts_the_simulated_seconds_flown(tmp_path: Path, workers: in
     assert main(["scene2", "--trials", "1", "--methods", "nh-orca", "--out", str(tmp_path / "q"),
                  "--quiet"]) == 0
     assert "simulated" not in capfd.readouterr().err
+
+
+def test_the_ray_backend_without_ray_is_refused_before_out_is_touched(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture) -> None:
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "ray" else real(name, *a))
+    out = tmp_path / "o"
+    assert main(["scene1", "--methods", "nh-orca", "--backend", "ray", "--quiet", "--out", str(out)]) == 2
+    assert "--backend ray needs Ray: pip install 'cacda_bench[ray]'" in capsys.readouterr().err
+    assert not out.exists()  # a retry needs no --force

@@ -432,6 +432,8 @@ def test_a_new_run_refuses_a_folder_with_another_runs_files_and_says_how_its_bud
     (["--eval-every", "-1"], "--eval-every -1: expected an integer >= 0"),
     (["--checkpoint-every-iter", "-2"], "--checkpoint-every-iter -2: expected an integer >= 0"),
     (["--checkpoint-minutes", "0"], "--checkpoint-minutes 0.0: expected minutes > 0"),
+    (["--address", "10.0.0.1:6379"],
+     "--address 10.0.0.1:6379: a Ray cluster's address, for --backend ray only"),
 ])
 def test_bad_counts_are_refused_by_name_before_anything_is_written(
         args: list[str], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -25,6 +25,8 @@ from cacda_bench.model.scene import SceneSpec
 from cacda_bench.policies.orca import ORCA_METHODS
 from cacda_bench.sim.bench import BenchConfig
 
+RAY_MISSING = "--backend ray needs Ray: pip install 'cacda_bench[ray]'"
+
 
 def parse(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog="python -m cacda_bench.eval", description=__doc__,
@@ -98,6 +100,13 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         raise UserInputError(f"--workers must be >= 1, got {args.workers}")
     if args.seed < 0:
         raise UserInputError(f"--seed must be >= 0 (trial i flies seed S + i), got {args.seed}")
+    if args.backend == "ray":
+        import importlib.util
+
+        if importlib.util.find_spec("ray") is None:  # before --out is touched
+            raise UserInputError(RAY_MISSING)
+    elif args.address is not None:
+        raise UserInputError(f"--address {args.address}: a Ray cluster's address, for --backend ray only")
     for flag, port in (("--rerun-port", args.rerun_port), ("--rerun-web-port", args.rerun_web_port)):
         if not 1 <= port <= 65535:
             raise UserInputError(f"{flag} {port}: expected a TCP port in 1-65535")
@@ -431,7 +440,7 @@ def _execute_ray(jobs: list[tuple[TrialSpec, BenchConfig]],
     try:
         import ray
     except ImportError:
-        raise UserInputError("--backend ray needs Ray: pip install 'ray[default]'") from None
+        raise UserInputError(RAY_MISSING) from None
     import signal
 
     ray.init(address=args.address, ignore_reinit_error=True, log_to_driver=False)

@@ -95,6 +95,10 @@ def main(argv: list[str] | None = None) -> int:
         if value < least:
             print(f"error: {flag} {value}: expected an integer >= {least}", file=sys.stderr)
             return 2
+    if args.address is not None and args.backend != "ray":
+        print(f"error: --address {args.address}: a Ray cluster's address, for --backend ray only",
+              file=sys.stderr)
+        return 2
     if not args.checkpoint_minutes > 0:
         print(f"error: --checkpoint-minutes {args.checkpoint_minutes}: expected minutes > 0", file=sys.stderr)
         return 2
