@@ -162,6 +162,11 @@ def _validate(args: argparse.Namespace) -> tuple[SceneSpec, Path, dict | None]:
         if k not in ("mcap", "rerun"):
             raise UserInputError(f"--log {args.log}: unknown log kind {k!r}; use mcap and/or rerun")
     args.log_kinds = kinds
+    if args.rerun is not None and "rerun" not in kinds:
+        raise UserInputError(f"--rerun {args.rerun}: the viewer shows the trials' Rerun logs; add "
+                             "--log rerun")
+    if args.log_full_scans and not kinds:
+        raise UserInputError("--log-full-scans: it sets what the logs hold; add --log mcap and/or rerun")
     if args.rerun is None:
         args.rerun = "spawn" if os.environ.get("DISPLAY") else "save"
     stem = f"family-{args.family['name']}" if args.family else scene.id
