@@ -80,6 +80,20 @@ def test_the_spaces_of_an_agent_not_in_the_scene_are_refused_naming_the_agents()
             space("uav6")
 
 
+def test_pettingzoos_aec_conversion_takes_the_env_as_it_is(recwarn: pytest.WarningsRecorder) -> None:
+    from pettingzoo.utils.conversions import parallel_to_aec
+
+    aec = parallel_to_aec(parallel_env("hover", render_mode=None))
+    aec.reset(seed=0)
+    for _ in aec.agent_iter(2):
+        _, _, term, trunc, _ = aec.last()
+        aec.step(None if term or trunc else np.array([0.5, 0.0]))
+    assert aec.render_mode is None
+    assert not [w for w in recwarn if "render_mode" in str(w.message)]
+    with pytest.raises(UserInputError, match="render_mode 'human': the bench has no render modes"):
+        parallel_env("hover", render_mode="human")
+
+
 def test_unknown_scene_lists_known_ones() -> None:
     with pytest.raises(UserInputError, match=r"unknown scene 'nowhere'.*scene2"):
         parallel_env("nowhere")

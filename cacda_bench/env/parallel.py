@@ -40,6 +40,7 @@ class CacdaParallelEnv(ParallelEnv):
         max_steps: policy steps before truncation (default: the scene's time limit).
         params, params_file: PX4 parameter overrides / a QGroundControl `.params` file.
         reward: Table 1's values.
+        render_mode: None only (PettingZoo's attribute; the bench renders through its logs).
     """
 
     metadata = {"name": "cacda_v1", "render_modes": []}
@@ -47,7 +48,12 @@ class CacdaParallelEnv(ParallelEnv):
     def __init__(self, scene: str = "hover", *, vehicle: str | None = None,
                  config: BenchConfig | None = None, max_steps: int | None = None,
                  params: dict[str, float] | None = None, params_file: str | None = None,
-                 reward: RewardConfig | None = None):
+                 reward: RewardConfig | None = None, render_mode: str | None = None):
+        if render_mode is not None:
+            raise UserInputError(f"render_mode {render_mode!r}: the bench has no render modes; its trials "
+                                 "are watched through their logs (eval --log rerun / mcap, or "
+                                 "record.RerunSink)")
+        self.render_mode = render_mode
         self.bench = Bench(scene, config, vehicle=vehicle, params=params, params_file=params_file)
         cfg = self.bench.config
         limit = round(self.bench.scene.time_limit / cfg.timing.policy_dt)
