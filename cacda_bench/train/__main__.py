@@ -103,9 +103,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: --checkpoint-minutes {args.checkpoint_minutes}: expected minutes > 0", file=sys.stderr)
         return 2
     out = args.out or Path("runs") / "train" / args.method
+    missing = [d for d in (out, *out.parents) if not d.exists()]  # the folders a new run would make
     try:
         return _run(args, out)
     except UserInputError as exc:
+        for d in missing:  # a refused run leaves no folder it made (the deepest first; only empty ones)
+            with contextlib.suppress(OSError):
+                d.rmdir()
         print(f"error: {exc}", file=sys.stderr)
         return 2
 
