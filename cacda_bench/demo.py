@@ -23,6 +23,17 @@ from cacda_bench.sim.world import Sim
 TRANSIENT_S = 1.5  # the speed and yaw-rate errors are measured after this much of each leg and turn
 
 
+def check_leg(leg_m: float, speed: float, flags: bool = False) -> None:
+    """A leg long enough to measure its speed after the transient, named as the CLI's flags (`flags`) or
+    in the library's words."""
+    if not leg_m / speed > TRANSIENT_S:
+        what = f"--leg {leg_m:g} at --speed {speed:g}" if flags else f"a {leg_m:g} m leg at {speed:g} m/s"
+        leg = "--leg" if flags else "leg"
+        raise UserInputError(f"{what} lasts {leg_m / speed:g} s, not longer than the {TRANSIENT_S:g} s "
+                             f"transient after which the speed is measured: give a {leg} over "
+                             f"{TRANSIENT_S * speed:g} m")
+
+
 def box_profile(leg_m: float, speed: float, turn_rate: float) -> list[tuple[float, float, float]]:
     """[(duration s, vx m/s, wz rad/s)] for a counter-clockwise box."""
     segs = []
@@ -35,10 +46,7 @@ def box_profile(leg_m: float, speed: float, turn_rate: float) -> list[tuple[floa
 def run_box(scene: str = "hover", vehicle: str | None = None, leg_m: float = 5.0,
             speed: float = 1.0, turn_rate: float = 0.5, noise_std: float = 0.1,
             seed: int = 0) -> dict[str, float]:
-    if not leg_m / speed > TRANSIENT_S:
-        raise UserInputError(f"a {leg_m:g} m leg at {speed:g} m/s lasts {leg_m / speed:g} s, not longer than "
-                             f"the {TRANSIENT_S:g} s transient after which its speed is measured: give a leg "
-                             f"over {TRANSIENT_S * speed:g} m")
+    check_leg(leg_m, speed)
     sim = Sim(scene, vehicle=vehicle)
     rng = np.random.default_rng(seed)
     pid = HeightPid()
@@ -91,12 +99,8 @@ def main(argv: list[str] | None = None) -> int:
     if not args.leg > 0.0:
         print(f"error: --leg {args.leg} must be > 0 m", file=sys.stderr)
         return 2
-    if not args.leg / args.speed > TRANSIENT_S:
-        print(f"error: --leg {args.leg:g} at --speed {args.speed:g} lasts {args.leg / args.speed:g} s, not "
-              f"longer than the {TRANSIENT_S:g} s transient after which the speed is measured: give a --leg "
-              f"over {TRANSIENT_S * args.speed:g} m", file=sys.stderr)
-        return 2
     try:
+        check_leg(args.leg, args.speed, flags=True)
         r = run_box(args.scene, args.vehicle, args.leg, args.speed, seed=args.seed)
     except UserInputError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -32,6 +32,8 @@ STREAMS = {
     "SYS_STATUS": 5.0,
     "HOME_POSITION": 0.5,
 }
+
+
 def check_port_offset(offset: int, n: int) -> None:
     """`n` vehicles' ports shifted by `offset` (sitl's --port-offset) must all be UDP ports."""
     lo = min(OFFBOARD_BASE, OFFBOARD_REMOTE, GCS_BASE, GCS_REMOTE) + offset

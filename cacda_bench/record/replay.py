@@ -59,16 +59,17 @@ def replay(mcap_path: Path, rrd_path: Path) -> dict[str, int]:
     os.close(fd)
     rec = rr.RecordingStream("cacda_bench", recording_id=f"replay:{mcap_path.name}")
     try:
-        counts = _replay(rec, mcap_path, part)
-        rec.flush()
-        rec.disconnect()
+        try:
+            counts = _replay(rec, mcap_path, part)
+            rec.flush()
+        finally:
+            rec.disconnect()  # the file closed, complete or not
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(part, 0o666 & ~umask)  # as an ordinary new file (mkstemp's is private)
         os.replace(part, rrd_path)
     finally:
-        rec.disconnect()
-        Path(part).unlink(missing_ok=True)
+        Path(part).unlink(missing_ok=True)  # gone already once it has taken its name
     return counts
 
 
